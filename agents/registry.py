@@ -1,8 +1,10 @@
-"""Agents by name: `make_agent("baseline")`. Later issues register the learners."""
+"""Agents by name: `make_agent("baseline")`, or a learned agent by the path of a checkpoint
+folder or a training run directory: `make_agent("runs/tsac-hit-seed0")`."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 
 from agents.base import Agent
 from agents.simple import HoldAgent, RandomWalkAgent
@@ -41,9 +43,17 @@ def register_agent(name: str, factory: Callable[[], Agent]) -> None:
 
 
 def make_agent(name: str) -> Agent:
-    """A fresh agent of that name; an unknown name is a `ValueError` listing the known ones."""
-    try:
-        factory = _FACTORIES[name]
-    except KeyError:
-        raise ValueError(f"unknown agent {name!r}; known agents: {', '.join(agent_names())}") from None
-    return factory()
+    """A fresh agent of that name, or loaded from that checkpoint path; anything else is a
+    `ValueError` listing the known names (a checkpoint that fails to load says why)."""
+    factory = _FACTORIES.get(name)
+    if factory is not None:
+        return factory()
+    if Path(name).exists():
+        from agents.learned import load_learned_agent
+        from agents.rl.storage import CheckpointError
+
+        try:
+            return load_learned_agent(Path(name))
+        except CheckpointError as error:
+            raise ValueError(f"agent {name!r} does not load: {error}") from None
+    raise ValueError(f"unknown agent {name!r}; known agents: {', '.join(agent_names())}, or a checkpoint path")

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from scipy.linalg import lapack
@@ -101,6 +102,17 @@ class AtacomStep:
     alpha: np.ndarray
     q_dot: np.ndarray
     ee_velocity_desired: np.ndarray
+
+
+class _Manifold(NamedTuple):
+    q: np.ndarray
+    ee_pos: np.ndarray
+    ee_jacobian_xy: np.ndarray
+    slack: np.ndarray
+    basis: np.ndarray
+    jacobian: np.ndarray
+    residual: np.ndarray
+    """c(q, mu): the equality's error, then g(q) + margin + mu."""
 
 
 def tangent_basis(
@@ -185,35 +197,17 @@ class AtacomController:
         self.last_step = None
 
     def command(self, obs: np.ndarray, option: np.ndarray) -> np.ndarray:
-        obs = np.asarray(obs, dtype=float)
         option = np.asarray(option, dtype=float)
-        if obs.ndim != 1 or obs.shape[0] < 6 + 2 * _N:
-            raise ValueError(f"ATACOM needs the 20-float observation, got shape {obs.shape}")
         if option.shape != (2,):
             raise ValueError(f"option must be a target (x, y), got shape {option.shape}")
-        if not (np.isfinite(obs).all() and np.isfinite(option).all()):
-            raise ValueError(f"ATACOM got a non-finite input: obs {obs.tolist()}, option {option.tolist()}")
+        if not np.isfinite(option).all():
+            raise ValueError(f"ATACOM got a non-finite option {option.tolist()}")
         cfg = self.config
-        # The controller integrates its own reference, which the env's interpolation and PD
-        # track closely; it re-syncs to the measurement when the two drift apart.
-        q = self.reference.sync(obs[6 : 6 + _N], obs[6 + _N : 6 + 2 * _N])
-        q_dot_prev = self.reference.q_dot
+        m = self._manifold(obs)
         target = clip_option(option, cfg)
-
-        ev = evaluate(self.kinematics, q, self._zeros)
-        eq_value = ev.ee_pos[2] - C.EE_Z_DESIRED
-        jac_eq = ev.ee_jacobian[2]
-        g = ev.values[POSITION_INEQUALITY_ROWS] + self._margin
-        jac_ineq = ev.d_dq[POSITION_INEQUALITY_ROWS]
-        slack = np.maximum(-g, cfg.slack_min)
-        slack_rate = cfg.slack_beta * slack
-
-        basis = tangent_basis(jac_eq, jac_ineq, slack_rate, self._basis_reference)
-        basis_q = basis[:_N]
-
         # Task: the end-effector velocity toward the option, in the table plane.
-        v_des = np.minimum(np.maximum(cfg.ee_velocity_gain * (target - ev.ee_pos[:2]), -cfg.ee_speed_max), cfg.ee_speed_max)
-        task = ev.ee_jacobian[:2] @ basis_q  # (2, 6)
+        v_des = np.minimum(np.maximum(cfg.ee_velocity_gain * (target - m.ee_pos[:2]), -cfg.ee_speed_max), cfg.ee_speed_max)
+        task = m.ee_jacobian_xy @ m.basis[:_N]  # (2, 6)
         (a, b), (_, d) = (task @ task.T).tolist()  # damped 2 x 2 inverse, by hand
         a, d = a + cfg.task_damping, d + cfg.task_damping
         task_inv = task.T @ (np.array([[d, -b], [-b, a]]) / (a * d - b * b))
@@ -223,17 +217,58 @@ class AtacomController:
             alpha *= cfg.action_max / norm
         # Posture, inside the task's null space (orthogonal to alpha), with what is left of
         # the action bound: the task comes first.
-        alpha_posture = basis_q.T @ (cfg.posture_gain * (self._posture - q))
+        alpha_posture = m.basis[:_N].T @ (cfg.posture_gain * (self._posture - m.q))
         alpha_posture -= task_inv @ (task @ alpha_posture)
         budget = math.sqrt(max(cfg.action_max**2 - alpha @ alpha, 0.0))
         posture_norm = math.sqrt(alpha_posture @ alpha_posture)
         if posture_norm > budget:
             alpha_posture *= budget / posture_norm
-        alpha += alpha_posture
+        return self._advance(m, alpha + alpha_posture, v_des)
 
+    def command_joint_velocity(self, obs: np.ndarray, direction: np.ndarray) -> np.ndarray:
+        """Flat (non-hierarchical) control: a joint-velocity direction in [-1, 1]^7, scaled
+        to the command's velocity limits, becomes the tangent action that realises it best
+        (least squares on the manifold's joint part), bounded by `action_max`."""
+        direction = np.asarray(direction, dtype=float)
+        if direction.shape != (_N,):
+            raise ValueError(f"joint-velocity direction must have shape ({_N},), got {direction.shape}")
+        if not np.isfinite(direction).all():
+            raise ValueError(f"ATACOM got a non-finite joint-velocity direction {direction.tolist()}")
+        m = self._manifold(obs)
+        q_dot_desired = np.clip(direction, -1.0, 1.0) * self._q_dot_limit
+        alpha = np.linalg.lstsq(m.basis[:_N], q_dot_desired, rcond=None)[0]
+        norm = math.sqrt(alpha @ alpha)
+        if norm > self.config.action_max:
+            alpha *= self.config.action_max / norm
+        return self._advance(m, alpha, np.zeros(2))
+
+    def _manifold(self, obs: np.ndarray) -> _Manifold:
+        """The constraint manifold at the controller's reference state."""
+        obs = np.asarray(obs, dtype=float)
+        if obs.ndim != 1 or obs.shape[0] < 6 + 2 * _N:
+            raise ValueError(f"ATACOM needs the 20-float observation, got shape {obs.shape}")
+        if not np.isfinite(obs).all():
+            raise ValueError(f"ATACOM got a non-finite observation {obs.tolist()}")
+        cfg = self.config
+        # The controller integrates its own reference, which the env's interpolation and PD
+        # track closely; it re-syncs to the measurement when the two drift apart.
+        q = self.reference.sync(obs[6 : 6 + _N], obs[6 + _N : 6 + 2 * _N])
+        ev = evaluate(self.kinematics, q, self._zeros)
+        jac_eq = ev.ee_jacobian[2]
+        g = ev.values[POSITION_INEQUALITY_ROWS] + self._margin
+        jac_ineq = ev.d_dq[POSITION_INEQUALITY_ROWS]
+        slack = np.maximum(-g, cfg.slack_min)
+        slack_rate = cfg.slack_beta * slack
+        basis = tangent_basis(jac_eq, jac_ineq, slack_rate, self._basis_reference)
         jac_c = constraint_jacobian(jac_eq, jac_ineq, slack_rate)
-        residual = np.concatenate([[eq_value], g + slack])
-        u = basis @ alpha - cfg.error_gain * least_norm(jac_c, residual)
+        residual = np.concatenate([[ev.ee_pos[2] - C.EE_Z_DESIRED], g + slack])
+        return _Manifold(q, ev.ee_pos, ev.ee_jacobian[:2], slack, basis, jac_c, residual)
+
+    def _advance(self, m: _Manifold, alpha: np.ndarray, v_des: np.ndarray) -> np.ndarray:
+        """Tangent action plus error correction -> a joint command inside the limits."""
+        cfg = self.config
+        q_dot_prev = self.reference.q_dot
+        u = m.basis @ alpha - cfg.error_gain * least_norm(m.jacobian, m.residual)
         q_dot_cmd = u[:_N]
         scale = (np.abs(q_dot_cmd) / self._q_dot_limit).max()
         if scale > 1.0:
@@ -242,5 +277,5 @@ class AtacomController:
         scale = (np.abs(change) / self._q_dot_change_max).max()
         if scale > 1.0:
             q_dot_cmd = q_dot_prev + change / scale
-        self.last_step = AtacomStep(slack, basis, jac_c, alpha, q_dot_cmd, v_des)
+        self.last_step = AtacomStep(m.slack, m.basis, m.jacobian, alpha, q_dot_cmd, v_des)
         return self.reference.advance(q_dot_cmd)

@@ -140,6 +140,11 @@ class AirHockeyParallelEnv(ParallelEnv):
     def action_space(self, agent: str) -> spaces.Box:
         return self._act_space
 
+    @property
+    def next_server(self) -> str:
+        """Who serves at the next `reset()` without a seed or a forced server (the rules)."""
+        return self._next_server
+
     def set_reward_config(self, agent: str, config: RewardConfig) -> None:
         """Change one player's reward weights (curricula); applies from the next step."""
         if agent not in C.ROBOTS:

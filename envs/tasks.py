@@ -82,7 +82,13 @@ class AirHockeyTaskEnv(gymnasium.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        server_options = None if self.config.task is Task.GAME else {"server": self.side}
+        # hit and defend always start with the learner's serve; the game follows the rules
+        # unless `options={"server": ...}` names a side (a seeded training run that resets
+        # with a fresh seed each episode passes the rules' server on).
+        if self.config.task is Task.GAME:
+            server_options = {"server": options["server"]} if options and "server" in options else None
+        else:
+            server_options = {"server": self.side}
         observations, infos = self.env.reset(seed=seed, options=server_options)
         self.opponent.reset(seed=None if seed is None else seed + 1)
         self._opponent_obs = observations[self.opponent_side]

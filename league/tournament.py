@@ -99,6 +99,12 @@ def check_agents(names: tuple[str, ...]) -> None:
         make_agent(name)
 
 
+def weights_id(agent, name: str) -> str:
+    """sha256 of a learned agent's policy file; 'builtin:NAME' for scripted agents."""
+    sha = getattr(agent, "weights_sha256", None)
+    return f"sha256:{sha}" if sha else f"builtin:{name}"
+
+
 def play_game(spec: GameSpec, steps: int, env_config: EnvConfig) -> GameRow:
     from league.match import MatchConfig, TimedAgent, play_match
 
@@ -113,7 +119,7 @@ def play_game(spec: GameSpec, steps: int, env_config: EnvConfig) -> GameRow:
         violations_home=h.violation_steps, violations_away=a.violation_steps,
         act_mean_ms_home=round(float(times["home"].mean()), 4), act_p99_ms_home=round(float(np.percentile(times["home"], 99)), 4),
         act_mean_ms_away=round(float(times["away"].mean()), 4), act_p99_ms_away=round(float(np.percentile(times["away"], 99)), 4),
-        weights_home=f"builtin:{spec.home}", weights_away=f"builtin:{spec.away}",
+        weights_home=weights_id(home.agent, spec.home), weights_away=weights_id(away.agent, spec.away),
         env_version=ENV_VERSION, wall_s=round(result.wall_s, 2),
     )
 

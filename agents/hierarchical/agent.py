@@ -1,0 +1,50 @@
+"""`HierarchicalAgent`: a high-level option policy on top of a low-level controller.
+
+The high level (TSAC's `TsacOptionPolicy`, or any object with `reset(seed)` and
+`option(obs) -> (x, y)`) picks a target point on the table each step; the low level (ATACOM
+now, CNP-B later: any `controllers.Controller`) turns it into the env's safe joint command.
+With the agent interface, a trained high level plays matches and tournaments like any agent.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from controllers.base import Controller
+from envs import constants as C
+from envs.parallel_env import OBS_SIZE
+
+
+@runtime_checkable
+class OptionPolicy(Protocol):
+    def reset(self, seed: int | None = None) -> None: ...
+
+    def option(self, obs: np.ndarray) -> np.ndarray: ...
+
+
+class HierarchicalAgent:
+    def __init__(self, policy: OptionPolicy, controller: Controller, name: str = "hierarchical") -> None:
+        self.policy = policy
+        self.controller = controller
+        self.name = name
+        self._fresh = True
+        self.last_option: np.ndarray | None = None
+
+    def reset(self, seed: int | None = None) -> None:
+        self.policy.reset(seed)
+        self._fresh = True
+        self.last_option = None
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        obs = np.asarray(obs)
+        if obs.ndim != 1 or obs.shape[0] < OBS_SIZE:
+            raise ValueError(f"{self.name}: observation must have at least {OBS_SIZE} floats, got shape {obs.shape}")
+        obs = obs[:OBS_SIZE]
+        if self._fresh:  # the controller starts from the arm's state at the episode's start
+            self.controller.reset(obs[6 : 6 + C.N_JOINTS].astype(float))
+            self._fresh = False
+        option = np.asarray(self.policy.option(obs), dtype=float)
+        self.last_option = option
+        return self.controller.command(obs, option)

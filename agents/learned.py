@@ -1,0 +1,50 @@
+"""Learned agents from checkpoint folders: `load_learned_agent("runs/X/checkpoints/latest")`.
+
+A folder holds `learner.json` (config, file hashes) and `policy.safetensors` (actor and
+termination weights). 2-D options make a `HierarchicalAgent` over ATACOM; 7-D actions a
+`FlatSacAgent`. Evaluation is deterministic by default (mean option, beta > 0.5 ends it).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from agents.rl.storage import CheckpointError, sha256_file
+from envs import constants as C
+
+
+def resolve_checkpoint(path: Path) -> Path:
+    """The checkpoint folder for `path`: a folder with `learner.json`, or a run directory
+    (its latest checkpoint)."""
+    path = Path(path)
+    if (path / "learner.json").is_file():
+        return path
+    latest = path / "checkpoints" / "latest"
+    if latest.is_file():
+        name = latest.read_text().strip()
+        folder = path / "checkpoints" / name
+        if (folder / "learner.json").is_file():
+            return folder
+        raise CheckpointError(f"{latest} points to {folder}, which holds no learner.json")
+    raise CheckpointError(f"{path} is neither a checkpoint folder (no learner.json) nor a run directory with checkpoints")
+
+
+def load_learned_agent(path: Path, deterministic: bool = True, seed: int | None = None, name: str | None = None):
+    from agents.tsac.policy import load_policy
+
+    folder = resolve_checkpoint(path)
+    policy = load_policy(folder, deterministic=deterministic, seed=seed)
+    label = name or str(path)
+    if policy.config.option_dim == 2:
+        from agents.hierarchical import HierarchicalAgent
+        from controllers.atacom import AtacomController
+
+        agent = HierarchicalAgent(policy, AtacomController(), name=label)
+    elif policy.config.option_dim == C.N_JOINTS:
+        from agents.flat_sac import FlatSacAgent
+
+        agent = FlatSacAgent(policy, name=label)
+    else:
+        raise CheckpointError(f"{folder}: a policy with {policy.config.option_dim}-D actions is neither TSAC nor flat SAC")
+    agent.weights_sha256 = sha256_file(folder / "policy.safetensors")
+    return agent

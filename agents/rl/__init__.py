@@ -1,0 +1,1 @@
+"""Building blocks shared by the learners: networks, replay buffer, optimisers, storage."""

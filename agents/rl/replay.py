@@ -1,0 +1,96 @@
+"""A ring buffer of transitions (s, w_prev, w, r, s', done) in preallocated float32 tensors.
+
+`w` is what the learner chose at s (an option for TSAC, an action for flat SAC) and `w_prev`
+what it held before. `done` is 1 only for a true termination (a goal, a fault, ...), not a
+truncation at the horizon, so the target still bootstraps there.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+import torch
+
+from agents.rl.storage import CheckpointError, expect_tensors, load_tensors, save_tensors
+
+
+class Batch(NamedTuple):
+    obs: torch.Tensor
+    option_prev: torch.Tensor
+    option: torch.Tensor
+    reward: torch.Tensor
+    next_obs: torch.Tensor
+    done: torch.Tensor
+
+
+class ReplayBuffer:
+    def __init__(self, capacity: int, obs_dim: int, option_dim: int) -> None:
+        if capacity <= 0:
+            raise ValueError(f"replay capacity must be > 0, got {capacity}")
+        self.capacity, self.obs_dim, self.option_dim = capacity, obs_dim, option_dim
+        self._store = {
+            "obs": torch.zeros(capacity, obs_dim),
+            "option_prev": torch.zeros(capacity, option_dim),
+            "option": torch.zeros(capacity, option_dim),
+            "reward": torch.zeros(capacity),
+            "next_obs": torch.zeros(capacity, obs_dim),
+            "done": torch.zeros(capacity),
+        }
+        self.size = 0
+        self.pos = 0
+
+    def __len__(self) -> int:
+        return self.size
+
+    def add(self, obs, option_prev, option, reward: float, next_obs, done: bool) -> None:
+        row = {
+            "obs": obs, "option_prev": option_prev, "option": option,
+            "reward": reward, "next_obs": next_obs, "done": float(done),
+        }
+        for name, value in row.items():
+            value = torch.as_tensor(np.asarray(value, dtype=np.float32))
+            if not bool(torch.isfinite(value).all()):
+                raise ValueError(f"replay: non-finite {name} {value.tolist()}")
+            self._store[name][self.pos] = value
+        self.pos = (self.pos + 1) % self.capacity
+        self.size = min(self.size + 1, self.capacity)
+
+    def add_many(self, batch: Batch) -> None:
+        """Append a batch of transitions (rows of equal length), wrapping around."""
+        n = batch.obs.shape[0]
+        for name, value in batch._asdict().items():
+            if value.shape[0] != n:
+                raise ValueError(f"replay.add_many: {name} has {value.shape[0]} rows, expected {n}")
+            if not bool(torch.isfinite(value).all()):
+                raise ValueError(f"replay.add_many: non-finite values in {name}")
+        idx = (self.pos + torch.arange(n)) % self.capacity
+        for name, value in batch._asdict().items():
+            self._store[name][idx] = value.to(torch.float32)
+        self.pos = (self.pos + n) % self.capacity
+        self.size = min(self.size + n, self.capacity)
+
+    def sample(self, batch_size: int, generator: torch.Generator) -> Batch:
+        if self.size == 0:
+            raise RuntimeError("replay: sample() from an empty buffer")
+        idx = torch.randint(self.size, (batch_size,), generator=generator)
+        return Batch(*(self._store[name].index_select(0, idx) for name in Batch._fields))
+
+    # ------------------------------------------------------------------ persistence
+    def save(self, path: Path) -> dict:
+        """Write the filled rows as safetensors; returns the metadata `load` needs."""
+        sha = save_tensors(path, {name: t[: self.size] for name, t in self._store.items()})
+        return {"file": Path(path).name, "sha256": sha, "size": self.size, "pos": self.pos, "capacity": self.capacity}
+
+    def load(self, path: Path, meta: dict) -> None:
+        tensors = load_tensors(path, meta.get("sha256"))
+        size, pos = int(meta["size"]), int(meta["pos"])
+        if not (0 <= size <= self.capacity and 0 <= pos < max(self.capacity, 1)):
+            raise CheckpointError(f"replay file {path}: size {size} / pos {pos} do not fit capacity {self.capacity}")
+        shapes = {name: (size, *t.shape[1:]) for name, t in self._store.items()}
+        expect_tensors(path, tensors, shapes)
+        for name, t in self._store.items():
+            t.zero_()
+            t[:size] = tensors[name]
+        self.size, self.pos = size, pos

@@ -1,0 +1,111 @@
+"""Atomic, verifiable files for weights and state: safetensors for tensors, JSON for the rest.
+
+Every write goes to a temporary file in the same folder, is fsynced and renamed over the
+target, so a kill at any moment leaves either the old file or the new one. Loading never
+unpickles: tensors come from safetensors, everything else from JSON, and a file that fails
+to parse or whose sha256 differs from the one recorded raises `CheckpointError` naming it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import torch
+from safetensors import SafetensorError
+from safetensors.torch import load as load_tensors_bytes
+from safetensors.torch import save as save_tensors_bytes
+
+
+class CheckpointError(RuntimeError):
+    """A checkpoint file is missing, truncated, corrupted or does not match its config."""
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    fsync_dir(path.parent)
+
+
+def fsync_dir(folder: Path) -> None:
+    """Make a rename in `folder` durable."""
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def atomic_write_json(path: Path, obj: object) -> None:
+    atomic_write_bytes(path, (json.dumps(obj, indent=1, sort_keys=True) + "\n").encode())
+
+
+def sha256_bytes(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def sha256_file(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def save_tensors(path: Path, tensors: dict[str, torch.Tensor]) -> str:
+    """Write tensors atomically as safetensors; returns the file's sha256."""
+    data = save_tensors_bytes({k: v.detach().contiguous() for k, v in tensors.items()})
+    atomic_write_bytes(path, data)
+    return sha256_bytes(data)
+
+
+def load_tensors(path: Path, sha256: str | None = None) -> dict[str, torch.Tensor]:
+    """Tensors of a safetensors file, checked against `sha256` when given."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise CheckpointError(f"cannot read checkpoint file {path}: {exc.strerror or exc}") from None
+    if sha256 is not None and sha256_bytes(data) != sha256:
+        raise CheckpointError(f"checkpoint file {path} is corrupted: its sha256 does not match the one recorded")
+    try:
+        return load_tensors_bytes(data)
+    except (SafetensorError, ValueError, RuntimeError) as exc:
+        raise CheckpointError(f"checkpoint file {path} is not a valid safetensors file ({exc})") from None
+
+
+def read_json(path: Path) -> dict:
+    path = Path(path)
+    try:
+        obj = json.loads(path.read_text())
+    except OSError as exc:
+        raise CheckpointError(f"cannot read {path}: {exc.strerror or exc}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise CheckpointError(f"{path} is not valid JSON ({exc})") from None
+    if not isinstance(obj, dict):
+        raise CheckpointError(f"{path} must hold a JSON object")
+    return obj
+
+
+def expect_tensors(path: Path, tensors: dict[str, torch.Tensor], shapes: dict[str, tuple[int, ...]]) -> None:
+    """A clear error when a loaded file lacks a tensor or holds one of the wrong shape."""
+    for name, shape in shapes.items():
+        if name not in tensors:
+            raise CheckpointError(f"checkpoint file {path} lacks tensor {name!r}")
+        if tuple(tensors[name].shape) != tuple(shape):
+            raise CheckpointError(
+                f"checkpoint file {path}: tensor {name!r} has shape {tuple(tensors[name].shape)}, expected {tuple(shape)}"
+            )

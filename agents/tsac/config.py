@@ -1,0 +1,113 @@
+"""`TsacConfig`: every setting of the TSAC learner; the defaults are thesis Table 4.4."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+from envs.parallel_env import OBS_SIZE
+
+
+class EntropyBonus(enum.Enum):
+    """Where the entropy bonus -alpha log pi enters the critic target.
+
+    NEXT     (default) in the soft value of the next state: every freshly drawn option w'
+             of the Monte Carlo V(s') carries -alpha log pi(w'|s') (SAC's form, thesis
+             Eq. 3.9); with beta = 1 the target is exactly SAC's.
+    CURRENT  literally thesis Eq. 3.4: -alpha log pi(w_t|s_t) of the stored option at s_t,
+             and V(s') of Eq. 3.21 without entropy.
+    """
+
+    NEXT = "next"
+    CURRENT = "current"
+
+
+class Precision(enum.Enum):
+    """Arithmetic of the matmuls in the update.
+
+    FLOAT32   IEEE float32 everywhere.
+    BFLOAT16  float32 tensors, but oneDNN runs the matmuls (forward and backward) on the
+              CPU's AMX units with bfloat16 inputs and float32 accumulation
+              (`torch.set_float32_matmul_precision("medium")`, for the update only).
+              Weights, optimiser state, the critics' output layer, losses and targets stay
+              float32: the same equations, ~3 significant digits in each matmul's inputs.
+    """
+
+    FLOAT32 = "float32"
+    BFLOAT16 = "bfloat16"
+
+
+@dataclass(frozen=True)
+class TsacConfig:
+    obs_dim: int = OBS_SIZE
+    """Observation size (thesis Table 4.3: 20)."""
+    option_low: tuple[float, ...] = (0.61, -0.45)
+    """Lower corner of the option box: a target (x, y) on the table, robot frame (m)."""
+    option_high: tuple[float, ...] = (1.31, 0.45)
+    hidden: tuple[int, ...] = (256, 256, 256)
+    """Hidden layers of the critics, the actor and the termination network (Table 4.4)."""
+    gamma: float = 0.995
+    tau: float = 0.003
+    """Polyak rate of the target critics ("update target network weight")."""
+    batch_size: int = 256
+    buffer_size: int = 1_000_000
+    critic_lr: float = 3e-4
+    actor_lr: float = 3e-4
+    alpha_lr: float = 1e-5
+    termination_lr: float = 1e-5
+    initial_alpha: float = 0.4
+    """Initial temperature (thesis code)."""
+    target_entropy: float = -2.0
+    adv_bonus: float = 0.1
+    """v of A = Q(s', w) - V(s') + v (Eq. 3.20): favours keeping the option when Q ~ V."""
+    mc_samples: int = 50
+    """Options drawn from pi_Omega(.|s', w) for the Monte Carlo V(s') (Eq. 3.21)."""
+    critic_warmup: int = 20_000
+    """Env steps in the replay buffer before the critics are updated."""
+    actor_warmup: int = 20_000
+    termination_warmup: int = 20_000
+    random_steps: int | None = None
+    """Env steps acted with uniformly random options before the actor takes over (SAC's
+    `learning_starts`); None: the critic warm-up."""
+    termination_bias_init: float = -3.0
+    """Initial bias of the sigmoid head: beta starts at sigmoid(-3) = 0.047."""
+    fixed_beta: float | None = None
+    """A constant termination probability (thesis termination experiment: 0.1, 0.5, 0.9);
+    the termination network is then never updated. None: learn beta."""
+    entropy_bonus: EntropyBonus = EntropyBonus.NEXT
+    precision: Precision = Precision.BFLOAT16
+    """Matmul arithmetic of the update (`Precision`); bfloat16 is 1.2-1.7x faster here."""
+    updates_per_step: float = 1.0
+    """Update-to-data ratio: gradient steps per env step (thesis: 1)."""
+
+    def __post_init__(self) -> None:
+        if len(self.option_low) != len(self.option_high) or any(h <= l for l, h in zip(self.option_low, self.option_high)):
+            raise ValueError(f"option box needs low < high, got {self.option_low}, {self.option_high}")
+        if not 0.0 < self.gamma < 1.0:
+            raise ValueError(f"gamma must be in (0, 1), got {self.gamma}")
+        if not 0.0 < self.tau <= 1.0:
+            raise ValueError(f"tau must be in (0, 1], got {self.tau}")
+        if self.fixed_beta is not None and not 0.0 <= self.fixed_beta <= 1.0:
+            raise ValueError(f"fixed_beta must be in [0, 1], got {self.fixed_beta}")
+        for name in ("batch_size", "buffer_size", "mc_samples", "obs_dim"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"TsacConfig.{name} must be > 0, got {getattr(self, name)}")
+        for name in ("critic_warmup", "actor_warmup", "termination_warmup"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"TsacConfig.{name} must be >= 0, got {getattr(self, name)}")
+        if self.random_steps is not None and self.random_steps < 0:
+            raise ValueError(f"random_steps must be >= 0, got {self.random_steps}")
+        if self.updates_per_step < 0:
+            raise ValueError(f"updates_per_step must be >= 0, got {self.updates_per_step}")
+        if self.initial_alpha <= 0:
+            raise ValueError(f"initial_alpha must be > 0, got {self.initial_alpha}")
+        if not self.hidden or any(h <= 0 for h in self.hidden):
+            raise ValueError(f"hidden layers must be positive, got {self.hidden}")
+
+    @property
+    def option_dim(self) -> int:
+        return len(self.option_low)
+
+    @property
+    def random_option_steps(self) -> int:
+        return self.critic_warmup if self.random_steps is None else self.random_steps

@@ -1,0 +1,309 @@
+"""The TSAC learner (thesis Algorithm 1): twin option critics with Polyak targets, a
+squashed-Gaussian option actor, a termination network and a tuned temperature.
+
+One `update()` is one gradient step of Algorithm 1 — critics, actor, alpha, termination,
+targets — on a minibatch from the replay buffer; the math is `agents.tsac.losses`. What
+makes it fast on this CPU (DESIGN.md: overhead, not arithmetic, dominates):
+  * the twin critics are one stacked module (one batched matmul per layer for both);
+  * the Monte Carlo V(s') evaluates only the fresh options: a kept option's value is
+    Q(s', w), computed once per row (`losses.mc_value`); the fresh ones of the whole batch
+    go through the target and online critics in one forward pass each;
+  * targets, V and the advantage are computed under `no_grad`, the actor's loss runs
+    through detached critic weights (no graph into the critics), fused Adam, one foreach
+    lerp for the Polyak update.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import asdict
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+import torch
+
+from agents.rl.networks import SquashedGaussianActor, TerminationNet, TwinCritic, twin_forward
+from agents.rl.optim import adam, load_optimizer_state, optimizer_state, polyak
+from agents.rl.replay import Batch, ReplayBuffer
+from agents.rl.storage import CheckpointError, atomic_write_json, expect_tensors, load_tensors, read_json, save_tensors
+from agents.tsac import losses
+from agents.tsac.config import EntropyBonus, Precision, TsacConfig
+
+
+class TsacMetrics(NamedTuple):
+    critic_loss: float
+    actor_loss: float
+    alpha_loss: float
+    termination_loss: float
+    alpha: float
+    entropy: float
+    """-E[log pi(w~|s)] of the actor's fresh samples on the batch."""
+    beta_mean: float
+    """Mean beta(s', w) on the batch."""
+    q_mean: float
+    advantage_mean: float
+
+
+class Targets(NamedTuple):
+    y: torch.Tensor
+    """The critic target (B,)."""
+    beta_next: torch.Tensor
+    v_next: torch.Tensor
+    """V(s') of the target critics, with the entropy bonus where `EntropyBonus.NEXT`."""
+    advantage: torch.Tensor | None
+    """A(s', w) of the online critics (None when the termination is not learned)."""
+
+
+class TsacLearner:
+    """Networks, optimisers, temperature, replay buffer and the update. `seed` makes it
+    reproducible: initial weights, replay sampling and the update's noise."""
+
+    def __init__(self, config: TsacConfig | None = None, seed: int = 0) -> None:
+        self.config = cfg = config or TsacConfig()
+        torch.manual_seed(seed)  # the initial weights
+        self.actor = SquashedGaussianActor(cfg.obs_dim, cfg.option_low, cfg.option_high, cfg.hidden)
+        self.critic = TwinCritic(cfg.obs_dim, cfg.option_dim, cfg.hidden)
+        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
+        self.termination = TerminationNet(cfg.obs_dim, cfg.option_dim, cfg.hidden, cfg.termination_bias_init)
+        self.log_alpha = torch.nn.Parameter(torch.tensor(float(np.log(cfg.initial_alpha))))
+        self.critic_opt = adam([{"params": self.critic.parameters(), "lr": cfg.critic_lr}])
+        self.policy_opt = adam([
+            {"params": self.actor.parameters(), "lr": cfg.actor_lr},
+            {"params": [self.log_alpha], "lr": cfg.alpha_lr},
+            {"params": self.termination.parameters(), "lr": cfg.termination_lr},
+        ])
+        self.buffer = ReplayBuffer(cfg.buffer_size, cfg.obs_dim, cfg.option_dim)
+        self.generator = torch.Generator().manual_seed(seed + 1)
+        self.steps_seen = 0
+        """Transitions added so far (drives the warm-ups and the update-to-data ratio)."""
+        self.updates = 0
+        self._update_credit = 0.0
+
+    # ------------------------------------------------------------------ data
+    def add(self, obs, option_prev, option, reward: float, next_obs, done: bool) -> None:
+        self.buffer.add(obs, option_prev, option, reward, next_obs, done)
+        self.steps_seen += 1
+        self._update_credit += self.config.updates_per_step
+
+    def add_batch(self, batch: Batch) -> None:
+        self.buffer.add_many(batch)
+        self.steps_seen += batch.obs.shape[0]
+        self._update_credit += self.config.updates_per_step * batch.obs.shape[0]
+
+    def due_updates(self) -> int:
+        """Updates owed by the update-to-data ratio (0 during the critic warm-up)."""
+        if self.steps_seen < self.config.critic_warmup:
+            self._update_credit = 0.0
+            return 0
+        n = int(self._update_credit)
+        self._update_credit -= n
+        return n
+
+    @property
+    def alpha(self) -> float:
+        return float(self.log_alpha.detach().exp())
+
+    # ------------------------------------------------------------------ update
+    def update(self) -> TsacMetrics:
+        """One gradient step on a minibatch (after the critic warm-up)."""
+        if self.config.precision is Precision.FLOAT32:
+            return self._update()
+        previous = torch.get_float32_matmul_precision()
+        torch.set_float32_matmul_precision("medium")  # oneDNN: bfloat16 matmuls on AMX
+        try:
+            return self._update()
+        finally:
+            torch.set_float32_matmul_precision(previous)
+
+    def _update(self) -> TsacMetrics:
+        cfg = self.config
+        batch = self.buffer.sample(cfg.batch_size, self.generator)
+        learn_actor = self.steps_seen >= cfg.actor_warmup
+        learn_termination = cfg.fixed_beta is None and self.steps_seen >= cfg.termination_warmup
+        # beta(s', w) once: its graph serves the termination loss, its value the target.
+        if learn_termination:
+            beta_next = self.termination(batch.next_obs, batch.option)
+        else:
+            with torch.no_grad():
+                beta_next = self.beta(batch.next_obs, batch.option)
+        targets = self.targets(batch, beta_next.detach(), with_advantage=learn_termination)
+        q_pred = self.critic(batch.obs, batch.option)
+        critic_loss = losses.critic_loss(q_pred, targets.y)
+        self.critic_opt.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        self.critic_opt.step()
+
+        # Actor, temperature and termination have disjoint parameters and losses that do
+        # not depend on each other's step: one backward, one fused Adam step (param groups
+        # keep their learning rates; a parameter without a gradient is left alone).
+        policy_loss = torch.zeros(())
+        actor_loss = alpha_loss = termination_loss = torch.zeros(())
+        entropy = float("nan")
+        if learn_actor:
+            option_new, log_prob = self.actor.sample(batch.obs, self.generator)
+            frozen = [p.detach() for p in self.critic.params()]
+            q_new = self.critic(batch.obs, option_new, params=frozen).min(dim=0).values
+            actor_loss = losses.actor_loss(self.log_alpha.exp().detach(), log_prob, q_new)
+            alpha_loss = losses.alpha_loss(self.log_alpha, log_prob, cfg.target_entropy)
+            policy_loss = actor_loss + alpha_loss
+            entropy = float(-log_prob.detach().mean())
+        if learn_termination:
+            termination_loss = losses.termination_loss(beta_next, targets.advantage)
+            policy_loss = policy_loss + termination_loss
+        if policy_loss.requires_grad:
+            self.policy_opt.zero_grad(set_to_none=True)
+            policy_loss.backward()
+            self.policy_opt.step()
+
+        polyak(self.critic_target.params(), self.critic.params(), cfg.tau)
+        self.updates += 1
+        return TsacMetrics(
+            critic_loss=float(critic_loss.detach()),
+            actor_loss=float(actor_loss.detach()),
+            alpha_loss=float(alpha_loss.detach()),
+            termination_loss=float(termination_loss.detach()),
+            alpha=self.alpha,
+            entropy=entropy,
+            beta_mean=float(targets.beta_next.mean()),
+            q_mean=float(q_pred.detach().mean()),
+            advantage_mean=float(targets.advantage.mean()) if targets.advantage is not None else float("nan"),
+        )
+
+    @torch.no_grad()
+    def targets(self, batch: Batch, beta_next: torch.Tensor | None = None, with_advantage: bool | None = None,
+                noise: torch.Tensor | None = None, keep: torch.Tensor | None = None) -> Targets:
+        """Critic target y, beta(s', w), V(s') and A(s', w) for a batch. beta(s', w) (B,),
+        `keep` (B, M) and the fresh options' `noise` (K, d) may be given; else they are
+        computed or drawn."""
+        cfg = self.config
+        if with_advantage is None:
+            with_advantage = cfg.fixed_beta is None  # A(s', w) only serves the termination's loss
+        alpha = self.log_alpha.exp()
+        s2, w = batch.next_obs, batch.option
+        n = s2.shape[0]
+        if beta_next is None:
+            beta_next = self.beta(s2, w)
+        if keep is None:
+            keep = torch.rand((n, cfg.mc_samples), generator=self.generator) >= beta_next.unsqueeze(1)
+        rows = (~keep).nonzero(as_tuple=True)[0]
+        mean2, log_std2 = self.actor.distribution(s2)
+        if noise is None:
+            noise = torch.randn((rows.shape[0], cfg.option_dim), generator=self.generator)
+        w_fresh, log_prob_fresh = self.actor.squash(mean2[rows], log_std2[rows], noise)
+        fresh = torch.cat([s2[rows], w_fresh], dim=1)
+        # With beta = 1 (flat SAC) nothing is kept and Q(s', w) has weight 1 - beta = 0.
+        always_fresh = cfg.fixed_beta == 1.0
+        x = fresh if always_fresh else torch.cat([torch.cat([s2, w], dim=1), fresh])
+        q_target = twin_forward(x, self.critic_target.params(), 2).min(dim=0).values
+        if always_fresh:
+            q_target = torch.cat([torch.zeros(n), q_target])
+        entropy_alpha = alpha if cfg.entropy_bonus is EntropyBonus.NEXT else 0.0
+        v_next = losses.mc_value(q_target[:n], keep, q_target[n:], log_prob_fresh, entropy_alpha)
+        u_next = losses.value_on_arrival(beta_next, q_target[:n], v_next)
+        entropy_current = None
+        if cfg.entropy_bonus is EntropyBonus.CURRENT:
+            entropy_current = alpha * self.actor.log_prob(batch.obs, batch.option)
+        y = losses.critic_target(batch.reward, batch.done, cfg.gamma, u_next, entropy_current)
+        adv = None
+        if with_advantage:
+            q_online = twin_forward(x, self.critic.params(), 2).min(dim=0).values
+            v_online = losses.mc_value(q_online[:n], keep, q_online[n:], log_prob_fresh, 0.0)
+            adv = losses.advantage(q_online[:n], v_online, cfg.adv_bonus)
+        return Targets(y, beta_next, v_next, adv)
+
+    def beta(self, obs: torch.Tensor, option: torch.Tensor) -> torch.Tensor:
+        if self.config.fixed_beta is not None:
+            return torch.full((obs.shape[0],), self.config.fixed_beta)
+        return self.termination(obs, option)
+
+    # ------------------------------------------------------------------ checkpoints
+    def _modules(self) -> dict[str, torch.nn.Module]:
+        return {"actor": self.actor, "critic": self.critic, "critic_target": self.critic_target, "termination": self.termination}
+
+    def _optimizers(self) -> dict[str, torch.optim.Optimizer]:
+        return {"critic_opt": self.critic_opt, "policy_opt": self.policy_opt}
+
+    def policy_tensors(self) -> dict[str, torch.Tensor]:
+        """What acting needs: the actor and the termination network."""
+        out = {f"actor.{k}": v for k, v in self.actor.state_dict().items()}
+        out.update({f"termination.{k}": v for k, v in self.termination.state_dict().items()})
+        return out
+
+    def save(self, folder: Path, with_buffer: bool = True) -> dict:
+        """Write everything needed to resume exactly into `folder` (files written atomically;
+        the caller makes the folder itself appear atomically). Returns the state JSON."""
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        tensors: dict[str, torch.Tensor] = {}
+        for name, module in self._modules().items():
+            tensors.update({f"{name}.{k}": v for k, v in module.state_dict().items()})
+        tensors["log_alpha"] = self.log_alpha.detach().clone()
+        tensors["rng.update"] = self.generator.get_state()
+        optim_meta = {}
+        for name, opt in self._optimizers().items():
+            t, meta = optimizer_state(name, opt)
+            tensors.update(t)
+            optim_meta[name] = meta
+        state = {
+            "kind": "tsac",
+            "config": config_to_json(self.config),
+            "steps_seen": self.steps_seen,
+            "updates": self.updates,
+            "update_credit": self._update_credit,
+            "optimizers": optim_meta,
+            "weights": {"file": "learner.safetensors", "sha256": save_tensors(folder / "learner.safetensors", tensors)},
+            "policy": {"file": "policy.safetensors", "sha256": save_tensors(folder / "policy.safetensors", self.policy_tensors())},
+        }
+        if with_buffer:
+            state["replay"] = self.buffer.save(folder / "replay.safetensors")
+        atomic_write_json(folder / "learner.json", state)
+        return state
+
+    @classmethod
+    def load(cls, folder: Path) -> TsacLearner:
+        folder = Path(folder)
+        state = read_json(folder / "learner.json")
+        if state.get("kind") != "tsac":
+            raise CheckpointError(f"{folder / 'learner.json'} is not a TSAC learner checkpoint (kind {state.get('kind')!r})")
+        learner = cls(config_from_json(state["config"]))
+        path = folder / state["weights"]["file"]
+        tensors = load_tensors(path, state["weights"]["sha256"])
+        for name, module in learner._modules().items():
+            own = module.state_dict()
+            expect_tensors(path, tensors, {f"{name}.{k}": tuple(v.shape) for k, v in own.items()})
+            module.load_state_dict({k: tensors[f"{name}.{k}"] for k in own})
+        expect_tensors(path, tensors, {"log_alpha": (), "rng.update": tuple(learner.generator.get_state().shape)})
+        with torch.no_grad():
+            learner.log_alpha.copy_(tensors["log_alpha"])
+        learner.generator.set_state(tensors["rng.update"])
+        for name, opt in learner._optimizers().items():
+            try:
+                load_optimizer_state(name, opt, tensors, state["optimizers"][name])
+            except (KeyError, ValueError) as exc:
+                raise CheckpointError(f"checkpoint file {path}: optimiser {name} does not load ({exc})") from None
+        learner.steps_seen = int(state["steps_seen"])
+        learner.updates = int(state["updates"])
+        learner._update_credit = float(state["update_credit"])
+        if "replay" in state:
+            learner.buffer.load(folder / state["replay"]["file"], state["replay"])
+        return learner
+
+
+def config_to_json(config: TsacConfig) -> dict:
+    out = asdict(config)
+    out["entropy_bonus"] = config.entropy_bonus.value
+    out["precision"] = config.precision.value
+    return out
+
+
+def config_from_json(obj: dict) -> TsacConfig:
+    try:
+        fields = dict(obj)
+        fields["entropy_bonus"] = EntropyBonus(fields.get("entropy_bonus", "next"))
+        fields["precision"] = Precision(fields.get("precision", "float32"))
+        for key in ("option_low", "option_high", "hidden"):
+            fields[key] = tuple(fields[key])
+        return TsacConfig(**fields)
+    except (TypeError, ValueError, KeyError) as exc:
+        raise CheckpointError(f"checkpoint holds an invalid TsacConfig ({exc})") from None

@@ -1,0 +1,69 @@
+"""The TSAC targets and losses (thesis §3.3, Eqs. 3.4-3.21) as pure functions of tensors.
+
+Shapes: B transitions, M Monte Carlo samples per transition. The Monte Carlo V(s') draws M
+options from pi_Omega(.|s', w) (Eq. 3.8): each keeps w with probability 1 - beta(s', w),
+else is a fresh option from pi_psi(.|s'). A kept option is worth Q(s', w), which the target
+needs anyway, so only the fresh ones cost a critic evaluation (`mc_value` takes their
+values flat, in row-major order of `~keep`).
+"""
+
+from __future__ import annotations
+
+import torch
+
+
+def mc_value(
+    q_kept: torch.Tensor, keep: torch.Tensor, q_fresh: torch.Tensor, log_prob_fresh: torch.Tensor, alpha: float | torch.Tensor
+) -> torch.Tensor:
+    """V(s') = 1/M sum_m [keep_m ? Q(s', w) : Q(s', w'_m) - alpha log pi(w'_m|s')]  (B,).
+
+    q_kept (B,); keep (B, M) bool; q_fresh and log_prob_fresh (K,) with K = (~keep).sum().
+    alpha = 0 gives the plain expectation of Eq. 3.21.
+    """
+    values = q_kept.unsqueeze(1).expand_as(keep).clone()
+    values[~keep] = q_fresh - alpha * log_prob_fresh
+    return values.mean(dim=1)
+
+
+def value_on_arrival(beta_next: torch.Tensor, q_kept: torch.Tensor, v_next: torch.Tensor) -> torch.Tensor:
+    """U(w, s') = (1 - beta(s', w)) Q(s', w) + beta(s', w) V(s')  (Eq. 3.5)."""
+    return (1.0 - beta_next) * q_kept + beta_next * v_next
+
+
+def critic_target(
+    reward: torch.Tensor,
+    done: torch.Tensor,
+    gamma: float,
+    u_next: torch.Tensor,
+    entropy_current: torch.Tensor | None = None,
+) -> torch.Tensor:
+    """y = r + gamma (1 - done) U(w, s') [- alpha log pi(w|s) with `entropy_current` =
+    alpha log pi(w_t|s_t), thesis Eq. 3.4 literally]."""
+    y = reward + gamma * (1.0 - done) * u_next
+    return y if entropy_current is None else y - entropy_current
+
+
+def critic_loss(q_pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """J_Q = E[1/2 (Q_j(s, w) - y)^2] summed over the critics j: q_pred (J, B), target (B,)."""
+    return 0.5 * (q_pred - target.unsqueeze(0)).pow(2).mean(dim=1).sum()
+
+
+def actor_loss(alpha: float | torch.Tensor, log_prob: torch.Tensor, q_min: torch.Tensor) -> torch.Tensor:
+    """J_pi = E[alpha log pi(w~|s) - min_j Q_j(s, w~)]  (Eqs. 3.10, 3.13)."""
+    return (alpha * log_prob - q_min).mean()
+
+
+def alpha_loss(log_alpha: torch.Tensor, log_prob: torch.Tensor, target_entropy: float) -> torch.Tensor:
+    """J(alpha) = E[-alpha (log pi + H~)] with alpha = exp(log_alpha)  (Eq. 3.16)."""
+    return -(log_alpha.exp() * (log_prob.detach() + target_entropy)).mean()
+
+
+def advantage(q_kept: torch.Tensor, v_next: torch.Tensor, adv_bonus: float) -> torch.Tensor:
+    """A(s', w) = Q(s', w) - V(s') + v  (Eq. 3.20)."""
+    return q_kept - v_next + adv_bonus
+
+
+def termination_loss(beta_next: torch.Tensor, adv: torch.Tensor) -> torch.Tensor:
+    """E[beta(s', w) A(s', w)]: its gradient is the termination gradient of Eq. 3.19 with the
+    sign for descent, so beta falls where A > 0 (keep the option) and rises where A < 0."""
+    return (beta_next * adv.detach()).mean()

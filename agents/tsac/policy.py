@@ -1,0 +1,115 @@
+"""Acting with a TSAC high level: each step beta(s, w_prev) decides keep-or-resample.
+
+`TsacOptionPolicy` holds the actor and the termination network (shared with a learner in
+single-process training, or loaded from a checkpoint's `policy.safetensors`). Stochastic
+mode: terminate with probability beta, then draw w ~ pi_psi(.|s). Deterministic
+(evaluation) mode: terminate when beta > 0.5, then take the squashed mean option.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+import torch
+
+from agents.rl.networks import SquashedGaussianActor, TerminationNet
+from agents.rl.storage import CheckpointError, expect_tensors, load_tensors, read_json
+from agents.tsac.config import TsacConfig
+
+
+class OptionChoice(NamedTuple):
+    option: np.ndarray
+    """The option (target x, y, robot frame, m) for this step."""
+    option_prev: np.ndarray
+    """The option held before this step (the new one at an episode's first step)."""
+    terminated: bool
+    """Whether the previous option ended here (always True at an episode's first step)."""
+    beta: float
+    """beta(s, w_prev) (1.0 at an episode's first step)."""
+
+
+class TsacOptionPolicy:
+    def __init__(
+        self,
+        config: TsacConfig,
+        actor: SquashedGaussianActor,
+        termination: TerminationNet,
+        deterministic: bool = False,
+        seed: int | None = None,
+    ) -> None:
+        self.config = config
+        self.actor = actor
+        self.termination = termination
+        self.deterministic = deterministic
+        self.random_options = False
+        """Draw options uniformly from the box (the learner's warm-up), still terminating by beta."""
+        self.generator = torch.Generator().manual_seed(0 if seed is None else seed)
+        self._low = torch.tensor(config.option_low)
+        self._high = torch.tensor(config.option_high)
+        self._option: torch.Tensor | None = None
+        self.last: OptionChoice | None = None
+
+    def reset(self, seed: int | None = None) -> None:
+        if seed is not None:
+            self.generator.manual_seed(seed)
+        self._option = None
+        self.last = None
+
+    def option(self, obs: np.ndarray) -> np.ndarray:
+        obs = np.asarray(obs, dtype=np.float32)
+        if obs.shape != (self.config.obs_dim,):
+            raise ValueError(f"TSAC policy needs an observation of shape ({self.config.obs_dim},), got {obs.shape}")
+        if not np.isfinite(obs).all():
+            raise ValueError(f"TSAC policy got a non-finite observation {obs.tolist()}")
+        s = torch.from_numpy(obs).unsqueeze(0)
+        with torch.inference_mode():
+            previous = self._option
+            if previous is None:
+                beta, terminate = 1.0, True
+            else:
+                beta = (
+                    self.config.fixed_beta
+                    if self.config.fixed_beta is not None
+                    else float(self.termination(s, previous.unsqueeze(0)))
+                )
+                draw = float(torch.rand((), generator=self.generator))
+                terminate = beta > 0.5 if self.deterministic else draw < beta
+            if terminate:
+                self._option = self._new_option(s)
+            option = self._option.numpy().astype(np.float64)
+        prev = option if previous is None else previous.numpy().astype(np.float64)
+        self.last = OptionChoice(option, prev, terminate, beta)
+        return option
+
+    def _new_option(self, s: torch.Tensor) -> torch.Tensor:
+        if self.random_options:
+            u = torch.rand(self._low.shape, generator=self.generator)
+            return self._low + (self._high - self._low) * u
+        if self.deterministic:
+            return self.actor.mode(s)[0].clone()
+        return self.actor.sample(s, self.generator)[0][0].clone()
+
+
+def load_policy(folder: Path, deterministic: bool = True, seed: int | None = None) -> TsacOptionPolicy:
+    """A policy from a checkpoint folder (`learner.json` + `policy.safetensors`)."""
+    from agents.tsac.learner import config_from_json
+
+    folder = Path(folder)
+    state = read_json(folder / "learner.json")
+    if state.get("kind") != "tsac":
+        raise CheckpointError(f"{folder / 'learner.json'} is not a TSAC checkpoint (kind {state.get('kind')!r})")
+    config = config_from_json(state["config"])
+    actor = SquashedGaussianActor(config.obs_dim, config.option_low, config.option_high, config.hidden)
+    termination = TerminationNet(config.obs_dim, config.option_dim, config.hidden, config.termination_bias_init)
+    path = folder / state["policy"]["file"]
+    load_policy_tensors(path, load_tensors(path, state["policy"]["sha256"]), actor, termination)
+    return TsacOptionPolicy(config, actor, termination, deterministic=deterministic, seed=seed)
+
+
+def load_policy_tensors(path: Path, tensors: dict[str, torch.Tensor], actor: torch.nn.Module, termination: torch.nn.Module) -> None:
+    for prefix, module in (("actor", actor), ("termination", termination)):
+        own = module.state_dict()
+        expect_tensors(path, tensors, {f"{prefix}.{k}": tuple(v.shape) for k, v in own.items()})
+        module.load_state_dict({k: tensors[f"{prefix}.{k}"] for k in own})

@@ -1,0 +1,164 @@
+"""Learner update speed: a reference eager SAC update vs this project's SAC path and TSAC.
+
+    python benchmarks/learner_update.py [--updates 200] [--threads 2] [--json]
+
+In one run, on the same synthetic replay data (20-float observations; batch 256; 3 x 256
+networks, thesis Table 4.4), it times
+  (a) reference: an eager SAC update written the CleanRL way (two separate Q modules, two
+      target modules, Adam without fused kernels, a Python loop for the Polyak update,
+      actor and alpha updated every step), 7-D actions;
+  (b) sac:  this project's SAC path — `TsacLearner` with beta fixed at 1 and one Monte
+      Carlo sample, which is exactly SAC's target (the flat-SAC learner of `agents.flat_sac`),
+      7-D actions;
+  (c) tsac: the full TSAC update with 50 MC samples and the termination learned, 2-D options,
+      at the initial beta (~0.05) and with beta fixed at 0.5 (25 fresh options per row);
+each in float32 and, for (b) and (c), in the bfloat16 precision mode. Prints updates/s and
+the ratios to (a).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from dataclasses import replace
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from agents.flat_sac import flat_sac_config
+from agents.rl.runtime import configure_torch
+from agents.tsac import TsacConfig, TsacLearner
+from agents.tsac.config import Precision
+
+BATCH = 256
+OBS = 20
+
+
+class _QNet(nn.Module):
+    def __init__(self, act_dim: int) -> None:
+        super().__init__()
+        self.fc1, self.fc2, self.fc3 = nn.Linear(OBS + act_dim, 256), nn.Linear(256, 256), nn.Linear(256, 256)
+        self.out = nn.Linear(256, 1)
+
+    def forward(self, s, a):
+        x = torch.cat([s, a], 1)
+        return self.out(F.relu(self.fc3(F.relu(self.fc2(F.relu(self.fc1(x)))))))
+
+
+class _Actor(nn.Module):
+    def __init__(self, act_dim: int) -> None:
+        super().__init__()
+        self.fc1, self.fc2, self.fc3 = nn.Linear(OBS, 256), nn.Linear(256, 256), nn.Linear(256, 256)
+        self.mean, self.log_std = nn.Linear(256, act_dim), nn.Linear(256, act_dim)
+
+    def get_action(self, s):
+        x = F.relu(self.fc3(F.relu(self.fc2(F.relu(self.fc1(s))))))
+        mean, log_std = self.mean(x), torch.tanh(self.log_std(x))
+        log_std = -5 + 0.5 * 7 * (log_std + 1)
+        normal = torch.distributions.Normal(mean, log_std.exp())
+        u = normal.rsample()
+        a = torch.tanh(u)
+        log_prob = (normal.log_prob(u) - torch.log(1 - a.pow(2) + 1e-6)).sum(1, keepdim=True)
+        return a, log_prob
+
+
+class ReferenceSac:
+    """The eager CleanRL-style SAC update, as the peer to measure against."""
+
+    def __init__(self, act_dim: int) -> None:
+        self.actor = _Actor(act_dim)
+        self.qf1, self.qf2 = _QNet(act_dim), _QNet(act_dim)
+        self.qf1_t, self.qf2_t = _QNet(act_dim), _QNet(act_dim)
+        self.qf1_t.load_state_dict(self.qf1.state_dict())
+        self.qf2_t.load_state_dict(self.qf2.state_dict())
+        self.q_opt = torch.optim.Adam(list(self.qf1.parameters()) + list(self.qf2.parameters()), lr=3e-4)
+        self.a_opt = torch.optim.Adam(self.actor.parameters(), lr=3e-4)
+        self.log_alpha = torch.zeros(1, requires_grad=True)
+        self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=1e-5)
+        self.target_entropy = -float(act_dim)
+        n = 20_000
+        self.data = (torch.randn(n, OBS), torch.rand(n, act_dim) * 2 - 1, torch.randn(n), torch.randn(n, OBS), torch.zeros(n))
+
+    def update(self) -> None:
+        idx = torch.randint(self.data[0].shape[0], (BATCH,))
+        s, a, r, s2, d = (t[idx] for t in self.data)
+        alpha = self.log_alpha.exp().item()
+        with torch.no_grad():
+            a2, logp2 = self.actor.get_action(s2)
+            min_q = torch.min(self.qf1_t(s2, a2), self.qf2_t(s2, a2)) - alpha * logp2
+            y = r.flatten() + (1 - d.flatten()) * 0.995 * min_q.view(-1)
+        q1, q2 = self.qf1(s, a).view(-1), self.qf2(s, a).view(-1)
+        q_loss = F.mse_loss(q1, y) + F.mse_loss(q2, y)
+        self.q_opt.zero_grad()
+        q_loss.backward()
+        self.q_opt.step()
+        pi, logp = self.actor.get_action(s)
+        actor_loss = (alpha * logp - torch.min(self.qf1(s, pi), self.qf2(s, pi))).mean()
+        self.a_opt.zero_grad()
+        actor_loss.backward()
+        self.a_opt.step()
+        with torch.no_grad():
+            _, logp = self.actor.get_action(s)
+        alpha_loss = (-self.log_alpha.exp() * (logp + self.target_entropy)).mean()
+        self.alpha_opt.zero_grad()
+        alpha_loss.backward()
+        self.alpha_opt.step()
+        for net, target in ((self.qf1, self.qf1_t), (self.qf2, self.qf2_t)):
+            for p, tp in zip(net.parameters(), target.parameters()):
+                tp.data.copy_(0.003 * p.data + (1 - 0.003) * tp.data)
+
+
+def project_learner(config: TsacConfig) -> TsacLearner:
+    config = replace(config, buffer_size=20_000, critic_warmup=0, actor_warmup=0, termination_warmup=0)
+    learner = TsacLearner(config, seed=0)
+    g = torch.Generator().manual_seed(0)
+    n = config.buffer_size
+    low, high = torch.tensor(config.option_low), torch.tensor(config.option_high)
+    option = low + (high - low) * torch.rand(n, config.option_dim, generator=g)
+    from agents.rl.replay import Batch
+
+    learner.add_batch(Batch(torch.randn(n, OBS, generator=g), option, option, torch.randn(n, generator=g),
+                            torch.randn(n, OBS, generator=g), torch.zeros(n)))
+    return learner
+
+
+def rate(update, updates: int) -> float:
+    for _ in range(10):
+        update()
+    start = time.perf_counter()
+    for _ in range(updates):
+        update()
+    return updates / (time.perf_counter() - start)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--updates", type=int, default=200)
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args()
+    configure_torch(args.threads)
+    torch.manual_seed(0)
+
+    cases: dict[str, float] = {}
+    cases["reference eager SAC"] = rate(ReferenceSac(7).update, args.updates)
+    for precision in (Precision.FLOAT32, Precision.BFLOAT16):
+        tag = precision.value
+        sac = flat_sac_config(precision=precision)
+        cases[f"sac path ({tag})"] = rate(project_learner(sac).update, args.updates)
+        tsac = TsacConfig(precision=precision)
+        cases[f"tsac, 50 MC, initial beta ({tag})"] = rate(project_learner(tsac).update, args.updates)
+        cases[f"tsac, 50 MC, beta 0.5 ({tag})"] = rate(project_learner(replace(tsac, fixed_beta=0.5)).update, args.updates)
+    reference = cases["reference eager SAC"]
+    if args.json:
+        print(json.dumps({"updates_per_s": cases, "ratio_to_reference": {k: v / reference for k, v in cases.items()}}))
+        return
+    print(f"batch {BATCH}, 3 x 256 networks, {args.threads} threads, {args.updates} timed updates each")
+    for name, value in cases.items():
+        print(f"{name:38s} {value:7.1f} updates/s   {value / reference:5.2f} x reference")
+
+
+if __name__ == "__main__":
+    main()

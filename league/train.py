@@ -1,0 +1,375 @@
+"""Single-process training of a learned agent on a task against a fixed opponent.
+
+    Trainer(TrainConfig(task=Task.HIT, opponent="hold", steps=30_000, run_dir=Path("runs/x"))).run()
+
+Each env step: the learned agent (TSAC over ATACOM, or flat SAC) acts, the task env steps,
+the transition (s, w_prev, w, r, s', done) goes into the learner's replay buffer and the
+learner takes the updates its update-to-data ratio owes. Every episode is seeded from the
+run's generator, so a run is reproducible from its seed.
+
+Run directory
+    run.json        the `TrainConfig` (how `--resume` knows what to continue)
+    episodes.csv    one row per episode (`EPISODE_FIELDS`)
+    epochs.csv      one row per epoch of `epoch_steps` env steps (`EPOCH_FIELDS`)
+    checkpoints/    ckpt-<env steps>/ folders (learner, optimisers, alpha, replay buffer,
+                    RNG states, counters; safetensors + JSON) and `latest`, the name of the
+                    newest complete one; the two newest are kept.
+
+Checkpoints are taken at episode ends (epoch ends and the end of the run), where the whole
+state is in memory, so resuming from one continues exactly as the uninterrupted run would
+have. A checkpoint folder is written under a temporary name and renamed into place, and
+`latest` is replaced atomically after it: a kill at any moment leaves the previous complete
+checkpoint. The CSVs are appended row by row (flushed, fsynced); on resume rows written
+after the checkpoint are dropped, so no episode is counted twice. Ctrl-C (KeyboardInterrupt)
+saves a checkpoint at the point reached; the episode in progress is cut short (its steps are
+kept in the replay buffer) and the next run starts a new episode.
+"""
+
+from __future__ import annotations
+
+import csv
+import enum
+import math
+import os
+import shutil
+import time
+from collections import deque
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from agents.registry import make_agent
+from agents.rl.storage import CheckpointError, atomic_write_bytes, atomic_write_json, fsync_dir, read_json
+from agents.tsac import TsacConfig, TsacLearner, TsacOptionPolicy
+from agents.tsac.learner import config_from_json, config_to_json
+from envs import constants as C
+from envs.rewards import REWARD_TERMS
+from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
+
+
+class Algo(enum.Enum):
+    TSAC = "tsac"
+    """The hierarchical agent: TSAC options over ATACOM."""
+    SAC = "sac"
+    """Flat SAC over 7-D joint-velocity directions through ATACOM (thesis Fig. 4.5)."""
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    run_dir: Path
+    task: Task = Task.HIT
+    opponent: str = "baseline"
+    """A registered agent name (`agents.registry`)."""
+    algo: Algo = Algo.TSAC
+    steps: int = 100_000
+    """Env steps to train; the episode in progress at that count is finished."""
+    seed: int = 0
+    epoch_steps: int = 20_000
+    """Env steps per epoch: one epochs.csv row and one checkpoint each (thesis: 20,000)."""
+    learner: TsacConfig = field(default_factory=TsacConfig)
+    """The learner; for `Algo.SAC` the flat-SAC settings are applied on top."""
+    torch_threads: int = 2
+    success_window: int = 50
+    """Episodes in the running success rate of the progress bar."""
+
+    def __post_init__(self) -> None:
+        if self.steps <= 0:
+            raise ValueError(f"steps must be > 0, got {self.steps}")
+        if self.epoch_steps <= 0:
+            raise ValueError(f"epoch_steps must be > 0, got {self.epoch_steps}")
+        if self.torch_threads <= 0:
+            raise ValueError(f"torch_threads must be > 0, got {self.torch_threads}")
+
+    def learner_config(self) -> TsacConfig:
+        if self.algo is Algo.TSAC:
+            return self.learner
+        from agents.flat_sac import flat_sac_config
+
+        keep = {k: v for k, v in asdict(self.learner).items()
+                if k not in ("fixed_beta", "mc_samples", "option_low", "option_high", "target_entropy")}
+        keep["entropy_bonus"] = self.learner.entropy_bonus
+        keep["precision"] = self.learner.precision
+        return flat_sac_config(**keep)
+
+    def to_json(self) -> dict:
+        return {
+            "run_dir": str(self.run_dir), "task": self.task.value, "opponent": self.opponent, "algo": self.algo.value,
+            "steps": self.steps, "seed": self.seed, "epoch_steps": self.epoch_steps,
+            "learner": config_to_json(self.learner), "torch_threads": self.torch_threads,
+            "success_window": self.success_window,
+        }
+
+    @classmethod
+    def from_json(cls, obj: dict) -> TrainConfig:
+        try:
+            return cls(
+                run_dir=Path(obj["run_dir"]), task=Task(obj["task"]), opponent=obj["opponent"], algo=Algo(obj["algo"]),
+                steps=int(obj["steps"]), seed=int(obj["seed"]), epoch_steps=int(obj["epoch_steps"]),
+                learner=config_from_json(obj["learner"]), torch_threads=int(obj["torch_threads"]),
+                success_window=int(obj["success_window"]),
+            )
+        except (KeyError, TypeError, ValueError) as exc:
+            raise CheckpointError(f"run.json holds an invalid training config ({exc})") from None
+
+
+EPISODE_FIELDS = (
+    "episode", "env_steps", "length", "reward", *(f"reward_{t}" for t in REWARD_TERMS), "success", "outcome",
+    "goals", "concedes", "faults", "hits", "violations", "terminations", "beta_mean",
+)
+EPOCH_FIELDS = (
+    "epoch", "env_steps", "episodes", "reward_mean", "success_rate", "goals", "concedes", "faults", "hits",
+    "violations", "terminations_per_episode", "beta_mean", "updates", "critic_loss", "actor_loss", "alpha_loss",
+    "termination_loss", "alpha", "entropy", "q_mean", "steps_per_s", "updates_per_s", "wall_s",
+)
+_UPDATE_FIELDS = ("critic_loss", "actor_loss", "alpha_loss", "termination_loss", "alpha", "entropy", "q_mean")
+
+
+class _EpochTotals:
+    """Running sums of one epoch (kept in checkpoints, so a resumed epoch row is exact)."""
+
+    def __init__(self, state: dict | None = None) -> None:
+        self.s = dict(state) if state else {"episodes": 0, "reward": 0.0, "success": 0, "goals": 0, "concedes": 0,
+                                            "faults": 0, "hits": 0, "violations": 0, "terminations": 0,
+                                            "beta_sum": 0.0, "beta_n": 0, "updates": 0, "wall_s": 0.0,
+                                            "env_steps": 0, **{f"sum_{k}": 0.0 for k in _UPDATE_FIELDS},
+                                            **{f"n_{k}": 0 for k in _UPDATE_FIELDS}}
+
+    def add_update(self, metrics) -> None:
+        self.s["updates"] += 1
+        for key in _UPDATE_FIELDS:
+            value = getattr(metrics, key)
+            if math.isfinite(value):
+                self.s[f"sum_{key}"] += value
+                self.s[f"n_{key}"] += 1
+
+    def add_episode(self, row: dict) -> None:
+        s = self.s
+        s["episodes"] += 1
+        s["reward"] += row["reward"]
+        for key in ("success", "goals", "concedes", "faults", "hits", "violations", "terminations"):
+            s[key] += int(row[key])
+
+    def row(self, epoch: int, env_steps: int) -> dict:
+        s = self.s
+        n = max(s["episodes"], 1)
+        wall = max(s["wall_s"], 1e-9)
+        out = {
+            "epoch": epoch, "env_steps": env_steps, "episodes": s["episodes"], "reward_mean": s["reward"] / n,
+            "success_rate": s["success"] / n, "goals": s["goals"], "concedes": s["concedes"], "faults": s["faults"],
+            "hits": s["hits"], "violations": s["violations"], "terminations_per_episode": s["terminations"] / n,
+            "beta_mean": s["beta_sum"] / s["beta_n"] if s["beta_n"] else float("nan"), "updates": s["updates"],
+            "steps_per_s": s["env_steps"] / wall, "updates_per_s": s["updates"] / wall, "wall_s": s["wall_s"],
+        }
+        for key in _UPDATE_FIELDS:
+            out[key] = s[f"sum_{key}"] / s[f"n_{key}"] if s[f"n_{key}"] else float("nan")
+        return out
+
+
+class _CsvLog:
+    """Append-only CSV, one fsynced row at a time; `truncate(n)` keeps the first n rows."""
+
+    def __init__(self, path: Path, fields: tuple[str, ...]) -> None:
+        self.path, self.fields = path, fields
+        if not path.exists():
+            atomic_write_bytes(path, (",".join(fields) + "\n").encode())
+
+    def append(self, row: dict) -> None:
+        with open(self.path, "a", newline="") as f:
+            csv.DictWriter(f, self.fields).writerow({k: _fmt(row[k]) for k in self.fields})
+            f.flush()
+            os.fsync(f.fileno())
+
+    def rows(self) -> list[dict]:
+        with open(self.path, newline="") as f:
+            return [r for r in csv.DictReader(f) if None not in r.values()]  # a torn last line is dropped
+
+    def truncate(self, n: int) -> None:
+        rows = self.rows()[:n]
+        lines = [",".join(self.fields)] + [",".join(r[k] for k in self.fields) for r in rows]
+        atomic_write_bytes(self.path, ("\n".join(lines) + "\n").encode())
+
+
+def _fmt(value) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)
+
+
+class Trainer:
+    def __init__(self, config: TrainConfig, resume: bool = False) -> None:
+        from agents.rl.runtime import configure_torch
+
+        self.config = config
+        configure_torch(config.torch_threads)
+        run_dir = Path(config.run_dir)
+        self.checkpoints = run_dir / "checkpoints"
+        make_agent(config.opponent)  # an unknown name fails here, before anything is written
+        if resume:
+            self._restore(run_dir)
+        else:
+            if (run_dir / "run.json").exists():
+                raise FileExistsError(f"{run_dir} already holds a run; use --resume or another --run-dir")
+            run_dir.mkdir(parents=True, exist_ok=True)
+            atomic_write_json(run_dir / "run.json", config.to_json())
+            self.learner = TsacLearner(config.learner_config(), seed=config.seed)
+            self.rng = np.random.default_rng(config.seed)
+            self.env_steps = self.episodes = self.epoch = 0
+            self.next_server = "home"
+            self.totals = _EpochTotals()
+        self.episode_log = _CsvLog(run_dir / "episodes.csv", EPISODE_FIELDS)
+        self.epoch_log = _CsvLog(run_dir / "epochs.csv", EPOCH_FIELDS)
+        if resume:
+            self.episode_log.truncate(self.episodes)
+            self.epoch_log.truncate(self.epoch)
+        self.opponent = make_agent(config.opponent)
+        self.env = AirHockeyTaskEnv(TaskConfig(task=config.task), self.opponent)
+        self.agent = self._make_agent()
+        self.recent_success: deque[bool] = deque(maxlen=config.success_window)
+
+    # ------------------------------------------------------------------ setup
+    def _make_agent(self):
+        lc = self.learner.config
+        self.policy = TsacOptionPolicy(lc, self.learner.actor, self.learner.termination, deterministic=False)
+        if self.config.algo is Algo.TSAC:
+            from agents.hierarchical import HierarchicalAgent
+            from controllers.atacom import AtacomController
+
+            return HierarchicalAgent(self.policy, AtacomController(), name="tsac")
+        from agents.flat_sac import FlatSacAgent
+
+        return FlatSacAgent(self.policy, name="flat-sac")
+
+    def _restore(self, run_dir: Path) -> None:
+        latest = self.checkpoints / "latest"
+        if not latest.is_file():
+            raise CheckpointError(f"{run_dir} has no checkpoint to resume from ({latest} is missing)")
+        folder = self.checkpoints / latest.read_text().strip()
+        self.learner = TsacLearner.load(folder)
+        state = read_json(folder / "trainer.json")
+        try:
+            self.rng = np.random.default_rng()
+            self.rng.bit_generator.state = state["rng"]
+            self.env_steps, self.episodes, self.epoch = int(state["env_steps"]), int(state["episodes"]), int(state["epoch"])
+            self.next_server = state["next_server"]
+            self.totals = _EpochTotals(state["epoch_totals"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise CheckpointError(f"{folder / 'trainer.json'} is invalid ({exc})") from None
+
+    # ------------------------------------------------------------------ loop
+    def run(self, progress: bool = True) -> dict:
+        """Train up to `config.steps` env steps (finishing the last episode); returns the
+        last epoch row (or the running totals if no epoch completed)."""
+        from tqdm import tqdm
+
+        cfg = self.config
+        bar = tqdm(total=cfg.steps, initial=min(self.env_steps, cfg.steps), unit="step", disable=not progress,
+                   dynamic_ncols=True, desc=f"{cfg.algo.value} {cfg.task.value}")
+        try:
+            while self.env_steps < cfg.steps:
+                row = self._episode(bar)
+                self.recent_success.append(bool(row["success"]))
+                if progress:
+                    bar.set_postfix(ep=self.episodes, success=f"{np.mean(self.recent_success):.2f}",
+                                    reward=f"{row['reward']:.1f}", upd=self.learner.updates, refresh=False)
+                epoch_end = self.env_steps >= (self.epoch + 1) * cfg.epoch_steps
+                if epoch_end:
+                    self.epoch_log.append(self.totals.row(self.epoch + 1, self.env_steps))
+                    self.epoch += 1
+                    self.totals = _EpochTotals()
+                if epoch_end or self.env_steps >= cfg.steps:
+                    self.save_checkpoint()
+        except KeyboardInterrupt:
+            self.save_checkpoint()
+            raise
+        finally:
+            bar.close()
+        rows = self.epoch_log.rows()
+        return rows[-1] if rows else self.totals.row(self.epoch, self.env_steps)
+
+    def _episode(self, bar) -> dict:
+        cfg = self.config
+        seed = int(self.rng.integers(2**31))
+        options = {"server": self.next_server} if cfg.task is Task.GAME else None
+        obs, _ = self.env.reset(seed=seed, options=options)
+        self.agent.reset(seed=seed + 7)
+        lc = self.learner.config
+        row = {"episode": self.episodes + 1, "length": 0, "reward": 0.0, **{f"reward_{t}": 0.0 for t in REWARD_TERMS},
+               "success": False, "outcome": "", "goals": 0, "concedes": 0, "faults": 0, "hits": 0, "violations": 0,
+               "terminations": 0}
+        beta_sum = 0.0
+        start = time.perf_counter()
+        done = False
+        while not done:
+            self.policy.random_options = self.learner.steps_seen < lc.random_option_steps
+            action = self.agent.act(obs)
+            choice = self.policy.last
+            next_obs, reward, terminated, truncated, info = self.env.step(action)
+            self.learner.add(obs, choice.option_prev, choice.option, reward, next_obs, terminated)
+            for _ in range(self.learner.due_updates()):
+                self.totals.add_update(self.learner.update())
+            obs = next_obs
+            self.env_steps += 1
+            bar.update(1)
+            row["length"] += 1
+            row["reward"] += reward
+            for t, v in info["reward_terms"].items():
+                row[f"reward_{t}"] += v
+            row["terminations"] += int(choice.terminated and row["length"] > 1)
+            beta_sum += choice.beta if row["length"] > 1 else 0.0
+            row["violations"] += int(info["violation"])
+            events = info["events"]
+            row["hits"] += int("home" in events.hits)
+            if events.scorer is not None:
+                row["goals" if events.scorer == "home" else "concedes"] += 1
+            row["faults"] += int(events.faulter == "home")
+            done = terminated or truncated
+            if done:
+                row["success"] = bool(info["success"])
+                row["outcome"] = info["outcome"] or ("success" if info["success"] else "")
+        self.next_server = self.env.env.next_server
+        self.episodes += 1
+        row["env_steps"] = self.env_steps
+        row["beta_mean"] = beta_sum / max(row["length"] - 1, 1)
+        self.totals.add_episode(row)
+        self.totals.s["beta_sum"] += beta_sum
+        self.totals.s["beta_n"] += max(row["length"] - 1, 0)
+        self.totals.s["wall_s"] += time.perf_counter() - start
+        self.totals.s["env_steps"] += row["length"]
+        self.episode_log.append(row)
+        return row
+
+    # ------------------------------------------------------------------ checkpoints
+    def save_checkpoint(self) -> Path:
+        name = f"ckpt-{self.env_steps:09d}"
+        final = self.checkpoints / name
+        tmp = self.checkpoints / f".tmp-{name}-{os.getpid()}"
+        if tmp.exists():
+            shutil.rmtree(tmp)
+        tmp.mkdir(parents=True)
+        self.learner.save(tmp)
+        atomic_write_json(tmp / "trainer.json", {
+            "env_steps": self.env_steps, "episodes": self.episodes, "epoch": self.epoch,
+            "rng": self.rng.bit_generator.state, "next_server": self.next_server, "epoch_totals": self.totals.s,
+        })
+        if final.exists():
+            shutil.rmtree(final)
+        os.replace(tmp, final)
+        fsync_dir(self.checkpoints)
+        atomic_write_bytes(self.checkpoints / "latest", (name + "\n").encode())
+        for old in sorted(p for p in self.checkpoints.glob("ckpt-*") if p.name != name)[:-1]:
+            shutil.rmtree(old, ignore_errors=True)  # keep the newest two
+        return final
+
+
+def resume_config(run_dir: Path, steps: int | None = None) -> TrainConfig:
+    """The config of the run in `run_dir`, with a new step total if given."""
+    config = TrainConfig.from_json(read_json(Path(run_dir) / "run.json"))
+    config = replace(config, run_dir=Path(run_dir))
+    return replace(config, steps=steps) if steps is not None else config
+
+
+def summary_line(row: dict) -> str:
+    keys = ("epoch", "env_steps", "episodes", "success_rate", "reward_mean", "goals", "concedes", "faults", "alpha",
+            "entropy", "beta_mean", "steps_per_s", "updates_per_s")
+    return "  ".join(f"{k}={_fmt(row[k]) if not isinstance(row[k], str) else row[k]}" for k in keys if k in row)

@@ -1,0 +1,245 @@
+"""TSAC's targets and losses against values computed by hand, the squashed Gaussian against
+torch.distributions, and the termination's invariants."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import pytest
+import torch
+from torch.distributions import Normal, TransformedDistribution
+from torch.distributions.transforms import AffineTransform, TanhTransform
+
+from agents.flat_sac import flat_sac_config
+from agents.rl.networks import SquashedGaussianActor, TerminationNet
+from agents.rl.replay import Batch
+from agents.tsac import EntropyBonus, TsacConfig, TsacLearner
+from agents.tsac import losses
+from agents.tsac.config import Precision
+
+GAMMA = 0.9
+ALPHA = 0.4
+
+
+def tiny_learner(**overrides) -> TsacLearner:
+    """1-D state, 1-D option in [-1, 1], one hidden unit, weights set so that
+    Q1(s, w) = s + w + 2, Q2(s, w) = 2 s + w + 2 (positive pre-activations: ReLU is the
+    identity), the actor's Gaussian is N(0.5, exp(-1.5)^2) for every s, beta = 0.5."""
+    config = TsacConfig(obs_dim=1, option_low=(-1.0,), option_high=(1.0,), hidden=(1,), gamma=GAMMA,
+                        initial_alpha=ALPHA, mc_samples=4, buffer_size=16, critic_warmup=0, actor_warmup=0,
+                        termination_warmup=0, precision=Precision.FLOAT32, **overrides)
+    learner = TsacLearner(config, seed=0)
+    with torch.no_grad():
+        for critic in (learner.critic, learner.critic_target):
+            critic.weights[0].copy_(torch.tensor([[[1.0], [1.0]], [[2.0], [1.0]]]))  # (2, in=2, 1)
+            critic.biases[0].fill_(2.0)
+            critic.weights[1].fill_(1.0)
+            critic.biases[1].fill_(0.0)
+        trunk = learner.actor.trunk
+        trunk.weight.zero_()
+        trunk.bias.fill_(1.0)
+        learner.actor.head.weight.copy_(torch.tensor([[0.5], [0.0]]))  # mean 0.5, raw log_std 0
+        learner.actor.head.bias.zero_()
+        for p in learner.termination.parameters():
+            p.zero_()  # logit 0: beta = 0.5
+    return learner
+
+
+BATCH = Batch(
+    obs=torch.tensor([[0.2], [0.4]]),
+    option_prev=torch.tensor([[0.0], [0.0]]),
+    option=torch.tensor([[0.1], [-0.2]]),
+    reward=torch.tensor([1.0, -1.0]),
+    next_obs=torch.tensor([[0.3], [0.5]]),
+    done=torch.tensor([0.0, 1.0]),
+)
+KEEP = torch.tensor([[True, False, True, False], [False, False, False, True]])
+
+# By hand: log_std = -5 + 0.5 * 7 * (tanh(0) + 1) = -1.5; with zero noise the fresh option is
+# tanh(0.5), and log pi = -log_std - log(2 pi)/2 - log(1 - tanh(0.5)^2) - log(half range 1).
+LOG_STD = -1.5
+MEAN_OPTION = math.tanh(0.5)
+LOG_PI = -LOG_STD - 0.5 * math.log(2 * math.pi) - math.log(1 - math.tanh(0.5) ** 2)
+
+
+def q1(s, w):
+    return s + w + 2.0
+
+
+def hand_values(entropy_next: bool):
+    s2, w, kept_counts = (0.3, 0.5), (0.1, -0.2), (2, 1)
+    q_kept = [q1(a, b) for a, b in zip(s2, w)]  # min(Q1, Q2) = Q1 for s > 0
+    q_fresh = [q1(a, MEAN_OPTION) - (ALPHA * LOG_PI if entropy_next else 0.0) for a in s2]
+    v = [(k * qk + (4 - k) * qf) / 4 for k, qk, qf in zip(kept_counts, q_kept, q_fresh)]
+    u = [0.5 * qk + 0.5 * vi for qk, vi in zip(q_kept, v)]
+    return q_kept, v, u
+
+
+def test_critic_target_and_v_estimate_by_hand():
+    learner = tiny_learner()
+    q_kept, v, u = hand_values(entropy_next=True)
+    targets = learner.targets(BATCH, keep=KEEP, noise=torch.zeros(5, 1))
+    assert targets.beta_next.tolist() == pytest.approx([0.5, 0.5])
+    assert targets.v_next.tolist() == pytest.approx(v, abs=1e-5)
+    y = [1.0 + GAMMA * u[0], -1.0]  # the second transition is terminal
+    assert targets.y.tolist() == pytest.approx(y, abs=1e-5)
+    # The advantage uses the plain V of Eq. 3.21 (no entropy) and adds the bonus 0.1.
+    _, v_plain, _ = hand_values(entropy_next=False)
+    adv = [qk - vp + 0.1 for qk, vp in zip(q_kept, v_plain)]
+    assert targets.advantage.tolist() == pytest.approx(adv, abs=1e-5)
+    # Critic loss: 1/2 mean over the batch of the squared errors of both critics.
+    s, w = (0.2, 0.4), (0.1, -0.2)
+    preds = [[q1(a, b) for a, b in zip(s, w)], [2 * a + b + 2 for a, b in zip(s, w)]]
+    expected = 0.5 * sum(sum((p - t) ** 2 for p, t in zip(row, y)) / 2 for row in preds)
+    loss = losses.critic_loss(learner.critic(BATCH.obs, BATCH.option), targets.y)
+    assert float(loss.detach()) == pytest.approx(expected, abs=1e-5)
+    # Termination loss: mean of beta * A with beta = 0.5.
+    beta = learner.termination(BATCH.next_obs, BATCH.option)
+    assert float(losses.termination_loss(beta, targets.advantage)) == pytest.approx(0.5 * sum(adv) / 2, abs=1e-6)
+
+
+def test_entropy_bonus_current_is_eq_3_4_literally():
+    learner = tiny_learner(entropy_bonus=EntropyBonus.CURRENT)
+    q_kept, v, u = hand_values(entropy_next=False)
+    # -alpha log pi(w_t | s_t) of the stored option: invert the squashing by hand.
+    log_pi_w = [
+        -0.5 * ((math.atanh(w) - 0.5) / math.exp(LOG_STD)) ** 2 - LOG_STD - 0.5 * math.log(2 * math.pi)
+        - math.log(1 - w**2)
+        for w in (0.1, -0.2)
+    ]
+    targets = learner.targets(BATCH, keep=KEEP, noise=torch.zeros(5, 1))
+    y = [1.0 + GAMMA * u[0] - ALPHA * log_pi_w[0], -1.0 - ALPHA * log_pi_w[1]]
+    assert targets.y.tolist() == pytest.approx(y, abs=1e-4)
+
+
+def test_alpha_and_actor_losses_by_hand():
+    log_alpha = torch.tensor(math.log(ALPHA), requires_grad=True)
+    log_prob = torch.tensor([LOG_PI, LOG_PI - 1.0])
+    expected = -ALPHA * ((LOG_PI - 2.0) + (LOG_PI - 1.0 - 2.0)) / 2
+    loss = losses.alpha_loss(log_alpha, log_prob, target_entropy=-2.0)
+    assert float(loss) == pytest.approx(expected, abs=1e-6)
+    loss.backward()  # d/d log_alpha = the loss itself (alpha = exp(log_alpha))
+    assert float(log_alpha.grad) == pytest.approx(expected, abs=1e-6)
+    q = torch.tensor([3.0, 1.0])
+    assert float(losses.actor_loss(ALPHA, log_prob, q)) == pytest.approx(
+        ((ALPHA * LOG_PI - 3.0) + (ALPHA * (LOG_PI - 1.0) - 1.0)) / 2
+    )
+
+
+def test_beta_one_and_one_sample_is_sac_target():
+    """Flat SAC's config: y = r + gamma (1 - d) (min Q'(s', a') - alpha log pi(a'|s'))."""
+    config = flat_sac_config(obs_dim=3, hidden=(8, 8), gamma=GAMMA, precision=Precision.FLOAT32, buffer_size=16)
+    learner = TsacLearner(config, seed=3)
+    g = torch.Generator().manual_seed(0)
+    batch = Batch(torch.randn(5, 3, generator=g), torch.zeros(5, 7), torch.rand(5, 7, generator=g) * 2 - 1,
+                  torch.randn(5, generator=g), torch.randn(5, 3, generator=g), torch.tensor([0.0, 1, 0, 0, 1]))
+    noise = torch.randn(5, 7, generator=g)
+    targets = learner.targets(batch, noise=noise)
+    with torch.no_grad():
+        mean, log_std = learner.actor.distribution(batch.next_obs)
+        a2, logp2 = learner.actor.squash(mean, log_std, noise)
+        q = learner.critic_target(batch.next_obs, a2).min(dim=0).values
+        y = batch.reward + GAMMA * (1 - batch.done) * (q - learner.alpha * logp2)
+    torch.testing.assert_close(targets.y, y, rtol=1e-5, atol=1e-5)
+
+
+def test_squashed_gaussian_log_prob_matches_torch_distributions():
+    torch.manual_seed(0)
+    low, high = (0.61, -0.45), (1.31, 0.45)
+    actor = SquashedGaussianActor(20, low, high, (64, 64))
+    obs = torch.randn(500, 20) * 2
+    actions, log_prob = actor.sample(obs, torch.Generator().manual_seed(1))
+    mean, log_std = actor.distribution(obs)
+    centre = (torch.tensor(high) + torch.tensor(low)) / 2
+    half = (torch.tensor(high) - torch.tensor(low)) / 2
+    ref = TransformedDistribution(Normal(mean.double(), log_std.exp().double()),
+                                  [TanhTransform(cache_size=1), AffineTransform(centre.double(), half.double())])
+    u = torch.atanh(((actions.double() - centre) / half).clamp(-1 + 1e-12, 1 - 1e-12))
+    ref_log_prob = (ref.base_dist.log_prob(u) - TanhTransform().log_abs_det_jacobian(u, torch.tanh(u))
+                    - torch.log(half.double())).sum(-1)
+    # Where the squashing is not saturated, float32 inversion is exact enough to compare.
+    ok = torch.tanh(u).abs().max(dim=1).values < 0.999
+    assert ok.sum() > 400
+    torch.testing.assert_close(log_prob.double()[ok], ref_log_prob[ok], rtol=1e-4, atol=1e-3)
+    # And against torch's own transformed log-density for the same (float64) actions.
+    torch.testing.assert_close(log_prob.double()[ok], ref.log_prob(actions.double()).sum(-1)[ok], rtol=1e-4, atol=1e-3)
+    # Our inverse (log_prob of a given action) agrees with the sampler's value.
+    torch.testing.assert_close(actor.log_prob(obs, actions)[ok], log_prob[ok], rtol=1e-3, atol=1e-3)
+    many, _ = actor.sample(obs.repeat(20, 1))
+    assert bool((many >= torch.tensor(low)).all()) and bool((many <= torch.tensor(high)).all())
+
+
+def test_beta_is_a_probability_even_for_extreme_inputs():
+    torch.manual_seed(0)
+    net = TerminationNet(20, 2, (32, 32), bias_init=-3.0)
+    obs = torch.cat([torch.randn(200, 20), torch.randn(50, 20) * 1e4])
+    beta = net(obs, torch.randn(250, 2) * 100)
+    assert bool(((beta >= 0) & (beta <= 1)).all())
+    # The sigmoid head starts at bias -3: beta near sigmoid(-3) = 0.047 on ordinary inputs.
+    assert float(net.net[-1].bias) == -3.0
+    assert 0.02 < float(net(torch.randn(200, 20), torch.randn(200, 2)).mean()) < 0.1
+
+
+@pytest.mark.parametrize("sign", [+1.0, -1.0])
+def test_termination_gradient_lowers_beta_when_the_option_is_better(sign):
+    """A > 0 (Q(s', w) > V(s'), plus the bonus): a descent step lowers beta; A < 0 raises it."""
+    torch.manual_seed(0)
+    net = TerminationNet(4, 2, (16,), bias_init=-1.0)
+    obs, option = torch.randn(32, 4), torch.randn(32, 2)
+    q, v = torch.full((32,), 1.0), torch.full((32,), 1.0 - sign * 0.5)
+    adv = losses.advantage(q, v, adv_bonus=0.1 * sign)
+    before = net(obs, option).detach()
+    loss = losses.termination_loss(net(obs, option), adv)
+    loss.backward()
+    with torch.no_grad():
+        for p in net.parameters():
+            p -= 0.05 * p.grad
+    after = net(obs, option).detach()
+    assert bool((sign * (after - before) < 0).all())
+
+
+def test_fixed_beta_never_updates_the_termination_network():
+    config = TsacConfig(obs_dim=4, hidden=(16, 16), batch_size=8, buffer_size=64, critic_warmup=0, actor_warmup=0,
+                        termination_warmup=0, fixed_beta=0.5, mc_samples=5)
+    learner = TsacLearner(config, seed=0)
+    g = torch.Generator().manual_seed(0)
+    learner.add_batch(Batch(torch.randn(64, 4, generator=g), torch.rand(64, 2, generator=g), torch.rand(64, 2, generator=g),
+                            torch.randn(64, generator=g), torch.randn(64, 4, generator=g), torch.zeros(64)))
+    before = [p.clone() for p in learner.termination.parameters()]
+    critic_before = [p.clone() for p in learner.critic.parameters()]
+    for _ in range(5):
+        metrics = learner.update()
+    assert metrics.beta_mean == pytest.approx(0.5)
+    assert all(torch.equal(a, b) for a, b in zip(before, learner.termination.parameters()))
+    assert not all(torch.equal(a, b) for a, b in zip(critic_before, learner.critic.parameters()))
+
+
+def test_learned_beta_is_updated_and_bfloat16_matches_float32_closely():
+    config = TsacConfig(obs_dim=4, hidden=(32, 32), batch_size=16, buffer_size=64, critic_warmup=0, actor_warmup=0,
+                        termination_warmup=0, mc_samples=10, precision=Precision.FLOAT32)
+    results = {}
+    for precision in (Precision.FLOAT32, Precision.BFLOAT16):
+        learner = TsacLearner(replace(config, precision=precision), seed=0)
+        g = torch.Generator().manual_seed(0)
+        learner.add_batch(Batch(torch.randn(64, 4, generator=g), torch.rand(64, 2, generator=g),
+                                torch.rand(64, 2, generator=g), torch.randn(64, generator=g),
+                                torch.randn(64, 4, generator=g), torch.zeros(64)))
+        before = [p.clone() for p in learner.termination.parameters()]
+        results[precision] = learner.update()
+        assert not all(torch.equal(a, b) for a, b in zip(before, learner.termination.parameters()))
+    assert torch.get_float32_matmul_precision() == "highest"  # restored after the update
+    a, b = results[Precision.FLOAT32], results[Precision.BFLOAT16]
+    assert b.critic_loss == pytest.approx(a.critic_loss, rel=0.05)
+    assert b.q_mean == pytest.approx(a.q_mean, rel=0.05, abs=1e-3)
+
+
+def test_mc_value_with_beta_zero_and_one():
+    q_kept = torch.tensor([1.0, 2.0])
+    keep_all = torch.ones(2, 3, dtype=torch.bool)
+    empty = torch.zeros(0)
+    assert losses.mc_value(q_kept, keep_all, empty, empty, 0.4).tolist() == [1.0, 2.0]
+    none = torch.zeros(2, 3, dtype=torch.bool)
+    fresh = torch.tensor([1.0, 2.0, 3.0, 4.0, 5.0, 6.0])
+    logp = torch.ones(6)
+    assert losses.mc_value(q_kept, none, fresh, logp, 0.5).tolist() == pytest.approx([1.5, 4.5])

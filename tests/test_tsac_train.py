@@ -1,0 +1,223 @@
+"""Training runs end to end: checkpoints round-trip exactly, a resumed run continues as the
+uninterrupted one, bad checkpoints fail clearly, and trained agents play matches."""
+
+from __future__ import annotations
+
+import pickle
+import shutil
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from agents.learned import load_learned_agent
+from agents.registry import make_agent
+from agents.rl.replay import Batch
+from agents.rl.storage import CheckpointError
+from agents.tsac import TsacConfig, TsacLearner, load_policy
+from envs.tasks import Task
+from league.cli import main
+from league.match import MatchConfig, play_match
+from league.train import Algo, Trainer, TrainConfig, resume_config
+
+SMALL = TsacConfig(hidden=(32, 32), batch_size=32, buffer_size=5_000, critic_warmup=150, actor_warmup=150,
+                   termination_warmup=150, mc_samples=8)
+
+
+def small_run(tmp_path: Path, name: str, steps: int, algo: Algo = Algo.TSAC, **kw) -> TrainConfig:
+    return TrainConfig(run_dir=tmp_path / name, task=Task.HIT, opponent="hold", algo=algo, steps=steps,
+                       epoch_steps=300, learner=SMALL, torch_threads=1, seed=4, **kw)
+
+
+def filled_learner(seed: int = 0) -> TsacLearner:
+    learner = TsacLearner(replace(SMALL, critic_warmup=0, actor_warmup=0, termination_warmup=0), seed=seed)
+    g = torch.Generator().manual_seed(seed)
+    n = 200
+    learner.add_batch(Batch(torch.randn(n, 20, generator=g), torch.rand(n, 2, generator=g), torch.rand(n, 2, generator=g),
+                            torch.randn(n, generator=g), torch.randn(n, 20, generator=g), torch.zeros(n)))
+    for _ in range(3):
+        learner.update()
+    return learner
+
+
+def test_checkpoint_round_trip_gives_identical_actions_and_next_update(tmp_path):
+    learner = filled_learner()
+    learner.save(tmp_path / "ckpt")
+    loaded = TsacLearner.load(tmp_path / "ckpt")
+    assert loaded.steps_seen == learner.steps_seen and loaded.updates == learner.updates
+    assert loaded.alpha == learner.alpha
+    obs = np.random.default_rng(0).normal(size=20).astype(np.float32)
+    a, b = load_policy(tmp_path / "ckpt", deterministic=False, seed=5), load_policy(tmp_path / "ckpt", deterministic=False, seed=5)
+    assert [a.option(obs).tolist() for _ in range(5)] == [b.option(obs).tolist() for _ in range(5)]
+    with torch.no_grad():
+        assert torch.equal(learner.actor.mode(torch.from_numpy(obs)[None]), loaded.actor.mode(torch.from_numpy(obs)[None]))
+    assert learner.update() == loaded.update()  # same batch, same noise, same optimiser state
+    assert learner.update() == loaded.update()
+
+
+def test_corrupted_or_truncated_checkpoint_names_the_file(tmp_path):
+    learner = filled_learner()
+    learner.save(tmp_path / "ckpt")
+    weights = tmp_path / "ckpt" / "learner.safetensors"
+    good = weights.read_bytes()
+    weights.write_bytes(good[: len(good) // 2])
+    with pytest.raises(CheckpointError, match="learner.safetensors"):
+        TsacLearner.load(tmp_path / "ckpt")
+    corrupted = bytearray(good)
+    corrupted[len(good) // 2] ^= 0xFF
+    weights.write_bytes(bytes(corrupted))
+    with pytest.raises(CheckpointError, match="learner.safetensors.*corrupted"):
+        TsacLearner.load(tmp_path / "ckpt")
+    (tmp_path / "ckpt" / "learner.json").write_text("{not json")
+    with pytest.raises(CheckpointError, match="learner.json"):
+        TsacLearner.load(tmp_path / "ckpt")
+    with pytest.raises(CheckpointError, match="learner.json"):
+        TsacLearner.load(tmp_path / "nowhere")
+
+
+class _Tripwire:
+    def __reduce__(self):
+        return (Path.touch, (Path(_Tripwire.marker),))
+
+
+def test_loading_never_unpickles(tmp_path):
+    learner = filled_learner()
+    learner.save(tmp_path / "ckpt")
+    _Tripwire.marker = str(tmp_path / "pwned")
+    for name in ("policy.safetensors", "learner.safetensors"):
+        payload = pickle.dumps({"actor.trunk.0.weight": _Tripwire()})
+        (tmp_path / "ckpt" / name).write_bytes(payload)
+    state = (tmp_path / "ckpt" / "learner.json").read_text()
+    # Even with hashes that match the pickles, the files are refused as non-safetensors.
+    import hashlib
+    import json
+
+    meta = json.loads(state)
+    for key in ("weights", "policy"):
+        meta[key]["sha256"] = hashlib.sha256((tmp_path / "ckpt" / meta[key]["file"]).read_bytes()).hexdigest()
+    (tmp_path / "ckpt" / "learner.json").write_text(json.dumps(meta))
+    with pytest.raises(CheckpointError, match="not a valid safetensors"):
+        TsacLearner.load(tmp_path / "ckpt")
+    with pytest.raises(CheckpointError, match="not a valid safetensors"):
+        load_policy(tmp_path / "ckpt")
+    assert not (tmp_path / "pwned").exists()
+
+
+def _comparable(path: Path) -> list[str]:
+    return path.read_text().splitlines()
+
+
+def test_resume_continues_exactly_as_the_uninterrupted_run(tmp_path):
+    full = Trainer(small_run(tmp_path, "full", 900))
+    full.run(progress=False)
+    first = Trainer(small_run(tmp_path, "split", 400))
+    first.run(progress=False)
+    stop = first.env_steps
+    resumed = Trainer(resume_config(tmp_path / "split", steps=900), resume=True)
+    assert resumed.env_steps == stop
+    resumed.run(progress=False)
+    assert _comparable(tmp_path / "split" / "episodes.csv") == _comparable(tmp_path / "full" / "episodes.csv")
+    drop = ("steps_per_s", "updates_per_s", "wall_s")
+    import pandas as pd
+
+    a = pd.read_csv(tmp_path / "full" / "epochs.csv").drop(columns=list(drop))
+    b = pd.read_csv(tmp_path / "split" / "epochs.csv").drop(columns=list(drop))
+    pd.testing.assert_frame_equal(a, b)
+    assert full.learner.updates > 0 and resumed.learner.updates == full.learner.updates
+    for p, q in zip(full.learner.actor.parameters(), resumed.learner.actor.parameters()):
+        assert torch.equal(p, q)
+
+
+def test_resume_drops_rows_written_after_the_checkpoint(tmp_path):
+    config = small_run(tmp_path, "run", 400)
+    Trainer(config).run(progress=False)
+    episodes = tmp_path / "run" / "episodes.csv"
+    n_rows = len(episodes.read_text().splitlines())
+    with open(episodes, "a") as f:  # as if the process died after logging one more episode
+        f.write(episodes.read_text().splitlines()[-1] + "\n")
+        f.write("17,123,4")  # and a torn line
+    Trainer(resume_config(tmp_path / "run"), resume=True)
+    assert len(episodes.read_text().splitlines()) == n_rows
+
+
+def test_trained_agents_play_matches_safely_and_load_by_path(tmp_path):
+    for algo in (Algo.TSAC, Algo.SAC):
+        trainer = Trainer(small_run(tmp_path, algo.value, 400, algo=algo))
+        trainer.run(progress=False)
+        agent = make_agent(str(tmp_path / algo.value))
+        assert len(agent.weights_sha256) == 64
+        result = play_match(agent, make_agent("baseline"), MatchConfig(steps=300, seed=1))
+        assert result.players["home"].violation_steps == 0
+        latest = (tmp_path / algo.value / "checkpoints" / "latest").read_text().strip()
+        direct = load_learned_agent(tmp_path / algo.value / "checkpoints" / latest)
+        assert direct.weights_sha256 == agent.weights_sha256
+
+
+def test_training_metrics_are_consistent(tmp_path):
+    trainer = Trainer(small_run(tmp_path, "m", 700))
+    trainer.run(progress=False)
+    import pandas as pd
+
+    episodes = pd.read_csv(tmp_path / "m" / "episodes.csv")
+    terms = [c for c in episodes.columns if c.startswith("reward_")]
+    np.testing.assert_allclose(episodes[terms].sum(axis=1), episodes["reward"], atol=1e-3)
+    assert episodes["length"].sum() == trainer.env_steps == episodes["env_steps"].iloc[-1]
+    assert (episodes["violations"] == 0).all()
+    assert episodes["beta_mean"].between(0, 1).all()
+    epochs = pd.read_csv(tmp_path / "m" / "epochs.csv")
+    assert epochs["episodes"].sum() <= len(episodes) and len(epochs) == 2
+    assert epochs["updates"].iloc[-1] > 0
+
+
+def test_cli_train_resume_and_plot(tmp_path, capsys):
+    run = tmp_path / "cli"
+    args = ["train", "--task", "hit", "--opponent", "hold", "--steps", "300", "--run-dir", str(run), "--warmup", "100",
+            "--mc-samples", "4", "--epoch-steps", "200", "--threads", "1", "--no-progress", "--beta", "fixed:0.5"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "success_rate=" in out and "wrote" in out
+    assert main(args) == 2  # the run exists
+    assert "already holds a run" in capsys.readouterr().err
+    assert main(["train", "--resume", str(run), "--steps", "500", "--no-progress"]) == 0
+    assert "resumed at" in capsys.readouterr().out
+    assert main(["plot", str(run)]) == 0
+    assert (run / "training.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("bad, message", [
+    (["--beta", "fixed:1.5"], "--beta"),
+    (["--beta", "sometimes"], "--beta"),
+    (["--steps", "0"], "positive integer"),
+    (["--utd", "-1"], "ratio"),
+    (["--task", "juggle"], "invalid choice"),
+])
+def test_cli_train_rejects_bad_flags(bad, message, capsys, tmp_path):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["train", "--run-dir", str(tmp_path / "x"), *bad])
+    assert exit_info.value.code == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+
+
+def test_cli_train_unknown_opponent_and_missing_resume(capsys, tmp_path):
+    assert main(["train", "--opponent", "nobody", "--run-dir", str(tmp_path / "x")]) == 2
+    assert "unknown agent 'nobody'" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+    assert main(["train", "--resume", str(tmp_path / "none")]) == 2
+    assert "run.json" in capsys.readouterr().err
+    assert main(["plot", str(tmp_path / "none")]) == 2
+
+
+def test_checkpoint_that_fails_to_load_is_a_clear_agent_error(tmp_path):
+    trainer = Trainer(small_run(tmp_path, "r", 300))
+    trainer.run(progress=False)
+    latest = (tmp_path / "r" / "checkpoints" / "latest").read_text().strip()
+    policy = tmp_path / "r" / "checkpoints" / latest / "policy.safetensors"
+    policy.write_bytes(policy.read_bytes()[:100])
+    with pytest.raises(ValueError, match="does not load.*policy.safetensors"):
+        make_agent(str(tmp_path / "r"))
+    shutil.rmtree(tmp_path / "r" / "checkpoints")
+    with pytest.raises(ValueError, match="does not load"):
+        make_agent(str(tmp_path / "r"))
