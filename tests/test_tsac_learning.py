@@ -1,0 +1,58 @@
+"""TSAC learns the serve (thesis serve task; success = the puck reaches the opponent's half).
+
+Slow: about 12 minutes on this 2-core machine (30,000 env steps, ~20,000 updates). Run with
+`python -m pytest -m slow tests/test_tsac_learning.py`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents.hierarchical import HierarchicalAgent
+from agents.learned import load_learned_agent
+from agents.simple import HoldAgent
+from agents.tsac import TsacConfig, TsacLearner, TsacOptionPolicy
+from controllers.atacom import AtacomController
+from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
+from league.train import Trainer, TrainConfig
+
+EVAL_SEEDS = range(1000, 1030)
+
+
+def success_rate(agent, seeds=EVAL_SEEDS) -> float:
+    env = AirHockeyTaskEnv(TaskConfig(task=Task.HIT), HoldAgent())
+    wins = 0
+    for i, seed in enumerate(seeds):
+        obs, _ = env.reset(seed=seed)
+        agent.reset(seed=i)
+        done = False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(agent.act(obs))
+            done = terminated or truncated
+        wins += bool(info["success"])
+    return wins / len(seeds)
+
+
+@pytest.mark.slow
+def test_tsac_learns_the_serve_within_30000_steps(tmp_path: Path):
+    # Warm-ups shortened from the thesis's 20,000: critic and actor after 10,000 steps of
+    # uniformly random options; the termination learns from 22,000 (with equal warm-ups,
+    # A = Q - V + bonus is ~ the bonus while the critic is still flat, and beta collapses
+    # to ~0 within ~1,000 updates, ending exploration before the actor has learned).
+    learner = TsacConfig(critic_warmup=10_000, actor_warmup=10_000, termination_warmup=22_000, buffer_size=100_000)
+    config = TrainConfig(run_dir=tmp_path / "serve", task=Task.HIT, opponent="hold", steps=30_000,
+                         epoch_steps=2_000, learner=learner, seed=0)
+    Trainer(config).run(progress=False)
+    trained = success_rate(load_learned_agent(tmp_path / "serve", deterministic=True))
+
+    fresh = TsacLearner(learner)
+    random_policy = TsacOptionPolicy(learner, fresh.actor, fresh.termination, seed=0)
+    random_policy.random_options = True
+    baseline_rate = success_rate(HierarchicalAgent(random_policy, AtacomController(), name="random-options"))
+    print(f"serve success: trained TSAC {trained:.2f}, random options {baseline_rate:.2f}")
+    assert trained >= 0.8
+    assert baseline_rate <= 0.5 and trained - baseline_rate >= 0.3
+    assert np.isfinite(trained)
