@@ -264,7 +264,7 @@ class Trainer:
 
         cfg = self.config
         bar = tqdm(total=cfg.steps, initial=min(self.env_steps, cfg.steps), unit="step", disable=not progress,
-                   dynamic_ncols=True, desc=f"{cfg.algo.value} {cfg.task.value}")
+                   dynamic_ncols=True, mininterval=1.0, desc=f"{cfg.algo.value} {cfg.task.value}")
         try:
             while self.env_steps < cfg.steps:
                 row = self._episode(bar)
@@ -310,7 +310,8 @@ class Trainer:
                 self.totals.add_update(self.learner.update())
             obs = next_obs
             self.env_steps += 1
-            bar.update(1)
+            if self.env_steps <= cfg.steps:
+                bar.update(1)
             row["length"] += 1
             row["reward"] += reward
             for t, v in info["reward_terms"].items():
