@@ -1,8 +1,10 @@
-"""Learned agents from checkpoint folders: `load_learned_agent("runs/X/checkpoints/latest")`.
+"""Learned agents from checkpoints: `load_learned_agent("runs/X")` (a run's latest) or a
+checkpoint folder (`runs/X/checkpoints/ckpt-000020000`).
 
 A folder holds `learner.json` (config, file hashes) and `policy.safetensors` (actor and
 termination weights). 2-D options make a `HierarchicalAgent` over ATACOM; 7-D actions a
-`FlatSacAgent`. Evaluation is deterministic by default (mean option, beta > 0.5 ends it).
+`HierarchicalAgent` over `JointVelocityAtacom` (flat SAC). Evaluation is deterministic by
+default (mean option, beta > 0.5 ends it).
 """
 
 from __future__ import annotations
@@ -41,9 +43,9 @@ def load_learned_agent(path: Path, deterministic: bool = True, seed: int | None 
 
         agent = HierarchicalAgent(policy, AtacomController(), name=label)
     elif policy.config.option_dim == C.N_JOINTS:
-        from agents.flat_sac import FlatSacAgent
+        from agents.flat_sac import flat_sac_agent
 
-        agent = FlatSacAgent(policy, name=label)
+        agent = flat_sac_agent(policy, name=label)
     else:
         raise CheckpointError(f"{folder}: a policy with {policy.config.option_dim}-D actions is neither TSAC nor flat SAC")
     agent.weights_sha256 = sha256_file(folder / "policy.safetensors")

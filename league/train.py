@@ -236,9 +236,9 @@ class Trainer:
             from controllers.atacom import AtacomController
 
             return HierarchicalAgent(self.policy, AtacomController(), name="tsac")
-        from agents.flat_sac import FlatSacAgent
+        from agents.flat_sac import flat_sac_agent
 
-        return FlatSacAgent(self.policy, name="flat-sac")
+        return flat_sac_agent(self.policy)
 
     def _restore(self, run_dir: Path) -> None:
         latest = self.checkpoints / "latest"
