@@ -1,6 +1,6 @@
 """TSAC learns the serve (thesis serve task; success = the puck reaches the opponent's half).
 
-Slow: about 12 minutes on this 2-core machine (30,000 env steps, ~20,000 updates). Run with
+Slow: about 9 minutes on this 2-core machine (30,000 env steps, 20,000 updates, one thread). Run with
 `python -m pytest -m slow tests/test_tsac_learning.py`.
 """
 
@@ -11,13 +11,11 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from agents.hierarchical import HierarchicalAgent
 from agents.learned import load_learned_agent
 from agents.simple import HoldAgent
-from agents.tsac import TsacConfig, TsacLearner, TsacOptionPolicy
-from controllers.atacom import AtacomController
+from agents.tsac import TsacConfig
 from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
-from league.train import Trainer, TrainConfig
+from league.train import TrainConfig, Trainer
 
 EVAL_SEEDS = range(1000, 1030)
 
@@ -51,14 +49,14 @@ def test_tsac_learns_the_serve_within_30000_steps(tmp_path: Path):
     episodes = pd.read_csv(tmp_path / "serve" / "episodes.csv")
     rolling = episodes["success"].astype(float).rolling(40).mean()
     reached = episodes["env_steps"][rolling >= 0.8]
+    # The first 10,000 steps act with uniformly random options: the random-option policy,
+    # measured in the same run on the same serves' distribution.
+    random_rate = float(episodes["success"][episodes["env_steps"] <= 10_000].mean())
+    final_rate = float(episodes["success"].tail(40).mean())
     trained_eval = success_rate(load_learned_agent(tmp_path / "serve", deterministic=False, seed=0))
-
-    fresh = TsacLearner(learner)
-    random_policy = TsacOptionPolicy(learner, fresh.actor, fresh.termination, seed=0)
-    random_policy.random_options = True
-    random_eval = success_rate(HierarchicalAgent(random_policy, AtacomController(), name="random-options"))
-    print(f"serve success: 40-episode training rate first >= 0.8 at {reached.head(1).tolist()} steps; "
-          f"trained policy on 30 seeded serves {trained_eval:.2f}; random options {random_eval:.2f}")
+    print(f"serve success: 40-episode training rate first >= 0.8 at {reached.head(1).tolist()} steps, "
+          f"last 40 episodes {final_rate:.2f}; random options {random_rate:.2f}; "
+          f"trained policy on 30 seeded serves {trained_eval:.2f}")
     assert len(reached) > 0 and int(reached.iloc[0]) <= 30_000 + 600
-    assert random_eval <= 0.5
-    assert trained_eval - random_eval >= 0.3
+    assert random_rate <= 0.4 and final_rate - random_rate >= 0.35
+    assert trained_eval >= 0.7

@@ -101,7 +101,7 @@ def test_critic_target_and_v_estimate_by_hand():
 
 def test_entropy_bonus_current_is_eq_3_4_literally():
     learner = tiny_learner(entropy_bonus=EntropyBonus.CURRENT)
-    q_kept, v, u = hand_values(entropy_next=False)
+    _, _, u = hand_values(entropy_next=False)
     # -alpha log pi(w_t | s_t) of the stored option: invert the squashing by hand.
     log_pi_w = [
         -0.5 * ((math.atanh(w) - 0.5) / math.exp(LOG_STD)) ** 2 - LOG_STD - 0.5 * math.log(2 * math.pi)
