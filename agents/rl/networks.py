@@ -23,7 +23,7 @@ def mlp(in_dim: int, hidden: Sequence[int], out_dim: int) -> nn.Sequential:
     layers: list[nn.Module] = []
     width = in_dim
     for h in hidden:
-        layers += [nn.Linear(width, h), nn.ReLU()]
+        layers += [nn.Linear(width, h), nn.ReLU(inplace=True)]  # in place: one buffer fewer per layer
         width = h
     layers.append(nn.Linear(width, out_dim))
     return nn.Sequential(*layers)
@@ -56,7 +56,7 @@ def twin_forward(x: torch.Tensor, params: Sequence[torch.Tensor], members: int) 
     h = x.unsqueeze(0).expand(members, -1, -1)
     last = len(params) // 2 - 1
     for i in range(last):
-        h = torch.relu(torch.baddbmm(params[2 * i + 1], h, params[2 * i]))
+        h = torch.relu_(torch.baddbmm(params[2 * i + 1], h, params[2 * i]))
     # The output layer (width 1) as a product and a sum, not a matmul: it then stays exact
     # float32 when the matmuls run in bfloat16 (`Precision.BFLOAT16`), and Q-values of a few
     # hundred are not rounded to ~1 %.
@@ -84,7 +84,7 @@ class SquashedGaussianActor(nn.Module):
 
     def distribution(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(mean, log_std) of the Gaussian before squashing, each (B, act_dim)."""
-        out = self.head(torch.relu(self.trunk(obs)))
+        out = self.head(torch.relu_(self.trunk(obs)))
         mean, log_std = out.split(self.act_dim, dim=-1)
         # CleanRL's soft bound of log_std to [LOG_STD_MIN, LOG_STD_MAX].
         log_std = LOG_STD_MIN + 0.5 * (LOG_STD_MAX - LOG_STD_MIN) * (torch.tanh(log_std) + 1.0)

@@ -184,16 +184,21 @@ class TsacLearner:
         n = s2.shape[0]
         if beta_next is None:
             beta_next = self.beta(s2, w)
-        if keep is None:
-            keep = torch.rand((n, cfg.mc_samples), generator=self.generator) >= beta_next.unsqueeze(1)
-        rows = (~keep).nonzero(as_tuple=True)[0]
-        mean2, log_std2 = self.actor.distribution(s2)
-        if noise is None:
-            noise = torch.randn((rows.shape[0], cfg.option_dim), generator=self.generator)
-        w_fresh, log_prob_fresh = self.actor.squash(mean2[rows], log_std2[rows], noise)
-        fresh = torch.cat([s2[rows], w_fresh], dim=1)
         # With beta = 1 (flat SAC) nothing is kept and Q(s', w) has weight 1 - beta = 0.
         always_fresh = cfg.fixed_beta == 1.0
+        if keep is None:
+            keep = (torch.zeros((n, cfg.mc_samples), dtype=torch.bool) if always_fresh
+                    else torch.rand((n, cfg.mc_samples), generator=self.generator) >= beta_next.unsqueeze(1))
+        mean2, log_std2 = self.actor.distribution(s2)
+        if always_fresh and cfg.mc_samples == 1:  # every row fresh once: no gather needed
+            rows, s2_fresh = None, s2
+        else:
+            rows = (~keep).nonzero(as_tuple=True)[0]
+            mean2, log_std2, s2_fresh = mean2[rows], log_std2[rows], s2[rows]
+        if noise is None:
+            noise = torch.randn((s2_fresh.shape[0], cfg.option_dim), generator=self.generator)
+        w_fresh, log_prob_fresh = self.actor.squash(mean2, log_std2, noise)
+        fresh = torch.cat([s2_fresh, w_fresh], dim=1)
         x = fresh if always_fresh else torch.cat([torch.cat([s2, w], dim=1), fresh])
         q_target = twin_forward(x, self.critic_target.params(), 2).min(dim=0).values
         if always_fresh:
