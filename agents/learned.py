@@ -19,7 +19,7 @@ def resolve_checkpoint(path: Path) -> Path:
     """The checkpoint folder for `path`: a folder with `learner.json`, or a run directory
     (its latest checkpoint)."""
     path = Path(path)
-    if (path / "learner.json").is_file():
+    if (path / "learner.json").is_file() or (path / "policy.json").is_file():
         return path
     latest = path / "checkpoints" / "latest"
     if latest.is_file():

@@ -5,6 +5,10 @@
     league train --task hit|defend|game [--opponent NAME] [--algo tsac|sac] [--steps N] [--run-dir DIR]
                  [--beta learned|fixed:B] [--seed S] [--warmup N] [--utd R] [--resume DIR]
     league plot RUN_DIR [--out PNG]
+    league start [--pool-size 4] [--preset P] [--epochs N] [--steps-per-epoch N] [--workers N]
+                 [--address ADDR] [--run-dir DIR] [--resume] [--local]
+    league status [--run-dir DIR]
+    league pool list [--run-dir DIR]
 
 The CLI is the only place that parses flags; every command builds a frozen config and calls
 library code.
@@ -109,6 +113,37 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--resume", type=Path, default=None, metavar="RUN_DIR",
                        help="continue the run in RUN_DIR from its latest checkpoint (--steps: new total)")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    from league.service import PRESETS
+
+    start = commands.add_parser("start", help="train by self-play against an evolving pool (the league service)")
+    start.add_argument("--pool-size", type=_positive_int, default=4, help="snapshots kept in the pool (default 4)")
+    start.add_argument("--preset", choices=tuple(PRESETS), default="sl-origin",
+                       help="thesis recipe: SL = self-learning, CL = curriculum line / reward (default sl-origin)")
+    start.add_argument("--epochs", type=_positive_int, default=10, help="epochs to train (default 10)")
+    start.add_argument("--steps-per-epoch", type=_positive_int, default=20_000, help="env steps per epoch (default 20000)")
+    start.add_argument("--workers", type=_positive_int, default=2, help="match workers (default 2)")
+    start.add_argument("--address", default=None, help="Ray cluster to join, host:port (default: RAY_ADDRESS, else a local Ray)")
+    start.add_argument("--run-dir", type=Path, default=Path("runs/league"), help="run folder (default runs/league)")
+    start.add_argument("--resume", action="store_true", help="continue the run in --run-dir from its latest checkpoint")
+    start.add_argument("--local", action="store_true", help="workers in this process, no Ray (debugging)")
+    start.add_argument("--pretrain-epochs", type=_non_negative_int, default=None,
+                       help="SL presets: epochs against the baseline only before the pool joins (default 100)")
+    start.add_argument("--sampling", choices=("uniform", "pfsp-hard", "pfsp-var"), default="uniform",
+                       help="opponent sampling (default uniform, thesis)")
+    start.add_argument("--warmup", type=_non_negative_int, default=None, help="learner warm-ups in env steps (default 20000)")
+    start.add_argument("--hidden", default=None, help="hidden layer widths, e.g. 256,256,256 (default, thesis)")
+    start.add_argument("--batch-size", type=_positive_int, default=None, help="learner minibatch (default 256)")
+    start.add_argument("--eval-episodes", type=_non_negative_int, default=4, help="evaluation episodes per epoch (default 4)")
+    start.add_argument("--seed", type=int, default=0)
+
+    status = commands.add_parser("status", help="summarise a league run")
+    status.add_argument("--run-dir", type=Path, default=Path("runs/league"))
+
+    pool = commands.add_parser("pool", help="the opponent pool of a league run")
+    pool_commands = pool.add_subparsers(dest="pool_command", required=True)
+    pool_list = pool_commands.add_parser("list", help="print the pool")
+    pool_list.add_argument("--run-dir", type=Path, default=Path("runs/league"))
 
     plot = commands.add_parser("plot", help="draw a training run's curves as PNG")
     plot.add_argument("run_dir", type=Path)
@@ -220,6 +255,112 @@ def _plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def _start(args: argparse.Namespace) -> int:
+    from agents.tsac import TsacConfig
+    from league.pool import PoolError, Sampling
+    from league.service import League, LeagueConfig, LeagueError, resume_league_config, start_ray
+
+    try:
+        if args.resume:
+            config = resume_league_config(args.run_dir, epochs=args.epochs, address=args.address, local=args.local or None)
+        else:
+            learner = TsacConfig()
+            if args.warmup is not None:
+                learner = replace(learner, critic_warmup=args.warmup, actor_warmup=args.warmup,
+                                  termination_warmup=args.warmup)
+            if args.hidden is not None:
+                learner = replace(learner, hidden=tuple(int(h) for h in args.hidden.split(",")))
+            if args.batch_size is not None:
+                learner = replace(learner, batch_size=args.batch_size)
+            extra = {} if args.pretrain_epochs is None else {"pretrain_epochs": args.pretrain_epochs}
+            config = LeagueConfig(run_dir=args.run_dir, pool_size=args.pool_size, preset=args.preset, epochs=args.epochs,
+                                  steps_per_epoch=args.steps_per_epoch, workers=args.workers, local=args.local,
+                                  address=args.address, sampling=Sampling(args.sampling), learner=learner,
+                                  eval_episodes=args.eval_episodes, seed=args.seed, **extra)
+            if (config.run_dir / "league.json").exists():
+                raise LeagueError(f"{config.run_dir} already holds a league run; add --resume or choose another --run-dir")
+        dashboard = start_ray(config)
+    except (ValueError, LeagueError, PoolError) as error:
+        print(f"league start: error: {error}", file=sys.stderr)
+        return 2
+    try:
+        try:
+            league = League(config, resume=args.resume)
+        except (ValueError, LeagueError, PoolError, FileExistsError) as error:
+            print(f"league start: error: {error}", file=sys.stderr)
+            return 2
+        where = "in-process workers" if config.local else ("Ray at " + (config.address or "the local embedded Ray"))
+        print(f"league {config.run_dir}: preset {config.preset}, {config.workers} workers ({where}), "
+              f"pool size {config.pool_size}, epochs {league.epoch}/{config.epochs}")
+        if dashboard:
+            print(f"dashboard {dashboard}  (token authentication: the browser asks for the token in ~/.ray/auth_token)")
+        from tqdm import tqdm
+
+        bar = tqdm(total=config.epochs * config.steps_per_epoch, initial=league.epoch * config.steps_per_epoch
+                   + league.epoch_steps, unit="step", mininterval=1.0, dynamic_ncols=True, desc="league")
+
+        def progress(lg) -> None:
+            bar.n = min(lg.epoch * config.steps_per_epoch + lg.epoch_steps, bar.total)
+            t = lg.totals.s
+            bar.set_postfix(epoch=lg.epoch + 1, upd=lg.learner.updates, goals=f"{t['goals']}:{t['concedes']}",
+                            pool=len(lg.pool.entries), refresh=False)
+            bar.refresh()
+
+        try:
+            league.run(progress)
+        except KeyboardInterrupt:
+            bar.close()
+            print(f"\nstopped: checkpoint saved at epoch {league.epoch} + {league.epoch_steps} steps; "
+                  f"continue with league start --resume --run-dir {config.run_dir}", file=sys.stderr)
+            return 130
+        bar.close()
+        print(f"done: {league.epoch} epochs; see league status --run-dir {config.run_dir}")
+        return 0
+    finally:
+        if not config.local:
+            import ray
+
+            ray.shutdown()
+
+
+def _status(args: argparse.Namespace) -> int:
+    import pandas as pd
+
+    from league.pool import OpponentPool, PoolError
+
+    run = args.run_dir
+    if not (run / "league.json").is_file():
+        print(f"league status: error: {run} holds no league run (no league.json)", file=sys.stderr)
+        return 2
+    try:
+        pool = OpponentPool.load(run / "pool")
+    except PoolError as error:
+        print(f"league status: error: {error}", file=sys.stderr)
+        return 2
+    epochs = pd.read_csv(run / "epochs.csv") if (run / "epochs.csv").is_file() else pd.DataFrame()
+    latest = run / "checkpoints" / "latest"
+    print(f"run {run}: {len(epochs)} epochs done, latest checkpoint "
+          f"{latest.read_text().strip() if latest.is_file() else 'none'}")
+    if len(epochs):
+        cols = ["epoch", "env_steps", "episodes", "goals", "concedes", "eval_goals", "eval_concedes", "steps_per_s",
+                "updates_per_s", "lost_calls", "curriculum"]
+        print(epochs[cols].to_string(index=False))
+    print(pool.table())
+    return 0
+
+
+def _pool(args: argparse.Namespace) -> int:
+    from league.pool import OpponentPool, PoolError
+
+    try:
+        pool = OpponentPool.load(args.run_dir / "pool")
+    except PoolError as error:
+        print(f"league pool: error: {error}", file=sys.stderr)
+        return 2
+    print(pool.table())
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     import envs  # noqa: F401  (sets the offscreen GL backend before mujoco loads)
 
@@ -232,6 +373,12 @@ def main(argv: list[str] | None = None) -> int:
         return _train(args)
     if args.command == "plot":
         return _plot(args)
+    if args.command == "start":
+        return _start(args)
+    if args.command == "status":
+        return _status(args)
+    if args.command == "pool":
+        return _pool(args)
     raise AssertionError(args.command)
 
 

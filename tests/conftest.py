@@ -28,3 +28,19 @@ def sim():
     s = AirHockeySim()
     yield s
     s.close()
+
+
+@pytest.fixture(scope="session")
+def ray_cluster(tmp_path_factory):
+    """The test session's one Ray: a two-node `ray.cluster_utils.Cluster` (1 CPU per node,
+    2 in all), so the multi-node path is exercised; shut down at the end."""
+    import ray
+    from ray.cluster_utils import Cluster
+
+    cluster = Cluster(initialize_head=True, head_node_args={
+        "num_cpus": 1, "include_dashboard": False, "temp_dir": str(tmp_path_factory.mktemp("ray"))})
+    cluster.add_node(num_cpus=1)
+    ray.init(address=cluster.address, log_to_driver=False)
+    yield cluster
+    ray.shutdown()
+    cluster.shutdown()

@@ -92,14 +92,33 @@ class TsacOptionPolicy:
         return self.actor.sample(s, self.generator)[0][0].clone()
 
 
+POLICY_JSON = "policy.json"
+
+
+def save_policy(folder: Path, config: TsacConfig, tensors: dict[str, torch.Tensor]) -> str:
+    """Write an acting-only snapshot (a pool entry): `policy.safetensors` + `policy.json`;
+    returns the weights' sha256."""
+    from agents.rl.storage import atomic_write_json, save_tensors
+    from agents.tsac.learner import config_to_json
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    sha = save_tensors(folder / "policy.safetensors", tensors)
+    atomic_write_json(folder / POLICY_JSON, {"kind": "tsac", "config": config_to_json(config),
+                                             "policy": {"file": "policy.safetensors", "sha256": sha}})
+    return sha
+
+
 def load_policy(folder: Path, deterministic: bool = True, seed: int | None = None) -> TsacOptionPolicy:
-    """A policy from a checkpoint folder (`learner.json` + `policy.safetensors`)."""
+    """A policy from a checkpoint folder (`learner.json` + `policy.safetensors`) or a pool
+    snapshot (`policy.json` + `policy.safetensors`)."""
     from agents.tsac.learner import config_from_json
 
     folder = Path(folder)
-    state = read_json(folder / "learner.json")
+    meta = folder / POLICY_JSON if (folder / POLICY_JSON).is_file() else folder / "learner.json"
+    state = read_json(meta)
     if state.get("kind") != "tsac":
-        raise CheckpointError(f"{folder / 'learner.json'} is not a TSAC checkpoint (kind {state.get('kind')!r})")
+        raise CheckpointError(f"{meta} is not a TSAC checkpoint (kind {state.get('kind')!r})")
     config = config_from_json(state["config"])
     actor = SquashedGaussianActor(config.obs_dim, config.option_low, config.option_high, config.hidden)
     termination = TerminationNet(config.obs_dim, config.option_dim, config.hidden, config.termination_bias_init)

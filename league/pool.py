@@ -1,0 +1,238 @@
+"""The persistent opponent pool of a league run (thesis §3.5, "opponent list").
+
+On disk, in `RUN_DIR/pool/`:
+    manifest.json        {"version", "pool_size", "entries": [...], "win_rates": {...}},
+                         written atomically (temp file + fsync + rename)
+    snapshot-eNNNN/      one learner snapshot: policy.safetensors + policy.json
+
+Entries (`PoolEntry`): {id, kind: baseline | snapshot | external, epoch, created, sha256 of
+the weights, path (relative to the pool folder; none for the built-in baseline), parent}.
+The baseline is permanent; a snapshot of the learner joins at the end of each epoch and at
+most `pool_size` snapshots are kept (the oldest evicted, never the baseline).
+
+Opponent sampling per episode: uniform over the entries (thesis), or prioritised fictitious
+self-play (AlphaStar): weight f(P[learner beats opponent]) with f_hard(x) = (1 - x)^2 or
+f_var(x) = x (1 - x), P from a decayed win-rate table kept in the manifest (an opponent not
+met yet counts as P = 0.5). A draw counts half a win.
+"""
+
+from __future__ import annotations
+
+import enum
+import shutil
+import time
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from agents.rl.storage import CheckpointError, atomic_write_json, read_json, sha256_file
+
+MANIFEST = "manifest.json"
+BASELINE_ID = "baseline"
+
+
+class PoolError(RuntimeError):
+    """The pool on disk is missing, corrupted or inconsistent."""
+
+
+class Sampling(enum.Enum):
+    UNIFORM = "uniform"
+    PFSP_HARD = "pfsp-hard"
+    PFSP_VAR = "pfsp-var"
+
+
+@dataclass(frozen=True)
+class PoolEntry:
+    id: str
+    kind: str
+    """baseline | snapshot | external"""
+    epoch: int | None = None
+    created: float = 0.0
+    """Unix time."""
+    sha256: str | None = None
+    path: str | None = None
+    """Folder relative to the pool folder (None: a built-in agent)."""
+    parent: str | None = None
+    """The entry this one was trained from (the previous snapshot), if any."""
+
+
+@dataclass(frozen=True)
+class WinRate:
+    wins: float = 0.0
+    games: float = 0.0
+
+    def rate(self) -> float:
+        return self.wins / self.games if self.games > 0 else 0.5
+
+
+def pfsp_weight(win_rate: float, sampling: Sampling) -> float:
+    """AlphaStar's PFSP weightings of an opponent the learner beats with probability x."""
+    x = float(win_rate)
+    if sampling is Sampling.PFSP_HARD:
+        return (1.0 - x) ** 2
+    if sampling is Sampling.PFSP_VAR:
+        return x * (1.0 - x)
+    return 1.0
+
+
+def sampling_probabilities(rates: list[float], sampling: Sampling) -> np.ndarray:
+    """Normalised weights; all-zero weights (every opponent always beaten or never) fall
+    back to uniform, so sampling never stops."""
+    weights = np.array([pfsp_weight(r, sampling) for r in rates], dtype=float)
+    total = weights.sum()
+    if total <= 0:
+        return np.full(len(rates), 1.0 / len(rates))
+    return weights / total
+
+
+@dataclass(frozen=True)
+class PoolState:
+    pool_size: int
+    entries: tuple[PoolEntry, ...]
+    win_rates: dict[str, WinRate] = field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        return {"version": 1, "pool_size": self.pool_size, "entries": [asdict(e) for e in self.entries],
+                "win_rates": {k: asdict(v) for k, v in self.win_rates.items()}}
+
+    @classmethod
+    def from_json(cls, obj: dict, where: str) -> PoolState:
+        try:
+            entries = tuple(PoolEntry(**e) for e in obj["entries"])
+            win_rates = {k: WinRate(**v) for k, v in obj.get("win_rates", {}).items()}
+            state = cls(int(obj["pool_size"]), entries, win_rates)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise PoolError(f"{where} is not a valid pool manifest ({exc})") from None
+        if not any(e.kind == "baseline" for e in state.entries):
+            raise PoolError(f"{where} has no baseline entry")
+        if len({e.id for e in state.entries}) != len(state.entries):
+            raise PoolError(f"{where} has duplicate entry ids")
+        return state
+
+
+class OpponentPool:
+    def __init__(self, folder: Path, state: PoolState) -> None:
+        self.folder = Path(folder)
+        self.state = state
+
+    # ------------------------------------------------------------------ creation
+    @classmethod
+    def create(cls, folder: Path, pool_size: int) -> OpponentPool:
+        if pool_size <= 0:
+            raise ValueError(f"pool size must be > 0, got {pool_size}")
+        folder = Path(folder)
+        if (folder / MANIFEST).exists():
+            raise FileExistsError(f"{folder / MANIFEST} exists already")
+        pool = cls(folder, PoolState(pool_size, (PoolEntry(BASELINE_ID, "baseline", created=time.time()),)))
+        pool.write()
+        return pool
+
+    @classmethod
+    def load(cls, folder: Path) -> OpponentPool:
+        folder = Path(folder)
+        path = folder / MANIFEST
+        if not path.is_file():
+            raise PoolError(f"no pool manifest at {path}")
+        try:
+            obj = read_json(path)
+        except CheckpointError as exc:
+            raise PoolError(str(exc)) from None
+        pool = cls(folder, PoolState.from_json(obj, str(path)))
+        pool.verify()
+        return pool
+
+    def verify(self) -> None:
+        """Every snapshot's weights exist and match the recorded sha256."""
+        for entry in self.state.entries:
+            if entry.path is None:
+                continue
+            weights = self.folder / entry.path / "policy.safetensors"
+            if not weights.is_file():
+                raise PoolError(f"pool entry {entry.id}: {weights} is missing")
+            if entry.sha256 and sha256_file(weights) != entry.sha256:
+                raise PoolError(f"pool entry {entry.id}: {weights} does not match its sha256")
+
+    def write(self) -> None:
+        self.folder.mkdir(parents=True, exist_ok=True)
+        atomic_write_json(self.folder / MANIFEST, self.state.to_json())
+
+    # ------------------------------------------------------------------ content
+    @property
+    def entries(self) -> tuple[PoolEntry, ...]:
+        return self.state.entries
+
+    def entry(self, entry_id: str) -> PoolEntry:
+        for e in self.state.entries:
+            if e.id == entry_id:
+                return e
+        raise KeyError(f"no pool entry {entry_id!r}; entries: {[e.id for e in self.state.entries]}")
+
+    def snapshots(self) -> list[PoolEntry]:
+        return [e for e in self.state.entries if e.kind == "snapshot"]
+
+    def agent_path(self, entry: PoolEntry) -> Path | None:
+        return None if entry.path is None else self.folder / entry.path
+
+    def with_snapshot(self, epoch: int, write_weights) -> tuple[PoolState, list[PoolEntry]]:
+        """The state after adding the snapshot of `epoch` (weights written by
+        `write_weights(folder) -> sha256`) and evicting the oldest beyond `pool_size`;
+        returns (new state, evicted entries). The manifest is not written: the caller
+        records the new state in its checkpoint first, then calls `commit`."""
+        entry_id = f"snapshot-e{epoch:04d}"
+        rel = entry_id
+        target = self.folder / rel
+        if target.exists():
+            shutil.rmtree(target)  # left by a run killed before it recorded this snapshot
+        sha = write_weights(target)
+        previous = self.snapshots()
+        entry = PoolEntry(entry_id, "snapshot", epoch=epoch, created=time.time(), sha256=sha, path=rel,
+                          parent=previous[-1].id if previous else None)
+        entries = [e for e in self.state.entries if e.id != entry_id] + [entry]
+        snaps = [e for e in entries if e.kind == "snapshot"]
+        evicted = snaps[: max(len(snaps) - self.state.pool_size, 0)]
+        keep = [e for e in entries if e not in evicted]
+        rates = {k: v for k, v in self.state.win_rates.items() if k not in {e.id for e in evicted}}
+        return replace(self.state, entries=tuple(keep), win_rates=rates), evicted
+
+    def commit(self, state: PoolState) -> None:
+        """Make `state` the pool: write the manifest, then delete unreferenced snapshot folders."""
+        self.state = state
+        self.write()
+        self.remove_unreferenced()
+
+    def remove_unreferenced(self) -> None:
+        referenced = {e.path for e in self.state.entries if e.path}
+        for folder in self.folder.glob("snapshot-e*"):
+            if folder.is_dir() and folder.name not in referenced:
+                shutil.rmtree(folder, ignore_errors=True)
+
+    # ------------------------------------------------------------------ sampling
+    def win_rate(self, entry_id: str) -> float:
+        return self.state.win_rates.get(entry_id, WinRate()).rate()
+
+    def probabilities(self, sampling: Sampling, candidates: list[PoolEntry] | None = None) -> np.ndarray:
+        entries = list(candidates if candidates is not None else self.state.entries)
+        return sampling_probabilities([self.win_rate(e.id) for e in entries], sampling)
+
+    def sample(self, rng: np.random.Generator, sampling: Sampling, candidates: list[PoolEntry] | None = None) -> PoolEntry:
+        entries = list(candidates if candidates is not None else self.state.entries)
+        return entries[int(rng.choice(len(entries), p=self.probabilities(sampling, entries)))]
+
+    def record(self, entry_id: str, score: float, decay: float) -> None:
+        """A finished episode against `entry_id`: score 1 win, 0.5 draw, 0 loss. Older
+        results are discounted by `decay` per new result (in memory; the league writes the
+        manifest at its checkpoints)."""
+        old = self.state.win_rates.get(entry_id, WinRate())
+        rates = dict(self.state.win_rates)
+        rates[entry_id] = WinRate(decay * old.wins + score, decay * old.games + 1.0)
+        self.state = replace(self.state, win_rates=rates)
+
+    def table(self) -> str:
+        lines = [f"{'id':16s} {'kind':9s} {'epoch':>5s} {'P(win)':>7s} {'games':>6s}  sha256        created"]
+        for e in self.state.entries:
+            wr = self.state.win_rates.get(e.id, WinRate())
+            created = time.strftime("%Y-%m-%d %H:%M", time.localtime(e.created)) if e.created else "-"
+            lines.append(f"{e.id:16s} {e.kind:9s} {'-' if e.epoch is None else e.epoch:>5} {wr.rate():7.2f} "
+                         f"{wr.games:6.1f}  {(e.sha256 or '-')[:12]:12s}  {created}")
+        return "\n".join(lines)

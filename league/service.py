@@ -1,0 +1,447 @@
+"""The league service: a central TSAC learner fed by match workers playing against the pool.
+
+    League(LeagueConfig(run_dir=Path("runs/league"), pool_size=4, preset="sl-cl-line")).run()
+
+Loop: every idle worker gets a few episodes (opponents drawn from the pool, or only the
+fixed opponents before self-learning starts), each result's transitions go into the replay
+buffer and the learner takes the updates the update-to-data ratio owes, publishing new
+weights every `publish_every` updates. An epoch is `steps_per_epoch` env steps; at its end:
+a short deterministic evaluation against the baseline, the learner's snapshot into the pool,
+one row of `epochs.csv`, and a checkpoint.
+
+Run directory
+    league.json     the `LeagueConfig` (what `--resume` continues)
+    epochs.csv      one row per epoch (`EPOCH_FIELDS`)
+    pool/           the opponent pool (`league.pool`)
+    checkpoints/    ckpt-eNNNN[-sSTEPS]/ (learner + optimisers + alpha + replay buffer + RNG,
+                    `league.json` with counters, curriculum, RNG and the pool's state) and
+                    `latest`, the name of the newest complete one.
+
+Crash safety: a checkpoint folder is written under a temporary name and renamed, `latest` is
+replaced atomically, and only then is the pool manifest written (from the state recorded in
+the checkpoint); on resume the pool is restored from the checkpoint, so a kill at any moment
+leaves a consistent run whose finished epochs are all there exactly once. Ctrl-C saves a
+mid-epoch checkpoint first (the calls in flight are discarded). A worker that dies mid-call
+loses that call's episodes (counted as `lost_calls`); Ray restarts it and the epoch goes on.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import shutil
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from agents.rl.storage import CheckpointError, atomic_write_bytes, atomic_write_json, fsync_dir, read_json
+from agents.tsac import TsacConfig, TsacLearner
+from agents.tsac.learner import config_from_json, config_to_json
+from agents.tsac.policy import save_policy
+from league.curriculum import Curriculum, CurriculumConfig, CurriculumKind
+from league.pool import BASELINE_ID, OpponentPool, PoolError, PoolState, Sampling
+from league.workers import EpisodeStats, LocalExecutor, OpponentSpec, RayExecutor
+
+#: The thesis's six agent recipes: (self-learning, curriculum).
+PRESETS: dict[str, tuple[bool, CurriculumKind]] = {
+    "origin": (False, CurriculumKind.NONE),
+    "sl-origin": (True, CurriculumKind.NONE),
+    "cl-line": (False, CurriculumKind.LINE),
+    "sl-cl-line": (True, CurriculumKind.LINE),
+    "cl-r": (False, CurriculumKind.REWARD),
+    "sl-cl-r": (True, CurriculumKind.REWARD),
+}
+
+EPOCH_FIELDS = (
+    "epoch", "env_steps", "episodes", "goals", "concedes", "faults", "hits", "violations", "eval_goals",
+    "eval_concedes", "eval_faults", "eval_episodes", "updates", "weight_version", "steps_per_s", "updates_per_s",
+    "lost_calls", "opponents", "curriculum", "critic_loss", "alpha", "entropy", "beta_mean", "wall_s",
+)
+
+
+class LeagueError(RuntimeError):
+    """A league run cannot start or resume (the message says why)."""
+
+
+@dataclass(frozen=True)
+class LeagueConfig:
+    run_dir: Path = Path("runs/league")
+    pool_size: int = 4
+    """Snapshots kept in the pool besides the baseline (thesis 4)."""
+    preset: str = "sl-origin"
+    epochs: int = 10
+    steps_per_epoch: int = 20_000
+    """Env steps per epoch (thesis 20,000)."""
+    workers: int = 2
+    episodes_per_call: int = 1
+    """Episodes a worker plays per call (the learner consumes each call's transitions)."""
+    pretrain_epochs: int = 100
+    """Self-learning presets: epochs against the fixed opponents (the baseline) only before
+    the pool's snapshots are drawn too (thesis: 100)."""
+    sampling: Sampling = Sampling.UNIFORM
+    win_rate_decay: float = 0.99
+    publish_every: int = 50
+    """Updates between weight publications to the workers."""
+    eval_episodes: int = 4
+    """Deterministic episodes against the baseline at each epoch's end (0: none)."""
+    horizon: int = 600
+    learner: TsacConfig = field(default_factory=TsacConfig)
+    curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
+    """Its `kind` is set by the preset."""
+    seed: int = 0
+    local: bool = False
+    """Run the workers in this process instead of on Ray."""
+    address: str | None = None
+    """A Ray cluster to join (host:port or 'auto'); None: the RAY_ADDRESS variable, else an
+    embedded local Ray."""
+    worker_cpus: float = 1.0
+    dashboard_host: str = "127.0.0.1"
+    torch_threads: int = 1
+
+    def __post_init__(self) -> None:
+        if self.preset not in PRESETS:
+            raise ValueError(f"unknown preset {self.preset!r}; presets: {', '.join(PRESETS)}")
+        for name in ("pool_size", "epochs", "steps_per_epoch", "workers", "episodes_per_call", "publish_every",
+                     "horizon", "torch_threads"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name.replace('_', '-')} must be > 0, got {getattr(self, name)}")
+        if self.pretrain_epochs < 0 or self.eval_episodes < 0:
+            raise ValueError("pretrain-epochs and eval-episodes must be >= 0")
+        if not 0.0 < self.win_rate_decay <= 1.0:
+            raise ValueError(f"win_rate_decay must be in (0, 1], got {self.win_rate_decay}")
+
+    @property
+    def self_learning(self) -> bool:
+        return PRESETS[self.preset][0]
+
+    def curriculum_config(self) -> CurriculumConfig:
+        return replace(self.curriculum, kind=PRESETS[self.preset][1])
+
+    def to_json(self) -> dict:
+        return {"run_dir": str(self.run_dir), "pool_size": self.pool_size, "preset": self.preset, "epochs": self.epochs,
+                "steps_per_epoch": self.steps_per_epoch, "workers": self.workers,
+                "episodes_per_call": self.episodes_per_call, "pretrain_epochs": self.pretrain_epochs,
+                "sampling": self.sampling.value, "win_rate_decay": self.win_rate_decay,
+                "publish_every": self.publish_every, "eval_episodes": self.eval_episodes, "horizon": self.horizon,
+                "learner": config_to_json(self.learner), "seed": self.seed, "local": self.local,
+                "worker_cpus": self.worker_cpus, "torch_threads": self.torch_threads}
+
+    @classmethod
+    def from_json(cls, obj: dict) -> LeagueConfig:
+        try:
+            fields = dict(obj)
+            fields["run_dir"] = Path(fields["run_dir"])
+            fields["sampling"] = Sampling(fields["sampling"])
+            fields["learner"] = config_from_json(fields["learner"])
+            return cls(**fields)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise LeagueError(f"league.json holds an invalid league config ({exc})") from None
+
+
+def start_ray(config: LeagueConfig) -> str | None:
+    """Join the cluster at `config.address` (or RAY_ADDRESS), else start an embedded local
+    Ray with its dashboard on `dashboard_host`; returns the dashboard URL (None when local)."""
+    if config.local:
+        return None
+    import ray
+
+    address = config.address or os.environ.get("RAY_ADDRESS")
+    if address:
+        check_ray_address(address)
+        context = ray.init(address=address, log_to_driver=False)
+    else:
+        context = ray.init(include_dashboard=True, dashboard_host=config.dashboard_host, log_to_driver=False)
+    url = context.dashboard_url
+    return f"http://{url}" if url and not url.startswith("http") else url
+
+
+def check_ray_address(address: str) -> None:
+    """Fail fast (ray.init retries for minutes) when nothing listens at host:port."""
+    import socket
+
+    if address == "auto":
+        return
+    host, _, port = address.removeprefix("ray://").rpartition(":")
+    try:
+        with socket.create_connection((host or "127.0.0.1", int(port)), timeout=3.0):
+            pass
+    except (OSError, ValueError):
+        raise LeagueError(f"no Ray cluster answers at {address!r} (expected host:port of a Ray head)") from None
+
+
+class League:
+    def __init__(self, config: LeagueConfig, resume: bool = False, log=print) -> None:
+        from agents.rl.runtime import configure_torch
+
+        self.config = config
+        self.log = log
+        self.run_dir = Path(config.run_dir)
+        self.checkpoints = self.run_dir / "checkpoints"
+        configure_torch(config.torch_threads)
+        if resume:
+            self._restore()
+        else:
+            if (self.run_dir / "league.json").exists():
+                raise LeagueError(f"{self.run_dir} already holds a league run; use --resume or another --run-dir")
+            self.run_dir.mkdir(parents=True, exist_ok=True)
+            atomic_write_json(self.run_dir / "league.json", config.to_json())
+            self.pool = OpponentPool.create(self.run_dir / "pool", config.pool_size)
+            self.learner = TsacLearner(config.learner, seed=config.seed)
+            self.rng = np.random.default_rng(config.seed)
+            self.curriculum = Curriculum(config.curriculum_config())
+            self.epoch = 0
+            self.epoch_steps = 0
+            self.version = 0
+            self.totals = _Totals()
+        self._epoch_log_init(resume)
+        self.executor = None
+        self.worker_version: list[int] = []
+
+    # ------------------------------------------------------------------ state
+    def _epoch_log_init(self, resume: bool) -> None:
+        path = self.run_dir / "epochs.csv"
+        if not path.exists() or not resume:
+            atomic_write_bytes(path, (",".join(EPOCH_FIELDS) + "\n").encode())
+            return
+        with open(path, newline="") as f:
+            rows = [r for r in csv.DictReader(f) if None not in r.values()][: self.epoch]
+        lines = [",".join(EPOCH_FIELDS)] + [",".join(r[k] for k in EPOCH_FIELDS) for r in rows]
+        atomic_write_bytes(path, ("\n".join(lines) + "\n").encode())
+
+    def _restore(self) -> None:
+        latest = self.checkpoints / "latest"
+        if not (self.run_dir / "league.json").is_file():
+            raise LeagueError(f"{self.run_dir} holds no league run (no league.json)")
+        if not latest.is_file():
+            raise LeagueError(f"{self.run_dir} has no checkpoint to resume from ({latest} is missing)")
+        folder = self.checkpoints / latest.read_text().strip()
+        try:
+            state = read_json(folder / "league.json")
+            self.learner = TsacLearner.load(folder)
+            pool_state = PoolState.from_json(state["pool"], str(folder / "league.json"))
+            self.rng = np.random.default_rng()
+            self.rng.bit_generator.state = state["rng"]
+            self.curriculum = Curriculum(self.config.curriculum_config(), state["curriculum"])
+            self.epoch, self.epoch_steps = int(state["epoch"]), int(state["epoch_steps"])
+            self.version = int(state["version"])
+            self.totals = _Totals(state["totals"])
+        except (CheckpointError, KeyError, TypeError, ValueError) as exc:
+            raise LeagueError(f"cannot resume from {folder}: {exc}") from None
+        # The pool as the checkpoint recorded it (a later, unrecorded snapshot is dropped).
+        self.pool = OpponentPool(self.run_dir / "pool", pool_state)
+        try:
+            self.pool.verify()
+        except PoolError as exc:
+            raise LeagueError(f"cannot resume: {exc}") from None
+        self.pool.commit(pool_state)
+
+    def save_checkpoint(self, pool_state: PoolState | None = None) -> Path:
+        """Checkpoint, then point `latest` at it, then write the pool manifest."""
+        pool_state = pool_state or self.pool.state
+        mid = f"-s{self.epoch_steps:08d}" if self.epoch_steps else ""
+        name = f"ckpt-e{self.epoch:04d}{mid}"
+        final, tmp = self.checkpoints / name, self.checkpoints / f".tmp-{name}-{os.getpid()}"
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir(parents=True)
+        self.learner.save(tmp)
+        atomic_write_json(tmp / "league.json", {
+            "epoch": self.epoch, "epoch_steps": self.epoch_steps, "version": self.version,
+            "rng": self.rng.bit_generator.state, "curriculum": self.curriculum.state(),
+            "pool": pool_state.to_json(), "totals": self.totals.s,
+        })
+        shutil.rmtree(final, ignore_errors=True)
+        os.replace(tmp, final)
+        fsync_dir(self.checkpoints)
+        atomic_write_bytes(self.checkpoints / "latest", (name + "\n").encode())
+        self.pool.commit(pool_state)
+        for old in sorted(p for p in self.checkpoints.glob("ckpt-e*") if p.name != name)[:-1]:
+            shutil.rmtree(old, ignore_errors=True)
+        return final
+
+    # ------------------------------------------------------------------ workers
+    def _start_workers(self) -> None:
+        cfg = self.config
+        learner_json = config_to_json(self.learner.config)
+        if cfg.local:
+            self.executor = LocalExecutor(cfg.workers, learner_json, cfg.horizon)
+        else:
+            self.executor = RayExecutor(cfg.workers, learner_json, cfg.horizon, run_name=self.run_dir.name,
+                                        cpus=cfg.worker_cpus)
+        self.worker_version = [-1] * cfg.workers
+        self._publish()
+
+    def _publish(self) -> None:
+        self._weights = {k: v.clone() for k, v in self.learner.policy_tensors().items()}
+        self._weights_ref = self.executor.put(self._weights)
+
+    def _candidates(self) -> list:
+        fixed = [e for e in self.pool.entries if e.kind != "snapshot"]
+        if self.config.self_learning and self.epoch >= self.config.pretrain_epochs:
+            return list(self.pool.entries)
+        return fixed
+
+    def _spec(self, entry) -> OpponentSpec:
+        path = self.pool.agent_path(entry)
+        return OpponentSpec(entry.id, None if path is None else str(path.resolve()))
+
+    def _submit(self, worker: int, learn: bool = True) -> None:
+        cfg = self.config
+        if learn:
+            candidates = self._candidates()
+            plan = [(self._spec(self.pool.sample(self.rng, cfg.sampling, candidates)), int(self.rng.integers(2**31)))
+                    for _ in range(cfg.episodes_per_call)]
+        else:
+            plan = [(OpponentSpec(BASELINE_ID), 10_000 + i) for i in range(cfg.eval_episodes)]
+        stale = self.worker_version[worker] != self.version
+        self.executor.submit(worker, plan=plan, reward=self.curriculum.reward_config(), version=self.version,
+                             weights=self._weights_ref if stale else None,
+                             random_options=self.learner.steps_seen < self.learner.config.random_option_steps,
+                             learn=learn)
+
+    # ------------------------------------------------------------------ loop
+    def run(self, progress=None) -> list[dict]:
+        """Play until `config.epochs` epochs are done; returns the epoch rows."""
+        cfg = self.config
+        self._start_workers()
+        try:
+            while self.epoch < cfg.epochs:
+                self._play_epoch(progress)
+                self._end_epoch()
+        except KeyboardInterrupt:
+            self.save_checkpoint()
+            raise
+        finally:
+            self.executor.shutdown()
+        with open(self.run_dir / "epochs.csv", newline="") as f:
+            return list(csv.DictReader(f))
+
+    def _play_epoch(self, progress) -> None:
+        cfg = self.config
+        start = time.perf_counter()
+        for w in range(cfg.workers):
+            if self.epoch_steps < cfg.steps_per_epoch:
+                self._submit(w)
+        while self.executor.in_flight():
+            worker, result = self.executor.wait_one()
+            if result is None:  # the actor died: its episodes are lost, Ray restarts it
+                self.totals.s["lost_calls"] += 1
+                self.worker_version[worker] = -1
+            else:
+                self.worker_version[worker] = result.version
+                self._consume(result)
+            if self.epoch_steps < cfg.steps_per_epoch:
+                self._submit(worker)
+            if progress is not None:
+                progress(self)
+        self.totals.s["wall_s"] += time.perf_counter() - start
+
+    def _consume(self, result) -> None:
+        cfg = self.config
+        if result.batch is not None:
+            n = result.batch.obs.shape[0]
+            self.learner.add_batch(result.batch)
+            self.epoch_steps += n
+            self.totals.s["env_steps"] += n
+            for _ in range(self.learner.due_updates()):
+                self.totals.add_update(self.learner.update())
+                if self.learner.updates % cfg.publish_every == 0:
+                    self.version += 1
+                    self._publish()
+        for ep in result.episodes:
+            self.totals.add_episode(ep)
+            self.pool.record(ep.opponent, ep.score, cfg.win_rate_decay)
+            self.curriculum.record(ep.crossed)
+
+    def _evaluate(self) -> list[EpisodeStats]:
+        if self.config.eval_episodes == 0:
+            return []
+        while True:
+            self._submit(0, learn=False)
+            _, result = self.executor.wait_one()
+            if result is not None:
+                return result.episodes
+            self.worker_version[0] = -1
+
+    def _end_epoch(self) -> None:
+        evaluation = self._evaluate()
+        self.epoch += 1
+        learner = self.learner
+        new_pool, evicted = self.pool.with_snapshot(
+            self.epoch, lambda folder: save_policy(folder, learner.config, learner.policy_tensors()))
+        row = self.totals.row(self.epoch, learner, self.version, evaluation,
+                              opponents=";".join(e.id for e in new_pool.entries), curriculum=self.curriculum.describe())
+        with open(self.run_dir / "epochs.csv", "a", newline="") as f:
+            csv.DictWriter(f, EPOCH_FIELDS).writerow(row)
+            f.flush()
+            os.fsync(f.fileno())
+        self.epoch_steps = 0
+        self.totals = _Totals()
+        self.save_checkpoint(new_pool)
+        self.log(f"epoch {row['epoch']}: {row['episodes']} episodes, goals {row['goals']}:{row['concedes']}, "
+                 f"vs baseline (eval) {row['eval_goals']}:{row['eval_concedes']}, {row['steps_per_s']} steps/s, "
+                 f"{row['updates_per_s']} updates/s, pool {row['opponents']}"
+                 + (f", evicted {', '.join(e.id for e in evicted)}" if evicted else ""))
+
+
+class _Totals:
+    """Running sums of one epoch (kept in checkpoints, so a resumed epoch's row is whole)."""
+
+    _KEYS = ("episodes", "goals", "concedes", "faults", "hits", "violations", "updates", "lost_calls", "env_steps")
+
+    def __init__(self, state: dict | None = None) -> None:
+        self.s = dict(state) if state else {**dict.fromkeys(self._KEYS, 0), "wall_s": 0.0, "critic_loss": 0.0,
+                                            "alpha": 0.0, "entropy": 0.0, "beta_mean": 0.0, "n_entropy": 0}
+
+    def add_update(self, m) -> None:
+        self.s["updates"] += 1
+        self.s["critic_loss"] += m.critic_loss
+        self.s["alpha"] = m.alpha
+        self.s["beta_mean"] += m.beta_mean
+        if np.isfinite(m.entropy):
+            self.s["entropy"] += m.entropy
+            self.s["n_entropy"] += 1
+
+    def add_episode(self, ep: EpisodeStats) -> None:
+        s = self.s
+        s["episodes"] += 1
+        s["goals"] += ep.goals
+        s["concedes"] += ep.concedes
+        s["faults"] += ep.faults
+        s["hits"] += ep.hits
+        s["violations"] += ep.violations
+
+    def row(self, epoch: int, learner, version: int, evaluation: list[EpisodeStats], opponents: str,
+            curriculum: str) -> dict:
+        s = self.s
+        wall = max(s["wall_s"], 1e-9)
+        n_up = max(s["updates"], 1)
+        return {
+            "epoch": epoch, "env_steps": learner.steps_seen, "episodes": s["episodes"], "goals": s["goals"],
+            "concedes": s["concedes"], "faults": s["faults"], "hits": s["hits"], "violations": s["violations"],
+            "eval_goals": sum(e.goals for e in evaluation), "eval_concedes": sum(e.concedes for e in evaluation),
+            "eval_faults": sum(e.faults for e in evaluation), "eval_episodes": len(evaluation),
+            "updates": s["updates"], "weight_version": version, "steps_per_s": round(s["env_steps"] / wall, 1),
+            "updates_per_s": round(s["updates"] / wall, 1), "lost_calls": s["lost_calls"], "opponents": opponents,
+            "curriculum": curriculum, "critic_loss": round(s["critic_loss"] / n_up, 6), "alpha": round(s["alpha"], 6),
+            "entropy": round(s["entropy"] / s["n_entropy"], 6) if s["n_entropy"] else "nan",
+            "beta_mean": round(s["beta_mean"] / n_up, 6), "wall_s": round(s["wall_s"], 2),
+        }
+
+
+def resume_league_config(run_dir: Path, epochs: int | None = None, address: str | None = None,
+                         local: bool | None = None) -> LeagueConfig:
+    path = Path(run_dir) / "league.json"
+    if not path.is_file():
+        raise LeagueError(f"{run_dir} holds no league run (no league.json)")
+    try:
+        config = LeagueConfig.from_json(read_json(path))
+    except CheckpointError as exc:
+        raise LeagueError(str(exc)) from None
+    config = replace(config, run_dir=Path(run_dir), address=address)
+    if epochs is not None:
+        config = replace(config, epochs=epochs)
+    if local is not None:
+        config = replace(config, local=local)
+    return config

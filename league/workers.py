@@ -1,0 +1,231 @@
+"""Match workers: each owns a game env and plays the learner's current policy (home side)
+against opponents from the pool, returning the learner's transitions and per-episode stats.
+
+`MatchWorkerCore` is plain Python; `RayExecutor` runs copies of it as named Ray actors
+(`league-<run>-worker-<i>`, visible on the Ray dashboard, restarted up to `max_restarts`
+times when they die; the call in flight is lost and counted), `LocalExecutor` in-process
+(`--local`, for debugging and fast tests). Weights travel as a dict of tensors with a
+version number; a worker loads them only when the version changes.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+import torch
+
+from agents.rl.replay import Batch
+from envs.rewards import RewardConfig
+
+
+@dataclass(frozen=True)
+class OpponentSpec:
+    id: str
+    """Pool entry id; for the built-in baseline its agent name."""
+    path: str | None = None
+    """Snapshot folder (absolute), None for a built-in agent."""
+
+
+@dataclass(frozen=True)
+class EpisodeStats:
+    opponent: str
+    steps: int
+    reward: float
+    goals: int
+    concedes: int
+    faults: int
+    opponent_faults: int
+    hits: int
+    violations: int
+    crossed: bool
+    """The curriculum's success signal: the learner's puck crossed the line this episode."""
+    outcome: str
+
+    @property
+    def score(self) -> float:
+        """For the win-rate table: 1 a goal scored (or the opponent's fault), 0 a goal
+        conceded (or our fault), 0.5 otherwise."""
+        if self.goals > self.concedes or self.opponent_faults > self.faults:
+            return 1.0
+        if self.concedes > self.goals or self.faults > self.opponent_faults:
+            return 0.0
+        return 0.5
+
+
+class WorkerResult(NamedTuple):
+    worker: int
+    batch: Batch | None
+    """The learner's transitions (None for an evaluation call)."""
+    episodes: list[EpisodeStats]
+    version: int
+    wall_s: float
+
+
+class MatchWorkerCore:
+    def __init__(self, index: int, learner_config: dict, horizon: int = 600) -> None:
+        from agents.hierarchical import HierarchicalAgent
+        from agents.rl.networks import SquashedGaussianActor, TerminationNet
+        from agents.tsac import TsacOptionPolicy
+        from agents.tsac.learner import config_from_json
+        from controllers.atacom import AtacomController
+        from envs.parallel_env import EnvConfig
+        from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
+
+        torch.set_num_threads(1)
+        self.index = index
+        cfg = config_from_json(learner_config)
+        self.config = cfg
+        self.actor = SquashedGaussianActor(cfg.obs_dim, cfg.option_low, cfg.option_high, cfg.hidden)
+        self.termination = TerminationNet(cfg.obs_dim, cfg.option_dim, cfg.hidden, cfg.termination_bias_init)
+        self.policy = TsacOptionPolicy(cfg, self.actor, self.termination)
+        self.agent = HierarchicalAgent(self.policy, AtacomController(), name="learner")
+        self.env = AirHockeyTaskEnv(TaskConfig(task=Task.GAME, env=EnvConfig(horizon=horizon)), opponent=None)
+        self.version = -1
+        self._opponents: dict[str, object] = {}
+
+    def ping(self) -> int:
+        return self.index
+
+    def node_id(self) -> str:
+        import ray
+
+        return ray.get_runtime_context().get_node_id()
+
+    def set_weights(self, version: int, tensors: dict[str, torch.Tensor]) -> None:
+        from agents.tsac.policy import load_policy_tensors
+
+        load_policy_tensors(Path("<published weights>"), tensors, self.actor, self.termination)
+        self.version = version
+
+    def _opponent(self, spec: OpponentSpec):
+        if spec.id not in self._opponents:
+            from agents.learned import load_learned_agent
+            from agents.registry import make_agent
+
+            self._opponents[spec.id] = (make_agent(spec.id) if spec.path is None
+                                        else load_learned_agent(Path(spec.path), deterministic=False, name=spec.id))
+        return self._opponents[spec.id]
+
+    def play(self, plan: list[tuple[OpponentSpec, int]], reward: RewardConfig, version: int,
+             weights: dict[str, torch.Tensor] | None = None, random_options: bool = False,
+             learn: bool = True) -> WorkerResult:
+        """Play one episode per (opponent, seed) of `plan`; `learn=False` is an evaluation:
+        deterministic policy, no transitions returned."""
+        start = time.perf_counter()
+        if weights is not None and version != self.version:
+            self.set_weights(version, weights)
+        self.policy.deterministic = not learn
+        self.policy.random_options = random_options and learn
+        self.env.env.set_reward_config("home", reward)
+        rows: dict[str, list] = {k: [] for k in Batch._fields}
+        stats = []
+        for i, (spec, seed) in enumerate(plan):
+            self.env.opponent = self._opponent(spec)
+            obs, _ = self.env.reset(seed=seed, options={"server": "home" if seed % 2 == 0 else "away"})
+            self.agent.reset(seed=seed + 7)
+            s = {"steps": 0, "reward": 0.0, "goals": 0, "concedes": 0, "faults": 0, "opponent_faults": 0, "hits": 0,
+                 "violations": 0, "crossed": False, "outcome": ""}
+            done = False
+            while not done:
+                action = self.agent.act(obs)
+                choice = self.policy.last
+                next_obs, r, terminated, truncated, info = self.env.step(action)
+                if learn:
+                    for name, value in zip(Batch._fields, (obs, choice.option_prev, choice.option, r, next_obs, terminated)):
+                        rows[name].append(value)
+                obs = next_obs
+                events = info["events"]
+                s["steps"] += 1
+                s["reward"] += r
+                s["hits"] += int("home" in events.hits)
+                s["violations"] += int(info["violation"])
+                s["crossed"] |= info["reward_terms"]["line_crossing"] > 0
+                if events.scorer is not None:
+                    s["goals" if events.scorer == "home" else "concedes"] += 1
+                if events.faulter is not None:
+                    s["faults" if events.faulter == "home" else "opponent_faults"] += 1
+                done = terminated or truncated
+            s["outcome"] = info["outcome"] or ""
+            stats.append(EpisodeStats(opponent=spec.id, **s))
+        batch = None
+        if learn and rows["obs"]:
+            batch = Batch(*(torch.as_tensor(np.asarray(rows[name], dtype=np.float32)) for name in Batch._fields))
+        return WorkerResult(self.index, batch, stats, self.version, time.perf_counter() - start)
+
+
+class LocalExecutor:
+    """Workers in this process, called one at a time (deterministic, easy to debug)."""
+
+    def __init__(self, n_workers: int, learner_config: dict, horizon: int) -> None:
+        self.workers = [MatchWorkerCore(i, learner_config, horizon) for i in range(n_workers)]
+        self._pending: list[tuple[int, dict]] = []
+        self.failures = 0
+
+    def submit(self, worker: int, **kwargs) -> None:
+        self._pending.append((worker, kwargs))
+
+    def in_flight(self) -> set[int]:
+        return {w for w, _ in self._pending}
+
+    def wait_one(self) -> tuple[int, WorkerResult | None]:
+        worker, kwargs = self._pending.pop(0)
+        return worker, self.workers[worker].play(**kwargs)
+
+    def put(self, tensors):
+        return tensors
+
+    def shutdown(self) -> None:
+        self._pending.clear()
+
+
+class RayExecutor:
+    """Named Ray actors; a call whose actor died returns None (the restarted actor, with
+    max_restarts, takes the next call) and is counted in `failures`."""
+
+    def __init__(self, n_workers: int, learner_config: dict, horizon: int, run_name: str, cpus: float,
+                 max_restarts: int = 3) -> None:
+        import ray
+
+        remote = ray.remote(MatchWorkerCore)
+        self.actors = [
+            remote.options(name=f"league-{run_name}-worker-{i}", num_cpus=cpus, max_restarts=max_restarts,
+                           max_task_retries=0).remote(i, learner_config, horizon)
+            for i in range(n_workers)
+        ]
+        ray.get([a.ping.remote() for a in self.actors])
+        self._refs: dict = {}
+        self.failures = 0
+
+    def submit(self, worker: int, **kwargs) -> None:
+        self._refs[self.actors[worker].play.remote(**kwargs)] = worker
+
+    def in_flight(self) -> set[int]:
+        return set(self._refs.values())
+
+    def wait_one(self) -> tuple[int, WorkerResult | None]:
+        import ray
+        from ray.exceptions import RayActorError
+
+        (ready,), _ = ray.wait(list(self._refs), num_returns=1)
+        worker = self._refs.pop(ready)
+        try:
+            return worker, ray.get(ready)
+        except RayActorError:
+            self.failures += 1
+            return worker, None
+
+    def put(self, tensors):
+        import ray
+
+        return ray.put(tensors)
+
+    def shutdown(self) -> None:
+        import ray
+
+        for actor in self.actors:
+            ray.kill(actor, no_restart=True)
+        self._refs.clear()

@@ -1,0 +1,273 @@
+"""The league service: pool, curricula, workers on a real (two-node) Ray, crash safety, CLI."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from agents.rl.storage import sha256_file
+from agents.tsac import TsacConfig, TsacLearner
+from league.cli import main
+from league.curriculum import Curriculum, CurriculumConfig, CurriculumKind
+from league.pool import OpponentPool, PoolError, Sampling, pfsp_weight, sampling_probabilities
+from league.service import League, LeagueConfig
+
+TINY = TsacConfig(hidden=(32, 32), batch_size=32, buffer_size=20_000, critic_warmup=200, actor_warmup=200,
+                  termination_warmup=200, mc_samples=8)
+
+
+def tiny_league(run_dir: Path, **kw) -> LeagueConfig:
+    settings = dict(run_dir=run_dir, pool_size=4, preset="sl-origin", epochs=2, steps_per_epoch=500, workers=2,
+                    pretrain_epochs=1, eval_episodes=1, learner=TINY, horizon=300, publish_every=100)
+    settings.update(kw)
+    return LeagueConfig(**settings)
+
+
+# ---------------------------------------------------------------------- pool
+def _write_weights(folder: Path) -> str:
+    from agents.tsac.policy import save_policy
+
+    learner = TsacLearner(TINY)
+    return save_policy(folder, TINY, learner.policy_tensors())
+
+
+def test_pool_eviction_keeps_the_baseline_and_the_newest_snapshots(tmp_path):
+    pool = OpponentPool.create(tmp_path / "pool", pool_size=2)
+    for epoch in range(1, 5):
+        state, evicted = pool.with_snapshot(epoch, _write_weights)
+        pool.commit(state)
+        assert [e.id for e in evicted] == ([] if epoch <= 2 else [f"snapshot-e{epoch - 2:04d}"])
+    ids = [e.id for e in pool.entries]
+    assert ids == ["baseline", "snapshot-e0003", "snapshot-e0004"]
+    assert sorted(p.name for p in (tmp_path / "pool").glob("snapshot-e*")) == ["snapshot-e0003", "snapshot-e0004"]
+    assert pool.entry("snapshot-e0004").parent == "snapshot-e0003"
+    reloaded = OpponentPool.load(tmp_path / "pool")
+    assert reloaded.entries == pool.entries
+    for e in reloaded.snapshots():
+        assert sha256_file(tmp_path / "pool" / e.path / "policy.safetensors") == e.sha256
+
+
+def test_pfsp_weights_equal_hand_computed_values(tmp_path):
+    assert pfsp_weight(0.25, Sampling.PFSP_HARD) == pytest.approx(0.5625)
+    assert pfsp_weight(0.25, Sampling.PFSP_VAR) == pytest.approx(0.1875)
+    rates = [0.2, 0.5, 0.9]
+    hard = np.array([0.64, 0.25, 0.01])
+    np.testing.assert_allclose(sampling_probabilities(rates, Sampling.PFSP_HARD), hard / hard.sum())
+    var = np.array([0.16, 0.25, 0.09])
+    np.testing.assert_allclose(sampling_probabilities(rates, Sampling.PFSP_VAR), var / var.sum())
+    np.testing.assert_allclose(sampling_probabilities(rates, Sampling.UNIFORM), [1 / 3] * 3)
+    # The decayed win-rate table feeds them: 2 wins then a loss with decay 0.5.
+    pool = OpponentPool.create(tmp_path / "pool", pool_size=4)
+    for score in (1.0, 1.0, 0.0):
+        pool.record("baseline", score, decay=0.5)
+    wr = pool.state.win_rates["baseline"]
+    # wins 1 -> 0.5 * 1 + 1 = 1.5 -> 0.5 * 1.5 + 0 = 0.75; games 1 -> 1.5 -> 1.75
+    assert (wr.wins, wr.games) == (0.75, 1.75)
+    assert pool.win_rate("baseline") == pytest.approx(0.75 / 1.75)
+
+
+def test_pool_sampling_is_reproducible_under_a_seed(tmp_path):
+    pool = OpponentPool.create(tmp_path / "pool", pool_size=4)
+    for epoch in (1, 2, 3):
+        pool.commit(pool.with_snapshot(epoch, _write_weights)[0])
+    pool.record("snapshot-e0002", 1.0, 0.9)
+    draws = [[pool.sample(np.random.default_rng(7), Sampling.PFSP_HARD).id for _ in range(1)] for _ in range(3)]
+    assert draws[0] == draws[1] == draws[2]
+    a = [pool.sample(rng, Sampling.UNIFORM).id for rng in [np.random.default_rng(3)] for _ in range(50)]
+    b = [pool.sample(rng, Sampling.UNIFORM).id for rng in [np.random.default_rng(3)] for _ in range(50)]
+    assert a == b and len(set(a)) == 4
+
+
+def test_corrupted_or_missing_manifest_is_a_pool_error(tmp_path):
+    with pytest.raises(PoolError, match="no pool manifest"):
+        OpponentPool.load(tmp_path / "nowhere")
+    pool = OpponentPool.create(tmp_path / "pool", pool_size=2)
+    pool.commit(pool.with_snapshot(1, _write_weights)[0])
+    weights = tmp_path / "pool" / "snapshot-e0001" / "policy.safetensors"
+    weights.write_bytes(weights.read_bytes()[:-10])
+    with pytest.raises(PoolError, match="sha256"):
+        OpponentPool.load(tmp_path / "pool")
+    (tmp_path / "pool" / "manifest.json").write_text('{"entries": [')
+    with pytest.raises(PoolError, match="manifest.json"):
+        OpponentPool.load(tmp_path / "pool")
+
+
+# ---------------------------------------------------------------------- curricula
+@pytest.mark.parametrize("kind", [CurriculumKind.LINE, CurriculumKind.REWARD])
+def test_curriculum_advances_exactly_when_the_threshold_is_crossed(kind):
+    cur = Curriculum(CurriculumConfig(kind=kind, window=10, threshold=0.7))
+    first = cur.reward_config()
+    # 7 of 10 is not above 0.7: no step.
+    for crossed in [False] * 3 + [True] * 7:
+        assert not cur.record(crossed)
+    assert cur.step == 0
+    # The window slides: the 11th result (a crossing) drops the first miss: 8 of 10 > 0.7.
+    assert cur.record(True)
+    assert cur.step == 1 and cur.success_rate() == 0.0
+    second = cur.reward_config()
+    if kind is CurriculumKind.LINE:
+        assert (first.line_x_robot, second.line_x_robot) == (1.81, 1.96)
+        assert first.line_crossing == second.line_crossing == 30.0
+    else:
+        assert first.hit == pytest.approx(9.0) and second.hit == pytest.approx(7.0)
+        assert first.line_crossing == pytest.approx(3.0) and second.line_crossing == pytest.approx(9.0)
+    for _ in range(100):  # it stops at the last step
+        cur.record(True)
+    assert cur.step == cur.last_step == 4
+    restored = Curriculum(cur.config, cur.state())
+    assert restored.step == 4 and restored.reward_config() == cur.reward_config()
+
+
+# ---------------------------------------------------------------------- the league on Ray
+def test_two_epoch_league_on_ray_fills_the_pool_and_learns(ray_cluster, tmp_path):
+    config = tiny_league(tmp_path / "run")
+    league = League(config)
+    before = {k: v.clone() for k, v in league.learner.policy_tensors().items()}
+    rows = league.run()
+    assert [int(r["epoch"]) for r in rows] == [1, 2]
+    pool = OpponentPool.load(tmp_path / "run" / "pool")  # verifies every sha256
+    assert [e.id for e in pool.entries] == ["baseline", "snapshot-e0001", "snapshot-e0002"]
+    manifest = json.loads((tmp_path / "run" / "pool" / "manifest.json").read_text())
+    for e in manifest["entries"][1:]:
+        assert sha256_file(tmp_path / "run" / "pool" / e["path"] / "policy.safetensors") == e["sha256"]
+    after = league.learner.policy_tensors()
+    assert any(not torch.equal(before[k], after[k]) for k in before)
+    assert int(rows[-1]["updates"]) > 0 and all(int(r["violations"]) == 0 for r in rows)
+
+
+def test_workers_are_placed_on_both_nodes(ray_cluster):
+    import ray
+
+    from agents.tsac.learner import config_to_json
+    from league.workers import RayExecutor
+
+    executor = RayExecutor(2, config_to_json(TINY), 300, run_name="placement", cpus=1)
+    try:
+        nodes = {ray.get(actor.node_id.remote()) for actor in executor.actors}
+        assert len(nodes) == 2
+    finally:
+        executor.shutdown()
+
+
+def test_a_killed_worker_is_restarted_and_the_epoch_completes(ray_cluster, tmp_path):
+    import ray
+
+    config = tiny_league(tmp_path / "run", epochs=1, steps_per_epoch=900)
+    league = League(config)
+    killed = []
+
+    def progress(lg) -> None:
+        if not killed:
+            killed.append(True)
+            ray.kill(lg.executor.actors[1], no_restart=False)  # dies mid-call; Ray restarts it
+
+    rows = league.run(progress)
+    assert len(rows) == 1
+    assert int(rows[0]["lost_calls"]) >= 1
+    assert int(rows[0]["env_steps"]) >= 900
+    OpponentPool.load(tmp_path / "run" / "pool")
+
+
+# ---------------------------------------------------------------------- crash safety (driver SIGKILL)
+def _start_cmd(run: Path, *extra: str) -> list[str]:
+    return [sys.executable, "-m", "league.cli", "start", "--local", "--run-dir", str(run), "--epochs", "2",
+            "--steps-per-epoch", "600", "--workers", "1", "--warmup", "200", "--hidden", "32,32", "--batch-size", "32",
+            "--pretrain-epochs", "1", "--eval-episodes", "1", *extra]
+
+
+def test_sigkill_in_epoch_two_then_resume_loses_and_duplicates_nothing(tmp_path):
+    run = tmp_path / "run"
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    proc = subprocess.Popen(_start_cmd(run), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env)
+    deadline = time.time() + 300
+    while not (run / "checkpoints" / "ckpt-e0001").is_dir():
+        assert proc.poll() is None, proc.stdout.read().decode()
+        assert time.time() < deadline
+        time.sleep(0.2)
+    time.sleep(3.0)  # well into epoch 2
+    assert proc.poll() is None
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert (run / "checkpoints" / "latest").read_text().strip() == "ckpt-e0001"
+    result = subprocess.run(_start_cmd(run, "--resume"), capture_output=True, text=True, env=env, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    lines = (run / "epochs.csv").read_text().splitlines()
+    assert [line.split(",")[0] for line in lines[1:]] == ["1", "2"]
+    pool = OpponentPool.load(run / "pool")
+    assert [e.id for e in pool.entries] == ["baseline", "snapshot-e0001", "snapshot-e0002"]
+    assert (run / "checkpoints" / "latest").read_text().strip() == "ckpt-e0002"
+
+
+# ---------------------------------------------------------------------- CLI bad input
+def _tree(path: Path) -> list:
+    return sorted((str(p.relative_to(path)), p.stat().st_mtime_ns) for p in path.rglob("*")) if path.exists() else []
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--preset", "champion"], "invalid choice"),
+    (["--pool-size", "0"], "positive integer"),
+    (["--workers", "-2"], "positive integer"),
+])
+def test_start_rejects_bad_flags(args, message, tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["start", "--run-dir", str(tmp_path / "x"), *args])
+    assert exit_info.value.code == 2 and message in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+
+
+def test_start_bad_resume_and_address_are_one_line_errors(tmp_path, capsys):
+    assert main(["start", "--resume", "--run-dir", str(tmp_path / "none")]) == 2
+    err = capsys.readouterr().err
+    assert "no league.json" in err and len(err.strip().splitlines()) == 1
+    start = time.time()
+    assert main(["start", "--address", "127.0.0.1:1", "--run-dir", str(tmp_path / "y")]) == 2
+    assert "no Ray cluster answers" in capsys.readouterr().err and time.time() - start < 10
+    assert not (tmp_path / "y").exists()
+
+
+def test_resume_with_missing_or_corrupted_manifest_changes_nothing(tmp_path, capsys):
+    run = tmp_path / "run"
+    config = tiny_league(run, epochs=1, workers=1, local=True)
+    League(config, log=lambda *_: None).run()
+    checkpoint = run / "checkpoints" / "ckpt-e0001" / "league.json"
+    state = json.loads(checkpoint.read_text())
+    # A corrupted snapshot named by the checkpoint's pool: resume refuses, nothing is touched.
+    weights = run / "pool" / "snapshot-e0001" / "policy.safetensors"
+    weights.write_bytes(b"garbage")
+    before = _tree(run)
+    assert main(["start", "--resume", "--local", "--run-dir", str(run)]) == 2
+    assert "sha256" in capsys.readouterr().err
+    assert _tree(run) == before
+    # A missing manifest: status and pool list say so.
+    (run / "pool" / "manifest.json").unlink()
+    assert main(["pool", "list", "--run-dir", str(run)]) == 2
+    assert "no pool manifest" in capsys.readouterr().err
+    assert main(["status", "--run-dir", str(run)]) == 2
+    assert "no pool manifest" in capsys.readouterr().err
+    # A corrupted checkpoint state: one line, nothing changed.
+    checkpoint.write_text(json.dumps({**state, "pool": {"entries": "bad"}}))
+    before = _tree(run)
+    assert main(["start", "--resume", "--local", "--run-dir", str(run)]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+    assert _tree(run) == before
+
+
+def test_status_and_pool_list_print_the_run(tmp_path, capsys):
+    run = tmp_path / "run"
+    League(tiny_league(run, epochs=1, workers=1, local=True, preset="cl-line"), log=lambda *_: None).run()
+    assert main(["pool", "list", "--run-dir", str(run)]) == 0
+    out = capsys.readouterr().out
+    assert "baseline" in out and "snapshot-e0001" in out
+    assert main(["status", "--run-dir", str(run)]) == 0
+    out = capsys.readouterr().out
+    assert "1 epochs done" in out and "line 1/5" in out
