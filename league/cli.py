@@ -87,8 +87,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     tour = commands.add_parser("tournament", help="round robin: every pair, each seed, both sides")
     tour.add_argument("--agents", default="all",
-                      help="'all' (the built-in agents that make sense: baseline, baseline-weak, hold) "
-                           "or a comma-separated list of names")
+                      help="'all' (baseline, baseline-weak, hold, and every pool snapshot and checkpoint of the "
+                           "--run-dir folders) or a comma-separated list of names and checkpoint paths")
+    tour.add_argument("--run-dir", type=Path, action="append", default=[],
+                      help="a league or training run whose agents 'all' includes (repeatable)")
     tour.add_argument("--steps", type=_positive_int, default=120_000, help="control steps per game (default 120000)")
     tour.add_argument("--seeds", type=_positive_int, default=3, help="seeds per pair (default 3)")
     tour.add_argument("--workers", type=_positive_int, default=2, help="games in parallel (default 2)")
@@ -170,8 +172,24 @@ def _play(args: argparse.Namespace) -> int:
     return 0
 
 
-#: What `--agents all` means until the league adds pool snapshots and checkpoints.
+#: The built-in agents `--agents all` includes (not `random` unless asked for).
 DEFAULT_TOURNAMENT_AGENTS = ("baseline", "baseline-weak", "hold")
+
+
+def run_agents(run_dir: Path) -> list[Path]:
+    """The learned agents of a run directory: a league run's pool snapshots, a training
+    run's latest checkpoint. A folder that is neither is a ValueError."""
+    from league.pool import OpponentPool, PoolError
+
+    if (run_dir / "pool" / "manifest.json").is_file():
+        try:
+            pool = OpponentPool.load(run_dir / "pool")
+        except PoolError as error:
+            raise ValueError(str(error)) from None
+        return [pool.agent_path(e) for e in pool.snapshots()]
+    if (run_dir / "checkpoints" / "latest").is_file():
+        return [run_dir]
+    raise ValueError(f"{run_dir} is neither a league run (pool/manifest.json) nor a training run (checkpoints/latest)")
 
 
 def _tournament(args: argparse.Namespace) -> int:
@@ -179,8 +197,11 @@ def _tournament(args: argparse.Namespace) -> int:
     from league.report import write_report
     from league.tournament import TournamentConfig, check_agents, run_tournament, schedule
 
-    names = DEFAULT_TOURNAMENT_AGENTS if args.agents == "all" else tuple(a.strip() for a in args.agents.split(",") if a.strip())
     try:
+        if args.agents == "all":
+            names = DEFAULT_TOURNAMENT_AGENTS + tuple(str(p) for d in args.run_dir for p in run_agents(d))
+        else:
+            names = tuple(a.strip() for a in args.agents.split(",") if a.strip())
         check_agents(names)
         config = TournamentConfig(agents=names, steps=args.steps, seeds=args.seeds, workers=args.workers,
                                   out=args.out, executor="local" if args.local else "ray")

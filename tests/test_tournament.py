@@ -87,3 +87,37 @@ def test_bad_input_is_one_clear_error_before_any_game(tmp_path, args, message):
     assert result.returncode == 2
     assert message in result.stderr and "Traceback" not in result.stderr
     assert not (tmp_path / "x").exists()
+
+
+def test_all_includes_the_pool_snapshots_of_a_run_and_records_their_hashes(tmp_path, capsys):
+    from agents.tsac import TsacConfig
+    from league.cli import main, run_agents
+    from league.service import League, LeagueConfig
+
+    run = tmp_path / "league"
+    tiny = TsacConfig(hidden=(16,), batch_size=16, buffer_size=5000, critic_warmup=100, actor_warmup=100,
+                      termination_warmup=100, mc_samples=4)
+    League(LeagueConfig(run_dir=run, epochs=1, steps_per_epoch=200, workers=1, local=True, eval_episodes=0,
+                        learner=tiny, horizon=200), log=lambda *_: None).run()
+    snapshots = run_agents(run)
+    assert [p.name for p in snapshots] == ["snapshot-e0001"]
+    out = tmp_path / "t"
+    assert main(["tournament", "--agents", f"baseline,{snapshots[0]}", "--steps", "200", "--seeds", "1",
+                 "--local", "--out", str(out)]) == 0
+    rows = read_games(out / "games.csv")
+    assert len(rows) == 2
+    sha = (snapshots[0] / "policy.safetensors").read_bytes()
+    import hashlib
+
+    learned = [r for r in rows if r["home"] == str(snapshots[0])][0]
+    assert learned["weights_home"] == "sha256:" + hashlib.sha256(sha).hexdigest()
+    assert learned["weights_away"] == "builtin:baseline"
+    capsys.readouterr()
+    # A checkpoint that fails to load is a one-line error before any game.
+    (snapshots[0] / "policy.safetensors").write_bytes(b"broken")
+    assert main(["tournament", "--agents", f"baseline,{snapshots[0]}", "--steps", "200", "--local",
+                 "--out", str(tmp_path / "t2")]) == 2
+    err = capsys.readouterr().err
+    assert "does not load" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "t2" / "games.csv").exists()
+    assert main(["tournament", "--run-dir", str(tmp_path / "nothing"), "--out", str(tmp_path / "t3")]) == 2
