@@ -12,7 +12,8 @@ networks, thesis Table 4.4), it times
       7-D actions;
   (c) tsac: the full TSAC update with 50 MC samples and the termination learned, 2-D options,
       at the initial beta (~0.05) and with beta fixed at 0.5 (25 fresh options per row);
-each in float32 and, for (b) and (c), in the bfloat16 precision mode. Prints updates/s and
+each in float32 and, for (b) and (c), in the bfloat16 precision mode. The cases are timed in
+interleaved blocks (so the VM's speed drift hits all alike); prints the median updates/s and
 the ratios to (a).
 """
 
@@ -20,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import time
 from dataclasses import replace
 
@@ -124,13 +126,22 @@ def project_learner(config: TsacConfig) -> TsacLearner:
     return learner
 
 
-def rate(update, updates: int) -> float:
-    for _ in range(10):
-        update()
-    start = time.perf_counter()
-    for _ in range(updates):
-        update()
-    return updates / (time.perf_counter() - start)
+def interleaved_rates(cases: dict, updates: int, rounds: int = 10) -> dict[str, float]:
+    """Updates/s of each case, timed in `rounds` interleaved blocks of updates/rounds each
+    (round robin over the cases, so a drift of the machine's speed hits all of them alike);
+    the median block rate per case."""
+    for update in cases.values():
+        for _ in range(5):
+            update()
+    per_block = max(updates // rounds, 1)
+    samples: dict[str, list[float]] = {name: [] for name in cases}
+    for _ in range(rounds):
+        for name, update in cases.items():
+            start = time.perf_counter()
+            for _ in range(per_block):
+                update()
+            samples[name].append(per_block / (time.perf_counter() - start))
+    return {name: float(statistics.median(v)) for name, v in samples.items()}
 
 
 def main() -> None:
@@ -142,20 +153,20 @@ def main() -> None:
     configure_torch(args.threads)
     torch.manual_seed(0)
 
-    cases: dict[str, float] = {}
-    cases["reference eager SAC"] = rate(ReferenceSac(7).update, args.updates)
+    updates = {"reference eager SAC": ReferenceSac(7).update}
     for precision in (Precision.FLOAT32, Precision.BFLOAT16):
         tag = precision.value
-        sac = flat_sac_config(precision=precision)
-        cases[f"sac path ({tag})"] = rate(project_learner(sac).update, args.updates)
         tsac = TsacConfig(precision=precision)
-        cases[f"tsac, 50 MC, initial beta ({tag})"] = rate(project_learner(tsac).update, args.updates)
-        cases[f"tsac, 50 MC, beta 0.5 ({tag})"] = rate(project_learner(replace(tsac, fixed_beta=0.5)).update, args.updates)
+        updates[f"sac path ({tag})"] = project_learner(flat_sac_config(precision=precision)).update
+        updates[f"tsac, 50 MC, initial beta ({tag})"] = project_learner(tsac).update
+        updates[f"tsac, 50 MC, beta 0.5 ({tag})"] = project_learner(replace(tsac, fixed_beta=0.5)).update
+    cases = interleaved_rates(updates, args.updates)
     reference = cases["reference eager SAC"]
     if args.json:
         print(json.dumps({"updates_per_s": cases, "ratio_to_reference": {k: v / reference for k, v in cases.items()}}))
         return
-    print(f"batch {BATCH}, 3 x 256 networks, {args.threads} threads, {args.updates} timed updates each")
+    print(f"batch {BATCH}, 3 x 256 networks, {args.threads} threads, {args.updates} timed updates each "
+          f"(10 interleaved blocks, median)")
     for name, value in cases.items():
         print(f"{name:38s} {value:7.1f} updates/s   {value / reference:5.2f} x reference")
 

@@ -330,9 +330,13 @@ class League:
                 self.worker_version[worker] = -1
             else:
                 self.worker_version[worker] = result.version
-                self._consume(result)
-            if self.epoch_steps < cfg.steps_per_epoch:
+            # The worker's next call goes out before this result is learned from, so that it
+            # plays (with weights one publication older) while the learner updates.
+            steps_in_flight = (0 if result is None or result.batch is None else result.batch.obs.shape[0])
+            if self.epoch_steps + steps_in_flight < cfg.steps_per_epoch:
                 self._submit(worker)
+            if result is not None:
+                self._consume(result)
             if progress is not None:
                 progress(self)
         self.totals.s["wall_s"] += time.perf_counter() - start

@@ -36,11 +36,11 @@ def tiny_learner(**overrides) -> TsacLearner:
             critic.biases[0].fill_(2.0)
             critic.weights[1].fill_(1.0)
             critic.biases[1].fill_(0.0)
-        trunk = learner.actor.trunk
-        trunk.weight.zero_()
-        trunk.bias.fill_(1.0)
-        learner.actor.head.weight.copy_(torch.tensor([[0.5], [0.0]]))  # mean 0.5, raw log_std 0
-        learner.actor.head.bias.zero_()
+        actor = learner.actor.net
+        actor.weights[0].zero_()
+        actor.biases[0].fill_(1.0)  # the hidden unit is 1 for every s
+        actor.weights[1].copy_(torch.tensor([[[0.5, 0.0]]]))  # mean 0.5, raw log_std 0
+        actor.biases[1].zero_()
         for p in learner.termination.parameters():
             p.zero_()  # logit 0: beta = 0.5
     return learner
@@ -177,7 +177,7 @@ def test_beta_is_a_probability_even_for_extreme_inputs():
     beta = net(obs, torch.randn(250, 2) * 100)
     assert bool(((beta >= 0) & (beta <= 1)).all())
     # The sigmoid head starts at bias -3: beta near sigmoid(-3) = 0.047 on ordinary inputs.
-    assert float(net.net[-1].bias) == -3.0
+    assert float(net.net.biases[-1]) == -3.0
     assert 0.02 < float(net(torch.randn(200, 20), torch.randn(200, 2)).mean()) < 0.1
 
 

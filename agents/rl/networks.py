@@ -19,23 +19,16 @@ LOG_STD_MAX = 2.0
 _ATANH_CLAMP = 1.0 - 1e-6
 
 
-def mlp(in_dim: int, hidden: Sequence[int], out_dim: int) -> nn.Sequential:
-    layers: list[nn.Module] = []
-    width = in_dim
-    for h in hidden:
-        layers += [nn.Linear(width, h), nn.ReLU(inplace=True)]  # in place: one buffer fewer per layer
-        width = h
-    layers.append(nn.Linear(width, out_dim))
-    return nn.Sequential(*layers)
+class StackedMLP(nn.Module):
+    """`members` MLPs of the same shape with stacked weights (members, fan_in, fan_out),
+    evaluated together by batched matmuls: forward (B, in) -> (members, B, out), or
+    (members, B) when out == 1. With one member this is still faster here than nn.Linear:
+    oneDNN's batched matmul with a bias beats its addmm at these sizes."""
 
-
-class TwinCritic(nn.Module):
-    """Two Q networks Q_j(s, a), j = 1, 2, with stacked weights: forward -> (2, B)."""
-
-    def __init__(self, obs_dim: int, act_dim: int, hidden: Sequence[int], members: int = 2) -> None:
+    def __init__(self, in_dim: int, hidden: Sequence[int], out_dim: int, members: int = 1) -> None:
         super().__init__()
-        sizes = [obs_dim + act_dim, *hidden, 1]
-        self.members = members
+        sizes = [in_dim, *hidden, out_dim]
+        self.members, self.out_dim = members, out_dim
         self.weights = nn.ParameterList()
         self.biases = nn.ParameterList()
         for fan_in, fan_out in zip(sizes[:-1], sizes[1:]):
@@ -47,20 +40,37 @@ class TwinCritic(nn.Module):
     def params(self) -> list[torch.Tensor]:
         return [t for pair in zip(self.weights, self.biases) for t in pair]
 
-    def forward(self, obs: torch.Tensor, act: torch.Tensor, params: Sequence[torch.Tensor] | None = None) -> torch.Tensor:
-        return twin_forward(torch.cat([obs, act], dim=-1), self.params() if params is None else params, self.members)
+    def forward(self, x: torch.Tensor, params: Sequence[torch.Tensor] | None = None) -> torch.Tensor:
+        return stacked_forward(x, self.params() if params is None else params, self.members, self.out_dim == 1)
 
 
-def twin_forward(x: torch.Tensor, params: Sequence[torch.Tensor], members: int) -> torch.Tensor:
-    """Stacked MLP on input x (B, in) with params [W1, b1, W2, b2, ...]: (members, B)."""
+def stacked_forward(x: torch.Tensor, params: Sequence[torch.Tensor], members: int, scalar_out: bool) -> torch.Tensor:
+    """Stacked MLP on input x (B, in) with params [W1, b1, W2, b2, ...]."""
     h = x.unsqueeze(0).expand(members, -1, -1)
     last = len(params) // 2 - 1
     for i in range(last):
         h = torch.relu_(torch.baddbmm(params[2 * i + 1], h, params[2 * i]))
-    # The output layer (width 1) as a product and a sum, not a matmul: it then stays exact
-    # float32 when the matmuls run in bfloat16 (`Precision.BFLOAT16`), and Q-values of a few
-    # hundred are not rounded to ~1 %.
-    return (h * params[-2].transpose(1, 2)).sum(-1) + params[-1].squeeze(-1)
+    if scalar_out:
+        # A width-1 output layer as a product and a sum, not a matmul: it then stays exact
+        # float32 when the matmuls run in bfloat16 (`Precision.BFLOAT16`), and Q-values of a
+        # few hundred are not rounded to ~1 %.
+        return (h * params[-2].transpose(1, 2)).sum(-1) + params[-1].squeeze(-1)
+    return torch.baddbmm(params[-1], h, params[-2])
+
+
+class TwinCritic(StackedMLP):
+    """Two Q networks Q_j(s, a), j = 1, 2: forward -> (2, B)."""
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden: Sequence[int], members: int = 2) -> None:
+        super().__init__(obs_dim + act_dim, hidden, 1, members)
+
+    def forward(self, obs: torch.Tensor, act: torch.Tensor, params: Sequence[torch.Tensor] | None = None) -> torch.Tensor:
+        return super().forward(torch.cat([obs, act], dim=-1), params)
+
+
+def twin_forward(x: torch.Tensor, params: Sequence[torch.Tensor], members: int) -> torch.Tensor:
+    """The twin critics on a prepared input x = [s, a] (B, in): (members, B)."""
+    return stacked_forward(x, params, members, scalar_out=True)
 
 
 class SquashedGaussianActor(nn.Module):
@@ -77,14 +87,13 @@ class SquashedGaussianActor(nn.Module):
         if low.shape != high.shape or low.ndim != 1 or not bool((high > low).all()):
             raise ValueError(f"actor box needs 1-D low < high, got {act_low} and {act_high}")
         self.act_dim = int(low.shape[0])
-        self.trunk = mlp(obs_dim, hidden[:-1], hidden[-1]) if len(hidden) > 1 else nn.Linear(obs_dim, hidden[0])
-        self.head = nn.Linear(hidden[-1], 2 * self.act_dim)
+        self.net = StackedMLP(obs_dim, hidden, 2 * self.act_dim)
         self.register_buffer("centre", (high + low) / 2)
         self.register_buffer("half_range", (high - low) / 2)
 
     def distribution(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(mean, log_std) of the Gaussian before squashing, each (B, act_dim)."""
-        out = self.head(torch.relu_(self.trunk(obs)))
+        out = self.net(obs)[0]
         mean, log_std = out.split(self.act_dim, dim=-1)
         # CleanRL's soft bound of log_std to [LOG_STD_MIN, LOG_STD_MAX].
         log_std = LOG_STD_MIN + 0.5 * (LOG_STD_MAX - LOG_STD_MIN) * (torch.tanh(log_std) + 1.0)
@@ -134,9 +143,9 @@ class TerminationNet(nn.Module):
 
     def __init__(self, obs_dim: int, option_dim: int, hidden: Sequence[int], bias_init: float) -> None:
         super().__init__()
-        self.net = mlp(obs_dim + option_dim, hidden, 1)
+        self.net = StackedMLP(obs_dim + option_dim, hidden, 1)
         with torch.no_grad():
-            self.net[-1].bias.fill_(bias_init)
+            self.net.biases[-1].fill_(bias_init)
 
     def forward(self, obs: torch.Tensor, option: torch.Tensor) -> torch.Tensor:
-        return torch.sigmoid(self.net(torch.cat([obs, option], dim=-1))).squeeze(-1)
+        return torch.sigmoid(self.net(torch.cat([obs, option], dim=-1))[0])
