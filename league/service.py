@@ -152,7 +152,9 @@ def start_ray(config: LeagueConfig) -> str | None:
         check_ray_address(address)
         context = ray.init(address=address, log_to_driver=False)
     else:
-        context = ray.init(include_dashboard=True, dashboard_host=config.dashboard_host, log_to_driver=False)
+        # address="local": a new embedded Ray, never an unrelated one found on this machine
+        context = ray.init(address="local", include_dashboard=True, dashboard_host=config.dashboard_host,
+                           log_to_driver=False)
     url = context.dashboard_url
     return f"http://{url}" if url and not url.startswith("http") else url
 

@@ -189,7 +189,8 @@ def _run_on_ray(config: TournamentConfig, todo: list[GameSpec], games_path: Path
         if os.environ.get("RAY_ADDRESS"):
             ray.init(log_to_driver=False)  # join the cluster it names
         else:
-            ray.init(num_cpus=config.workers, include_dashboard=False, log_to_driver=False)
+            # address="local": a new embedded Ray, never an unrelated one found on this machine
+            ray.init(address="local", num_cpus=config.workers, include_dashboard=False, log_to_driver=False)
     try:
         remote = ray.remote(num_cpus=1, max_retries=1)(play_game)
         pending = [remote.remote(spec, config.steps, config.env) for spec in todo]
