@@ -78,8 +78,10 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True)
 
     play = commands.add_parser("play", help="play a match between two agents and print the result")
-    play.add_argument("home", help=f"agent on the home side ({', '.join(agent_names())})")
+    play.add_argument("home", help=f"agent on the home side: a name ({', '.join(agent_names())}), a checkpoint "
+                                   "or run path, or a pool id of --run-dir")
     play.add_argument("away", help="agent on the away side")
+    play.add_argument("--run-dir", type=Path, default=None, help="league run whose pool ids (snapshot-e0003) name agents")
     play.add_argument("--steps", type=_positive_int, default=3000, help="control steps, 50 per s (default 3000)")
     play.add_argument("--seed", type=int, default=0, help="seed of the env and agents (default 0)")
     play.add_argument("--video", type=_video_path, default=None, help="write an .mp4 or .gif of the match")
@@ -158,7 +160,7 @@ def _play(args: argparse.Namespace) -> int:
     from league.match import MatchConfig, play_match
 
     try:
-        home, away = make_agent(args.home), make_agent(args.away)
+        home, away = (make_agent(pool_agent_path(args.run_dir, name)) for name in (args.home, args.away))
     except ValueError as error:
         print(f"league play: error: {error}", file=sys.stderr)
         return 2
@@ -174,6 +176,22 @@ def _play(args: argparse.Namespace) -> int:
 
 #: The built-in agents `--agents all` includes (not `random` unless asked for).
 DEFAULT_TOURNAMENT_AGENTS = ("baseline", "baseline-weak", "hold")
+
+
+def pool_agent_path(run_dir: Path | None, name: str) -> str:
+    """`name` itself, or the snapshot folder of pool entry `name` of the league run `run_dir`."""
+    from agents.registry import agent_names
+    from league.pool import OpponentPool, PoolError
+
+    if run_dir is None or name in agent_names() or Path(name).exists():
+        return name
+    try:
+        pool = OpponentPool.load(run_dir / "pool")
+        entry = pool.entry(name)
+    except (PoolError, KeyError) as error:
+        raise ValueError(f"agent {name!r}: {error}") from None
+    path = pool.agent_path(entry)
+    return entry.id if path is None else str(path)
 
 
 def run_agents(run_dir: Path) -> list[Path]:

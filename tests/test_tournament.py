@@ -121,3 +121,20 @@ def test_all_includes_the_pool_snapshots_of_a_run_and_records_their_hashes(tmp_p
     assert "does not load" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "t2" / "games.csv").exists()
     assert main(["tournament", "--run-dir", str(tmp_path / "nothing"), "--out", str(tmp_path / "t3")]) == 2
+
+
+def test_play_takes_pool_ids_of_a_run(tmp_path, capsys):
+    from agents.tsac import TsacConfig
+    from league.cli import main
+    from league.service import League, LeagueConfig
+
+    run = tmp_path / "league"
+    tiny = TsacConfig(hidden=(16,), batch_size=16, buffer_size=5000, critic_warmup=100, actor_warmup=100,
+                      termination_warmup=100, mc_samples=4)
+    League(LeagueConfig(run_dir=run, epochs=1, steps_per_epoch=200, workers=1, local=True, eval_episodes=0,
+                        learner=tiny, horizon=200), log=lambda *_: None).run()
+    assert main(["play", "snapshot-e0001", "baseline", "--run-dir", str(run), "--steps", "200"]) == 0
+    out = capsys.readouterr().out
+    assert "snapshot-e0001" in out and "violations" in out
+    assert main(["play", "snapshot-e0009", "baseline", "--run-dir", str(run), "--steps", "200"]) == 2
+    assert "no pool entry 'snapshot-e0009'" in capsys.readouterr().err
