@@ -1,7 +1,7 @@
 """Match workers: each owns a game env and plays the learner's current policy (home side)
 against opponents from the pool, returning the learner's transitions and per-episode stats.
 
-`MatchWorkerCore` is plain Python; `RayExecutor` runs copies of it as named Ray actors
+`MatchWorker` is plain Python; `RayExecutor` runs copies of it as named Ray actors
 (`league-<run>-worker-<i>`, visible on the Ray dashboard, restarted up to `max_restarts`
 times when they die; the call in flight is lost and counted), `LocalExecutor` in-process
 (`--local`, for debugging and fast tests). Weights travel as a dict of tensors with a
@@ -65,7 +65,7 @@ class WorkerResult(NamedTuple):
     wall_s: float
 
 
-class MatchWorkerCore:
+class MatchWorker:
     def __init__(self, index: int, learner_config: dict, horizon: int = 600) -> None:
         from agents.hierarchical import HierarchicalAgent
         from agents.rl.networks import SquashedGaussianActor, TerminationNet
@@ -161,7 +161,7 @@ class LocalExecutor:
     """Workers in this process, called one at a time (deterministic, easy to debug)."""
 
     def __init__(self, n_workers: int, learner_config: dict, horizon: int) -> None:
-        self.workers = [MatchWorkerCore(i, learner_config, horizon) for i in range(n_workers)]
+        self.workers = [MatchWorker(i, learner_config, horizon) for i in range(n_workers)]
         self._pending: list[tuple[int, dict]] = []
         self.failures = 0
 
@@ -190,7 +190,7 @@ class RayExecutor:
                  max_restarts: int = 3) -> None:
         import ray
 
-        remote = ray.remote(MatchWorkerCore)
+        remote = ray.remote(MatchWorker)
         self.actors = [
             remote.options(name=f"league-{run_name}-worker-{i}", num_cpus=cpus, max_restarts=max_restarts,
                            max_task_retries=0).remote(i, learner_config, horizon)

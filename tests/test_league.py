@@ -271,3 +271,25 @@ def test_status_and_pool_list_print_the_run(tmp_path, capsys):
     assert main(["status", "--run-dir", str(run)]) == 0
     out = capsys.readouterr().out
     assert "1 epochs done" in out and "line 1/5" in out
+
+
+def test_ctrl_c_saves_a_mid_epoch_checkpoint_and_resume_finishes_the_epoch(tmp_path):
+    run = tmp_path / "run"
+    config = tiny_league(run, epochs=1, workers=1, local=True, steps_per_epoch=700)
+    league = League(config, log=lambda *_: None)
+    calls = []
+
+    def interrupt(lg) -> None:
+        calls.append(lg.epoch_steps)
+        if len(calls) == 1:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        league.run(interrupt)
+    latest = (run / "checkpoints" / "latest").read_text().strip()
+    assert latest.startswith("ckpt-e0000-s") and int(latest.split("-s")[1]) == calls[0] > 0
+    assert len((run / "epochs.csv").read_text().splitlines()) == 1  # header only: no epoch finished
+    resumed = League(replace(config), resume=True, log=lambda *_: None)
+    assert resumed.epoch_steps == calls[0] and resumed.learner.steps_seen == calls[0]
+    rows = resumed.run()
+    assert [r["epoch"] for r in rows] == ["1"] and int(rows[0]["env_steps"]) >= 700
