@@ -124,7 +124,8 @@ def build_parser() -> argparse.ArgumentParser:
     start.add_argument("--pool-size", type=_positive_int, default=4, help="snapshots kept in the pool (default 4)")
     start.add_argument("--preset", choices=tuple(PRESETS), default="sl-origin",
                        help="thesis recipe: SL = self-learning, CL = curriculum line / reward (default sl-origin)")
-    start.add_argument("--epochs", type=_positive_int, default=10, help="epochs to train (default 10)")
+    start.add_argument("--epochs", type=_positive_int, default=None,
+                       help="epochs to train (default 10; with --resume: the run's own total unless given)")
     start.add_argument("--steps-per-epoch", type=_positive_int, default=20_000, help="env steps per epoch (default 20000)")
     start.add_argument("--workers", type=_positive_int, default=2, help="match workers (default 2)")
     start.add_argument("--address", default=None, help="Ray cluster to join, host:port (default: RAY_ADDRESS, else a local Ray)")
@@ -312,7 +313,7 @@ def _start(args: argparse.Namespace) -> int:
             if args.batch_size is not None:
                 learner = replace(learner, batch_size=args.batch_size)
             extra = {} if args.pretrain_epochs is None else {"pretrain_epochs": args.pretrain_epochs}
-            config = LeagueConfig(run_dir=args.run_dir, pool_size=args.pool_size, preset=args.preset, epochs=args.epochs,
+            config = LeagueConfig(run_dir=args.run_dir, pool_size=args.pool_size, preset=args.preset, epochs=args.epochs or 10,
                                   steps_per_epoch=args.steps_per_epoch, workers=args.workers, local=args.local,
                                   address=args.address, sampling=Sampling(args.sampling), learner=learner,
                                   eval_episodes=args.eval_episodes, seed=args.seed, **extra)
