@@ -325,7 +325,7 @@ def _start(args: argparse.Namespace) -> int:
         return 2
     try:
         try:
-            league = League(config, resume=args.resume)
+            league = League(config, resume=args.resume, log=lambda line: print(f"\n{line}"))
         except (ValueError, LeagueError, PoolError, FileExistsError) as error:
             print(f"league start: error: {error}", file=sys.stderr)
             return 2

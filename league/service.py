@@ -28,6 +28,7 @@ loses that call's episodes (counted as `lost_calls`); Ray restarts it and the ep
 from __future__ import annotations
 
 import csv
+import logging
 import os
 import shutil
 import time
@@ -174,11 +175,11 @@ def check_ray_address(address: str) -> None:
 
 
 class League:
-    def __init__(self, config: LeagueConfig, resume: bool = False, log=print) -> None:
+    def __init__(self, config: LeagueConfig, resume: bool = False, log=None) -> None:
         from agents.rl.runtime import configure_torch
 
         self.config = config
-        self.log = log
+        self.log = log or logging.getLogger(__name__).info  # the CLI passes print
         self.run_dir = Path(config.run_dir)
         self.checkpoints = self.run_dir / "checkpoints"
         configure_torch(config.torch_threads)
