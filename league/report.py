@@ -53,6 +53,15 @@ def ratings_table(games: list[GameRecord], config: RatingsConfig) -> pd.DataFram
     return table.sort_values("rating", ascending=False).reset_index(drop=True)
 
 
+def label(name: str) -> str:
+    """A short display name: RUN/snapshot-eNNNN for a pool snapshot path, the folder name for
+    another checkpoint path, the name itself for a built-in agent (files keep full names)."""
+    if "/" not in name:
+        return name
+    path = Path(name)
+    return f"{path.parent.parent.name}/{path.name}" if path.parent.name == "pool" else path.name
+
+
 def write_report(rows: list[dict], out: Path, config: RatingsConfig) -> pd.DataFrame:
     games = records(rows)
     table = ratings_table(games, config)
@@ -67,12 +76,12 @@ def write_report(rows: list[dict], out: Path, config: RatingsConfig) -> pd.DataF
 def _markdown(table: pd.DataFrame, wins: np.ndarray, agents: list[str], config: RatingsConfig) -> str:
     lines = ["# Round-robin table", "",
              "Goals for:against of the row agent against the column agent, all games and sides.", "",
-             "| agent | " + " | ".join(agents) + " | rating (95% CI) | fault rate |",
+             "| agent | " + " | ".join(label(a) for a in agents) + " | rating (95% CI) | fault rate |",
              "|---|" + "---|" * (len(agents) + 2)]
     for i, a in enumerate(agents):
         row = table.iloc[i]
         cells = ["—" if i == j else f"{int(wins[i, j])}:{int(wins[j, i])}" for j in range(len(agents))]
-        lines.append(f"| {a} | " + " | ".join(cells) +
+        lines.append(f"| {label(a)} | " + " | ".join(cells) +
                      f" | {row.rating:.0f} ({row.ci_low:.0f}–{row.ci_high:.0f}) | {row.fault_rate:.3f} |")
     lines += ["", f"Ratings: Bradley–Terry on goals, Elo scale, {config.anchor} = {config.anchor_rating:.0f}; "
               f"intervals from {config.bootstrap_samples} bootstrap resamples of the games."]
@@ -98,26 +107,28 @@ def _plots(table: pd.DataFrame, wins: np.ndarray, agents: list[str], out: Path, 
         x = np.arange(len(others))
         ax.bar(x - 0.2, [wins[i, anchor] for i in others], 0.4, label="goals")
         ax.bar(x + 0.2, [wins[anchor, i] for i in others], 0.4, label="losses (conceded)")
-        ax.set_xticks(x, [agents[i] for i in others], rotation=20)
+        ax.set_xticks(x, [label(agents[i]) for i in others], rotation=25, ha="right")
         ax.set_title(f"Goals and losses against {config.anchor}")
         ax.legend()
         save(fig, "goals_vs_baseline.png")
     fig, ax = plt.subplots(figsize=(5, 4))
     los = likelihood_of_superiority(wins)
     image = ax.imshow(los, vmin=0, vmax=1, cmap="RdBu_r")
-    ax.set_xticks(range(len(agents)), agents, rotation=30)
-    ax.set_yticks(range(len(agents)), agents)
+    ax.set_xticks(range(len(agents)), [label(a) for a in agents], rotation=30, ha="right")
+    ax.set_yticks(range(len(agents)), [label(a) for a in agents])
     ax.set_title("Likelihood of superiority (row over column)")
     fig.colorbar(image, ax=ax)
     save(fig, "superiority_matrix.png")
     fig, ax = plt.subplots(figsize=(6, 3.5))
-    ax.bar(table["agent"], table["fault_rate"])
+    ax.bar([label(a) for a in table["agent"]], table["fault_rate"])
+    ax.tick_params(axis="x", labelrotation=25)
     ax.set_ylabel("faults / episode")
     ax.set_title("Fault rates")
     save(fig, "fault_rates.png")
     fig, ax = plt.subplots(figsize=(6, 3.5))
     yerr = np.vstack([table["rating"] - table["ci_low"], table["ci_high"] - table["rating"]]).clip(min=0)
-    ax.errorbar(table["agent"], table["rating"], yerr=yerr, fmt="o", capsize=4)
+    ax.errorbar([label(a) for a in table["agent"]], table["rating"], yerr=yerr, fmt="o", capsize=4)
+    ax.tick_params(axis="x", labelrotation=25)
     ax.set_ylabel("rating (Elo scale)")
     ax.set_title("Bradley–Terry ratings with 95% intervals")
     save(fig, "ratings.png")
