@@ -139,6 +139,7 @@ def build_parser() -> argparse.ArgumentParser:
     start.add_argument("--warmup", type=_non_negative_int, default=None, help="learner warm-ups in env steps (default 20000)")
     start.add_argument("--hidden", default=None, help="hidden layer widths, e.g. 256,256,256 (default, thesis)")
     start.add_argument("--batch-size", type=_positive_int, default=None, help="learner minibatch (default 256)")
+    start.add_argument("--utd", type=_ratio, default=None, help="learner updates per env step (default 1)")
     start.add_argument("--eval-episodes", type=_non_negative_int, default=4, help="evaluation episodes per epoch (default 4)")
     start.add_argument("--seed", type=int, default=0)
 
@@ -312,6 +313,8 @@ def _start(args: argparse.Namespace) -> int:
                 learner = replace(learner, hidden=tuple(int(h) for h in args.hidden.split(",")))
             if args.batch_size is not None:
                 learner = replace(learner, batch_size=args.batch_size)
+            if args.utd is not None:
+                learner = replace(learner, updates_per_step=args.utd)
             extra = {} if args.pretrain_epochs is None else {"pretrain_epochs": args.pretrain_epochs}
             config = LeagueConfig(run_dir=args.run_dir, pool_size=args.pool_size, preset=args.preset, epochs=args.epochs or 10,
                                   steps_per_epoch=args.steps_per_epoch, workers=args.workers, local=args.local,
