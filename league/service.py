@@ -201,6 +201,8 @@ class League:
         self._epoch_log_init(resume)
         self.executor = None
         self.worker_version: list[int] = []
+        self.last_worker: int | None = None
+        """The worker whose result was handled last (its next call is in flight)."""
 
     # ------------------------------------------------------------------ state
     def _epoch_log_init(self, resume: bool) -> None:
@@ -340,6 +342,7 @@ class League:
                 self._submit(worker)
             if result is not None:
                 self._consume(result)
+            self.last_worker = worker
             if progress is not None:
                 progress(self)
         self.totals.s["wall_s"] += time.perf_counter() - start

@@ -167,12 +167,15 @@ def test_a_killed_worker_is_restarted_and_the_epoch_completes(ray_cluster, tmp_p
     killed = []
 
     def progress(lg) -> None:
-        if not killed:
-            killed.append(True)
-            ray.kill(lg.executor.actors[1], no_restart=False)  # dies mid-call; Ray restarts it
+        # The worker that just returned has its next call in flight (sent before the learner
+        # consumed the result): kill it mid-call; Ray restarts it.
+        # (Again, up to max_restarts times, in the rare case the call had already finished.)
+        if lg.totals.s["lost_calls"] == 0 and len(killed) < 3 and lg.last_worker in lg.executor.in_flight():
+            killed.append(lg.last_worker)
+            ray.kill(lg.executor.actors[lg.last_worker], no_restart=False)
 
     rows = league.run(progress)
-    assert len(rows) == 1
+    assert killed and len(rows) == 1
     assert int(rows[0]["lost_calls"]) >= 1
     assert int(rows[0]["env_steps"]) >= 900
     OpponentPool.load(tmp_path / "run" / "pool")
