@@ -197,7 +197,7 @@ def test_sigkill_in_epoch_two_then_resume_loses_and_duplicates_nothing(tmp_path)
         assert proc.poll() is None, proc.stdout.read().decode()
         assert time.time() < deadline
         time.sleep(0.2)
-    time.sleep(3.0)  # well into epoch 2
+    time.sleep(1.5)  # into epoch 2 (its first calls are running)
     assert proc.poll() is None
     proc.send_signal(signal.SIGKILL)
     proc.wait()
