@@ -326,6 +326,7 @@ def _start(args: argparse.Namespace) -> int:
     except (ValueError, LeagueError, PoolError) as error:
         print(f"league start: error: {error}", file=sys.stderr)
         return 2
+    _stop_cleanly_on_sigterm()
     try:
         try:
             league = League(config, resume=args.resume, log=lambda line: print(f"\n{line}"))
@@ -364,6 +365,19 @@ def _start(args: argparse.Namespace) -> int:
             import ray
 
             ray.shutdown()
+
+
+def _stop_cleanly_on_sigterm() -> None:
+    """`docker stop` and `kill` send SIGTERM: stop like Ctrl-C, after saving a checkpoint.
+    (Installed after ray.init, which sets a SIGTERM handler of its own in the driver.)"""
+    import signal
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, interrupt)
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:  # started in the background by a shell
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def _status(args: argparse.Namespace) -> int:

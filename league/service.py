@@ -328,6 +328,13 @@ class League:
         for w in range(cfg.workers):
             if self.epoch_steps < cfg.steps_per_epoch:
                 self._submit(w)
+        try:
+            self._drain(progress)
+        finally:  # also when interrupted: a resumed epoch's rates count its whole wall time
+            self.totals.s["wall_s"] += time.perf_counter() - start
+
+    def _drain(self, progress) -> None:
+        cfg = self.config
         while self.executor.in_flight():
             worker, result = self.executor.wait_one()
             if result is None:  # the actor died: its episodes are lost, Ray restarts it
@@ -345,7 +352,6 @@ class League:
             self.last_worker = worker
             if progress is not None:
                 progress(self)
-        self.totals.s["wall_s"] += time.perf_counter() - start
 
     def _consume(self, result) -> None:
         cfg = self.config
