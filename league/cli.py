@@ -133,7 +133,8 @@ def build_parser() -> argparse.ArgumentParser:
     start.add_argument("--resume", action="store_true", help="continue the run in --run-dir from its latest checkpoint")
     start.add_argument("--local", action="store_true", help="workers in this process, no Ray (debugging)")
     start.add_argument("--pretrain-epochs", type=_non_negative_int, default=None,
-                       help="SL presets: epochs against the baseline only before the pool joins (default 100)")
+                       help="SL presets: epochs against the baseline only before the pool joins "
+                            "(default: the thesis's 100, or half of --epochs when that is less)")
     start.add_argument("--sampling", choices=("uniform", "pfsp-hard", "pfsp-var"), default="uniform",
                        help="opponent sampling (default uniform, thesis)")
     start.add_argument("--warmup", type=_non_negative_int, default=None, help="learner warm-ups in env steps (default 20000)")
@@ -315,11 +316,12 @@ def _start(args: argparse.Namespace) -> int:
                 learner = replace(learner, batch_size=args.batch_size)
             if args.utd is not None:
                 learner = replace(learner, updates_per_step=args.utd)
-            extra = {} if args.pretrain_epochs is None else {"pretrain_epochs": args.pretrain_epochs}
-            config = LeagueConfig(run_dir=args.run_dir, pool_size=args.pool_size, preset=args.preset, epochs=args.epochs or 10,
+            epochs = args.epochs or 10
+            pretrain = min(100, epochs // 2) if args.pretrain_epochs is None else args.pretrain_epochs
+            config = LeagueConfig(run_dir=args.run_dir, pool_size=args.pool_size, preset=args.preset, epochs=epochs,
                                   steps_per_epoch=args.steps_per_epoch, workers=args.workers, local=args.local,
                                   address=args.address, sampling=Sampling(args.sampling), learner=learner,
-                                  eval_episodes=args.eval_episodes, seed=args.seed, **extra)
+                                  eval_episodes=args.eval_episodes, seed=args.seed, pretrain_epochs=pretrain)
             if (config.run_dir / "league.json").exists():
                 raise LeagueError(f"{config.run_dir} already holds a league run; add --resume or choose another --run-dir")
         dashboard = start_ray(config)
