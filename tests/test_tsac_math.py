@@ -96,7 +96,7 @@ def test_critic_target_and_v_estimate_by_hand():
     assert float(loss.detach()) == pytest.approx(expected, abs=1e-5)
     # Termination loss: mean of beta * A with beta = 0.5.
     beta = learner.termination(BATCH.next_obs, BATCH.option)
-    assert float(losses.termination_loss(beta, targets.advantage)) == pytest.approx(0.5 * sum(adv) / 2, abs=1e-6)
+    assert float(losses.termination_loss(beta, targets.advantage).detach()) == pytest.approx(0.5 * sum(adv) / 2, abs=1e-6)
 
 
 def test_entropy_bonus_current_is_eq_3_4_literally():
