@@ -43,7 +43,6 @@ from agents.registry import make_agent
 from agents.rl.storage import CheckpointError, atomic_write_bytes, atomic_write_json, fsync_dir, read_json
 from agents.tsac import TsacConfig, TsacLearner, TsacOptionPolicy
 from agents.tsac.learner import config_from_json, config_to_json
-from envs import constants as C
 from envs.rewards import REWARD_TERMS
 from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
 

@@ -123,7 +123,7 @@ class MatchWorker:
         self.env.env.set_reward_config("home", reward)
         rows: dict[str, list] = {k: [] for k in Batch._fields}
         stats = []
-        for i, (spec, seed) in enumerate(plan):
+        for spec, seed in plan:
             self.env.opponent = self._opponent(spec)
             obs, _ = self.env.reset(seed=seed, options={"server": "home" if seed % 2 == 0 else "away"})
             self.agent.reset(seed=seed + 7)
