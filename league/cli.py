@@ -132,6 +132,8 @@ def build_parser() -> argparse.ArgumentParser:
     start.add_argument("--run-dir", type=Path, default=Path("runs/league"), help="run folder (default runs/league)")
     start.add_argument("--resume", action="store_true", help="continue the run in --run-dir from its latest checkpoint")
     start.add_argument("--local", action="store_true", help="workers in this process, no Ray (debugging)")
+    start.add_argument("--dashboard-host", default="127.0.0.1",
+                       help="interface of the embedded Ray's dashboard (default 127.0.0.1; 0.0.0.0 exposes it)")
     start.add_argument("--pretrain-epochs", type=_non_negative_int, default=None,
                        help="SL presets: epochs against the baseline only before the pool joins "
                             "(default: the thesis's 100, or half of --epochs when that is less)")
@@ -321,7 +323,8 @@ def _start(args: argparse.Namespace) -> int:
             config = LeagueConfig(run_dir=args.run_dir, pool_size=args.pool_size, preset=args.preset, epochs=epochs,
                                   steps_per_epoch=args.steps_per_epoch, workers=args.workers, local=args.local,
                                   address=args.address, sampling=Sampling(args.sampling), learner=learner,
-                                  eval_episodes=args.eval_episodes, seed=args.seed, pretrain_epochs=pretrain)
+                                  eval_episodes=args.eval_episodes, seed=args.seed, pretrain_epochs=pretrain,
+                                  dashboard_host=args.dashboard_host)
             if (config.run_dir / "league.json").exists():
                 raise LeagueError(f"{config.run_dir} already holds a league run; add --resume or choose another --run-dir")
         dashboard = start_ray(config)
