@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from agents.rl.storage import CheckpointError, sha256_file
+from agents.rl.storage import LATEST, CheckpointError, latest_checkpoint, sha256_file
 from envs import constants as C
 
 
@@ -21,13 +21,11 @@ def resolve_checkpoint(path: Path) -> Path:
     path = Path(path)
     if (path / "learner.json").is_file() or (path / "policy.json").is_file():
         return path
-    latest = path / "checkpoints" / "latest"
-    if latest.is_file():
-        name = latest.read_text().strip()
-        folder = path / "checkpoints" / name
+    folder = latest_checkpoint(path / "checkpoints")
+    if folder is not None:
         if (folder / "learner.json").is_file():
             return folder
-        raise CheckpointError(f"{latest} points to {folder}, which holds no learner.json")
+        raise CheckpointError(f"{path / 'checkpoints' / LATEST} points to {folder}, which holds no learner.json")
     raise CheckpointError(f"{path} is neither a checkpoint folder (no learner.json) nor a run directory with checkpoints")
 
 

@@ -30,14 +30,21 @@ from __future__ import annotations
 import csv
 import logging
 import os
-import shutil
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
-from agents.rl.storage import CheckpointError, atomic_write_bytes, atomic_write_json, fsync_dir, read_json
+from agents.rl.storage import (
+    LATEST,
+    CheckpointError,
+    atomic_write_bytes,
+    atomic_write_json,
+    commit_checkpoint,
+    latest_checkpoint,
+    read_json,
+)
 from agents.tsac import TsacConfig, TsacLearner
 from agents.tsac.learner import config_from_json, config_to_json
 from agents.tsac.policy import save_policy
@@ -216,12 +223,11 @@ class League:
         atomic_write_bytes(path, ("\n".join(lines) + "\n").encode())
 
     def _restore(self) -> None:
-        latest = self.checkpoints / "latest"
         if not (self.run_dir / "league.json").is_file():
             raise LeagueError(f"{self.run_dir} holds no league run (no league.json)")
-        if not latest.is_file():
-            raise LeagueError(f"{self.run_dir} has no checkpoint to resume from ({latest} is missing)")
-        folder = self.checkpoints / latest.read_text().strip()
+        folder = latest_checkpoint(self.checkpoints)
+        if folder is None:
+            raise LeagueError(f"{self.run_dir} has no checkpoint to resume from ({self.checkpoints / LATEST} is missing)")
         try:
             state = read_json(folder / "league.json")
             self.learner = TsacLearner.load(folder)
@@ -243,26 +249,20 @@ class League:
         self.pool.commit(pool_state)
 
     def save_checkpoint(self, pool_state: PoolState | None = None) -> Path:
-        """Checkpoint, then point `latest` at it, then write the pool manifest."""
+        """Checkpoint (which points `latest` at it), then write the pool manifest."""
         pool_state = pool_state or self.pool.state
         mid = f"-s{self.epoch_steps:08d}" if self.epoch_steps else ""
-        name = f"ckpt-e{self.epoch:04d}{mid}"
-        final, tmp = self.checkpoints / name, self.checkpoints / f".tmp-{name}-{os.getpid()}"
-        shutil.rmtree(tmp, ignore_errors=True)
-        tmp.mkdir(parents=True)
-        self.learner.save(tmp)
-        atomic_write_json(tmp / "league.json", {
-            "epoch": self.epoch, "epoch_steps": self.epoch_steps, "version": self.version,
-            "rng": self.rng.bit_generator.state, "curriculum": self.curriculum.state(),
-            "pool": pool_state.to_json(), "totals": self.totals.s,
-        })
-        shutil.rmtree(final, ignore_errors=True)
-        os.replace(tmp, final)
-        fsync_dir(self.checkpoints)
-        atomic_write_bytes(self.checkpoints / "latest", (name + "\n").encode())
+
+        def fill(folder: Path) -> None:
+            self.learner.save(folder)
+            atomic_write_json(folder / "league.json", {
+                "epoch": self.epoch, "epoch_steps": self.epoch_steps, "version": self.version,
+                "rng": self.rng.bit_generator.state, "curriculum": self.curriculum.state(),
+                "pool": pool_state.to_json(), "totals": self.totals.s,
+            })
+
+        final = commit_checkpoint(self.checkpoints, f"ckpt-e{self.epoch:04d}{mid}", fill)
         self.pool.commit(pool_state)
-        for old in sorted(p for p in self.checkpoints.glob("ckpt-e*") if p.name != name)[:-1]:
-            shutil.rmtree(old, ignore_errors=True)
         return final
 
     # ------------------------------------------------------------------ workers

@@ -31,7 +31,6 @@ import csv
 import enum
 import math
 import os
-import shutil
 import time
 from collections import deque
 from dataclasses import asdict, dataclass, field, replace
@@ -40,7 +39,15 @@ from pathlib import Path
 import numpy as np
 
 from agents.registry import make_agent
-from agents.rl.storage import CheckpointError, atomic_write_bytes, atomic_write_json, fsync_dir, read_json
+from agents.rl.storage import (
+    LATEST,
+    CheckpointError,
+    atomic_write_bytes,
+    atomic_write_json,
+    commit_checkpoint,
+    latest_checkpoint,
+    read_json,
+)
 from agents.tsac import TsacConfig, TsacLearner, TsacOptionPolicy
 from agents.tsac.learner import config_from_json, config_to_json
 from envs.rewards import REWARD_TERMS
@@ -240,10 +247,9 @@ class Trainer:
         return flat_sac_agent(self.policy)
 
     def _restore(self, run_dir: Path) -> None:
-        latest = self.checkpoints / "latest"
-        if not latest.is_file():
-            raise CheckpointError(f"{run_dir} has no checkpoint to resume from ({latest} is missing)")
-        folder = self.checkpoints / latest.read_text().strip()
+        folder = latest_checkpoint(self.checkpoints)
+        if folder is None:
+            raise CheckpointError(f"{run_dir} has no checkpoint to resume from ({self.checkpoints / LATEST} is missing)")
         self.learner = TsacLearner.load(folder)
         state = read_json(folder / "trainer.json")
         try:
@@ -341,25 +347,14 @@ class Trainer:
 
     # ------------------------------------------------------------------ checkpoints
     def save_checkpoint(self) -> Path:
-        name = f"ckpt-{self.env_steps:09d}"
-        final = self.checkpoints / name
-        tmp = self.checkpoints / f".tmp-{name}-{os.getpid()}"
-        if tmp.exists():
-            shutil.rmtree(tmp)
-        tmp.mkdir(parents=True)
-        self.learner.save(tmp)
-        atomic_write_json(tmp / "trainer.json", {
-            "env_steps": self.env_steps, "episodes": self.episodes, "epoch": self.epoch,
-            "rng": self.rng.bit_generator.state, "next_server": self.next_server, "epoch_totals": self.totals.s,
-        })
-        if final.exists():
-            shutil.rmtree(final)
-        os.replace(tmp, final)
-        fsync_dir(self.checkpoints)
-        atomic_write_bytes(self.checkpoints / "latest", (name + "\n").encode())
-        for old in sorted(p for p in self.checkpoints.glob("ckpt-*") if p.name != name)[:-1]:
-            shutil.rmtree(old, ignore_errors=True)  # keep the newest two
-        return final
+        def fill(folder: Path) -> None:
+            self.learner.save(folder)
+            atomic_write_json(folder / "trainer.json", {
+                "env_steps": self.env_steps, "episodes": self.episodes, "epoch": self.epoch,
+                "rng": self.rng.bit_generator.state, "next_server": self.next_server, "epoch_totals": self.totals.s,
+            })
+
+        return commit_checkpoint(self.checkpoints, f"ckpt-{self.env_steps:09d}", fill)
 
 
 def resume_config(run_dir: Path, steps: int | None = None) -> TrainConfig:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -109,3 +110,33 @@ def expect_tensors(path: Path, tensors: dict[str, torch.Tensor], shapes: dict[st
             raise CheckpointError(
                 f"checkpoint file {path}: tensor {name!r} has shape {tuple(tensors[name].shape)}, expected {tuple(shape)}"
             )
+
+
+LATEST = "latest"
+
+
+def commit_checkpoint(checkpoints: Path, name: str, fill, keep: int = 2) -> Path:
+    """Write checkpoint folder `checkpoints/name` atomically: `fill(folder)` writes its files
+    into a temporary folder, which is renamed into place; then `checkpoints/latest` is
+    replaced with the name, and all but the `keep` newest `ckpt-*` folders are removed."""
+    checkpoints = Path(checkpoints)
+    final, tmp = checkpoints / name, checkpoints / f".tmp-{name}-{os.getpid()}"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    fill(tmp)
+    shutil.rmtree(final, ignore_errors=True)
+    os.replace(tmp, final)
+    fsync_dir(checkpoints)
+    atomic_write_bytes(checkpoints / LATEST, (name + "\n").encode())
+    older = sorted(p for p in checkpoints.glob("ckpt-*") if p.name != name)
+    for old in older[: max(len(older) - (keep - 1), 0)]:
+        shutil.rmtree(old, ignore_errors=True)
+    return final
+
+
+def latest_checkpoint(checkpoints: Path) -> Path | None:
+    """The folder `checkpoints/latest` names, or None when there is no `latest`."""
+    latest = Path(checkpoints) / LATEST
+    if not latest.is_file():
+        return None
+    return Path(checkpoints) / latest.read_text().strip()
