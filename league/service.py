@@ -27,7 +27,6 @@ loses that call's episodes (counted as `lost_calls`); Ray restarts it and the ep
 
 from __future__ import annotations
 
-import csv
 import logging
 import os
 import time
@@ -39,7 +38,6 @@ import numpy as np
 from agents.rl.storage import (
     LATEST,
     CheckpointError,
-    atomic_write_bytes,
     atomic_write_json,
     commit_checkpoint,
     latest_checkpoint,
@@ -48,6 +46,7 @@ from agents.rl.storage import (
 from agents.tsac import TsacConfig, TsacLearner
 from agents.tsac.learner import config_from_json, config_to_json
 from agents.tsac.policy import save_policy
+from league.csv_log import CsvLog
 from league.curriculum import Curriculum, CurriculumConfig, CurriculumKind
 from league.pool import BASELINE_ID, OpponentPool, PoolError, PoolState, Sampling
 from league.workers import EpisodeStats, LocalExecutor, OpponentSpec, RayExecutor
@@ -205,23 +204,15 @@ class League:
             self.epoch_steps = 0
             self.version = 0
             self.totals = _Totals()
-        self._epoch_log_init(resume)
+        self.epoch_log = CsvLog(self.run_dir / "epochs.csv", EPOCH_FIELDS)
+        if resume:
+            self.epoch_log.truncate(self.epoch)  # rows logged after the checkpoint
         self.executor = None
         self.worker_version: list[int] = []
         self.last_worker: int | None = None
         """The worker whose result was handled last (its next call is in flight)."""
 
     # ------------------------------------------------------------------ state
-    def _epoch_log_init(self, resume: bool) -> None:
-        path = self.run_dir / "epochs.csv"
-        if not path.exists() or not resume:
-            atomic_write_bytes(path, (",".join(EPOCH_FIELDS) + "\n").encode())
-            return
-        with open(path, newline="") as f:
-            rows = [r for r in csv.DictReader(f) if None not in r.values()][: self.epoch]
-        lines = [",".join(EPOCH_FIELDS)] + [",".join(r[k] for k in EPOCH_FIELDS) for r in rows]
-        atomic_write_bytes(path, ("\n".join(lines) + "\n").encode())
-
     def _restore(self) -> None:
         if not (self.run_dir / "league.json").is_file():
             raise LeagueError(f"{self.run_dir} holds no league run (no league.json)")
@@ -319,8 +310,7 @@ class League:
             raise
         finally:
             self.executor.shutdown()
-        with open(self.run_dir / "epochs.csv", newline="") as f:
-            return list(csv.DictReader(f))
+        return self.epoch_log.rows()
 
     def _play_epoch(self, progress) -> None:
         cfg = self.config
@@ -388,10 +378,7 @@ class League:
             self.epoch, lambda folder: save_policy(folder, learner.config, learner.policy_tensors()))
         row = self.totals.row(self.epoch, learner, self.version, evaluation,
                               opponents=";".join(e.id for e in new_pool.entries), curriculum=self.curriculum.describe())
-        with open(self.run_dir / "epochs.csv", "a", newline="") as f:
-            csv.DictWriter(f, EPOCH_FIELDS).writerow(row)
-            f.flush()
-            os.fsync(f.fileno())
+        self.epoch_log.append(row)
         self.epoch_steps = 0
         self.totals = _Totals()
         self.save_checkpoint(new_pool)

@@ -27,10 +27,8 @@ kept in the replay buffer) and the next run starts a new episode.
 
 from __future__ import annotations
 
-import csv
 import enum
 import math
-import os
 import time
 from collections import deque
 from dataclasses import asdict, dataclass, field, replace
@@ -42,7 +40,6 @@ from agents.registry import make_agent
 from agents.rl.storage import (
     LATEST,
     CheckpointError,
-    atomic_write_bytes,
     atomic_write_json,
     commit_checkpoint,
     latest_checkpoint,
@@ -51,6 +48,7 @@ from agents.rl.storage import (
 from agents.tsac import TsacConfig, TsacLearner, TsacOptionPolicy
 from agents.tsac.learner import config_from_json, config_to_json
 from envs.rewards import REWARD_TERMS
+from league.csv_log import CsvLog, fmt
 from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
 
 
@@ -172,36 +170,6 @@ class _EpochTotals:
         return out
 
 
-class _CsvLog:
-    """Append-only CSV, one fsynced row at a time; `truncate(n)` keeps the first n rows."""
-
-    def __init__(self, path: Path, fields: tuple[str, ...]) -> None:
-        self.path, self.fields = path, fields
-        if not path.exists():
-            atomic_write_bytes(path, (",".join(fields) + "\n").encode())
-
-    def append(self, row: dict) -> None:
-        with open(self.path, "a", newline="") as f:
-            csv.DictWriter(f, self.fields).writerow({k: _fmt(row[k]) for k in self.fields})
-            f.flush()
-            os.fsync(f.fileno())
-
-    def rows(self) -> list[dict]:
-        with open(self.path, newline="") as f:
-            return [r for r in csv.DictReader(f) if None not in r.values()]  # a torn last line is dropped
-
-    def truncate(self, n: int) -> None:
-        rows = self.rows()[:n]
-        lines = [",".join(self.fields)] + [",".join(r[k] for k in self.fields) for r in rows]
-        atomic_write_bytes(self.path, ("\n".join(lines) + "\n").encode())
-
-
-def _fmt(value) -> str:
-    if isinstance(value, float):
-        return f"{value:.6g}"
-    return str(value)
-
-
 class Trainer:
     def __init__(self, config: TrainConfig, resume: bool = False) -> None:
         from agents.rl.runtime import configure_torch
@@ -223,8 +191,8 @@ class Trainer:
             self.env_steps = self.episodes = self.epoch = 0
             self.next_server = "home"
             self.totals = _EpochTotals()
-        self.episode_log = _CsvLog(run_dir / "episodes.csv", EPISODE_FIELDS)
-        self.epoch_log = _CsvLog(run_dir / "epochs.csv", EPOCH_FIELDS)
+        self.episode_log = CsvLog(run_dir / "episodes.csv", EPISODE_FIELDS)
+        self.epoch_log = CsvLog(run_dir / "epochs.csv", EPOCH_FIELDS)
         if resume:
             self.episode_log.truncate(self.episodes)
             self.epoch_log.truncate(self.epoch)
@@ -367,4 +335,4 @@ def resume_config(run_dir: Path, steps: int | None = None) -> TrainConfig:
 def summary_line(row: dict) -> str:
     keys = ("epoch", "env_steps", "episodes", "success_rate", "reward_mean", "goals", "concedes", "faults", "alpha",
             "entropy", "beta_mean", "steps_per_s", "updates_per_s")
-    return "  ".join(f"{k}={_fmt(row[k]) if not isinstance(row[k], str) else row[k]}" for k in keys if k in row)
+    return "  ".join(f"{k}={fmt(row[k]) if not isinstance(row[k], str) else row[k]}" for k in keys if k in row)
