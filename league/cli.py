@@ -202,6 +202,7 @@ def pool_agent_path(run_dir: Path | None, name: str) -> str:
 def run_agents(run_dir: Path) -> list[Path]:
     """The learned agents of a run directory: a league run's pool snapshots, a training
     run's latest checkpoint. A folder that is neither is a ValueError."""
+    from agents.rl.storage import latest_checkpoint
     from league.pool import OpponentPool, PoolError
 
     if (run_dir / "pool" / "manifest.json").is_file():
@@ -210,7 +211,7 @@ def run_agents(run_dir: Path) -> list[Path]:
         except PoolError as error:
             raise ValueError(str(error)) from None
         return [pool.agent_path(e) for e in pool.snapshots()]
-    if (run_dir / "checkpoints" / "latest").is_file():
+    if latest_checkpoint(run_dir / "checkpoints") is not None:
         return [run_dir]
     raise ValueError(f"{run_dir} is neither a league run (pool/manifest.json) nor a training run (checkpoints/latest)")
 
@@ -427,21 +428,9 @@ def main(argv: list[str] | None = None) -> int:
     import envs  # noqa: F401  (sets the offscreen GL backend before mujoco loads)
 
     args = build_parser().parse_args(argv)
-    if args.command == "play":
-        return _play(args)
-    if args.command == "tournament":
-        return _tournament(args)
-    if args.command == "train":
-        return _train(args)
-    if args.command == "plot":
-        return _plot(args)
-    if args.command == "start":
-        return _start(args)
-    if args.command == "status":
-        return _status(args)
-    if args.command == "pool":
-        return _pool(args)
-    raise AssertionError(args.command)
+    commands = {"play": _play, "tournament": _tournament, "train": _train, "plot": _plot, "start": _start,
+                "status": _status, "pool": _pool}
+    return commands[args.command](args)
 
 
 if __name__ == "__main__":

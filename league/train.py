@@ -90,10 +90,9 @@ class TrainConfig:
             return self.learner
         from agents.flat_sac import flat_sac_config
 
+        # Everything but what flat SAC fixes or sizes to its 7-D action (asdict keeps the enums).
         keep = {k: v for k, v in asdict(self.learner).items()
                 if k not in ("fixed_beta", "mc_samples", "option_low", "option_high", "target_entropy")}
-        keep["entropy_bonus"] = self.learner.entropy_bonus
-        keep["precision"] = self.learner.precision
         return flat_sac_config(**keep)
 
     def to_json(self) -> dict:
@@ -178,7 +177,7 @@ class Trainer:
         configure_torch(config.torch_threads)
         run_dir = Path(config.run_dir)
         self.checkpoints = run_dir / "checkpoints"
-        make_agent(config.opponent)  # an unknown name fails here, before anything is written
+        self.opponent = make_agent(config.opponent)  # an unknown name fails here, before anything is written
         if resume:
             self._restore(run_dir)
         else:
@@ -196,7 +195,6 @@ class Trainer:
         if resume:
             self.episode_log.truncate(self.episodes)
             self.epoch_log.truncate(self.epoch)
-        self.opponent = make_agent(config.opponent)
         self.env = AirHockeyTaskEnv(TaskConfig(task=config.task), self.opponent)
         self.agent = self._make_agent()
         self.recent_success: deque[bool] = deque(maxlen=config.success_window)

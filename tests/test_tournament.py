@@ -89,16 +89,22 @@ def test_bad_input_is_one_clear_error_before_any_game(tmp_path, args, message):
     assert not (tmp_path / "x").exists()
 
 
-def test_all_includes_the_pool_snapshots_of_a_run_and_records_their_hashes(tmp_path, capsys):
+def one_epoch_league(run):
+    """A league run of one tiny in-process epoch: the pool holds the baseline and snapshot-e0001."""
     from agents.tsac import TsacConfig
-    from league.cli import main, run_agents
     from league.service import League, LeagueConfig
 
-    run = tmp_path / "league"
     tiny = TsacConfig(hidden=(16,), batch_size=16, buffer_size=5000, critic_warmup=100, actor_warmup=100,
                       termination_warmup=100, mc_samples=4)
     League(LeagueConfig(run_dir=run, epochs=1, steps_per_epoch=200, workers=1, local=True, eval_episodes=0,
                         learner=tiny, horizon=200), log=lambda *_: None).run()
+    return run
+
+
+def test_all_includes_the_pool_snapshots_of_a_run_and_records_their_hashes(tmp_path, capsys):
+    from league.cli import main, run_agents
+
+    run = one_epoch_league(tmp_path / "league")
     snapshots = run_agents(run)
     assert [p.name for p in snapshots] == ["snapshot-e0001"]
     out = tmp_path / "t"
@@ -124,15 +130,9 @@ def test_all_includes_the_pool_snapshots_of_a_run_and_records_their_hashes(tmp_p
 
 
 def test_play_takes_pool_ids_of_a_run(tmp_path, capsys):
-    from agents.tsac import TsacConfig
     from league.cli import main
-    from league.service import League, LeagueConfig
 
-    run = tmp_path / "league"
-    tiny = TsacConfig(hidden=(16,), batch_size=16, buffer_size=5000, critic_warmup=100, actor_warmup=100,
-                      termination_warmup=100, mc_samples=4)
-    League(LeagueConfig(run_dir=run, epochs=1, steps_per_epoch=200, workers=1, local=True, eval_episodes=0,
-                        learner=tiny, horizon=200), log=lambda *_: None).run()
+    run = one_epoch_league(tmp_path / "league")
     assert main(["play", "snapshot-e0001", "baseline", "--run-dir", str(run), "--steps", "200"]) == 0
     out = capsys.readouterr().out
     assert "snapshot-e0001" in out and "violations" in out
