@@ -15,14 +15,15 @@ to arrive, and every plan is redone from the current state every `replan_steps` 
 from __future__ import annotations
 
 import enum
+import math
 from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from agents.baseline.joint_qp import JointQPConfig, JointVelocityQP
-from agents.baseline.planner import Path, clip_to_workspace, plan_strike
-from agents.baseline.tracker import PuckTracker, TrackerConfig
+from agents.baseline.planner import Path, Strike, clip_to_workspace, plan_strike
+from agents.baseline.tracker import PuckTracker, TrackerConfig, predict_position
 from controllers.hitting import HittingLPError, max_hitting_velocity
 from controllers.kinematics import ArmKinematics, IKError
 from envs import constants as C
@@ -42,14 +43,19 @@ class Mode(enum.Enum):
 class BaselineSkill:
     """How strong the baseline is; the defaults are the strongest."""
 
-    max_hit_speed: float = 1.2
-    """Cap (m/s) of the end-effector speed at a hit (DESIGN: up to ~1.2)."""
-    hit_speed_fraction: float = 0.9
+    max_hit_speed: float = 1.5
+    """Cap (m/s) of the end-effector speed at a hit (DESIGN: ~1.2); the hitting LP with the
+    height held and the run-up (`BaselineConfig.hit_acceleration`) usually bind first."""
+    hit_speed_fraction: float = 1.0
     """Fraction of the LP's maximum speed along the shot actually used."""
     reaction_delay_steps: int = 0
     """The baseline sees the puck this many control steps late."""
     defend_line_x: float = 0.8
     """Robot-frame x (m) of the line where it intercepts incoming pucks."""
+    defend_speed: float = 1.0
+    """Speed scale (m/s) of defensive moves (a path of length L takes 1.5 L / speed) ..."""
+    defend_hurry: bool = True
+    """... unless the puck would arrive first: then it hurries (as fast as the QP allows)."""
     observation_noise: float = 0.0
     """Std (m) of noise added to the observed puck position."""
     bank_shots: bool = True
@@ -74,6 +80,8 @@ class BaselineConfig:
     prediction_horizon_s: float = 1.5
     """How far ahead (s) the tracker's predictions are trusted (the reference uses ~1 s); a
     puck arriving later than that is not defended yet."""
+    urgent_defend_s: float = 0.4
+    """A puck arriving sooner than this (s) starts a defence at once, whatever the hysteresis."""
     min_mode_steps: int = 15
     """Hysteresis: a mode is held at least this many steps (0.3 s)."""
     replan_steps: int = 5
@@ -84,10 +92,22 @@ class BaselineConfig:
     workspace_x: tuple[float, float] = (0.62, 1.28)
     workspace_y_abs: float = 0.43
     """The box (robot frame, m) the end-effector's path stays in, inside the constraints."""
-    pre_hit_distance: float = 0.12
+    pre_hit_distance: float = 0.2
     """How far behind the hitting point the mallet lines up (m)."""
     line_up_tolerance: float = 0.035
-    """Within this distance (m) of the line-up point the hit starts."""
+    """Within this distance (m) along the shot of the line-up point the hit starts ..."""
+    line_up_lateral_tolerance: float = 0.01
+    """... and within this distance (m) across it: a mallet off the line curves into the hit."""
+    move_speed_scale: float = 0.85
+    """Joint speed box of every move but a hit, as a fraction of the QP's."""
+    hit_joint_speed_fraction: float = 0.8
+    """Hits are planned within this fraction of the joint speed limits: the arm overshoots
+    the QP's 0.9 when it brakes after a hit, and the constraint is at 0.95."""
+    hit_acceleration: float = 10.0
+    """Acceleration (m/s^2) of the run-up from the line-up point to the hit."""
+    follow_through_s: float = 0.25
+    """After a hit's planned contact time the mallet keeps moving along the shot this long
+    (unless the puck is hit before) before it gives up on the hit."""
     travel_speed: float = 1.2
     """Mean speed scale (m/s) of repositioning paths."""
 
@@ -116,11 +136,14 @@ class BaselineAgent:
         self._mode_steps = 0
         self._step = 0
         self._path: Path | None = None
+        self.strike: Strike | None = None
+        """The strike the current plan aims (for diagnostics and tests)."""
         self._path_t = 0.0
         self._hit_done = False
         self._lined_up = False
         self._q_rest = C.Q_HOME.copy()
         self._delay = deque(maxlen=self.config.skill.reaction_delay_steps + 1)
+        self._follow_through_steps = round(self.config.follow_through_s / C.CONTROL_DT_S)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=float)
@@ -136,6 +159,7 @@ class BaselineAgent:
         puck, puck_vel = puck_state[:2], puck_state[2:]
 
         ee_pos, ee_vel = self._ee_state(q)
+        self._ee_pos = ee_pos
         wanted, urgent = self._wanted_mode(puck, puck_vel)
         self._mode_steps += 1
         if wanted != self.mode and (self._mode_steps >= self.config.min_mode_steps or urgent):
@@ -146,7 +170,10 @@ class BaselineAgent:
         self._path_t += C.CONTROL_DT_S
         p_des, v_des = self._path.at(self._path_t)
         p_des = clip_to_workspace(p_des, self.config.workspace_x, self.config.workspace_y_abs)
-        return self.qp.command(q, obs[6 + _N : 6 + 2 * _N], p_des, v_des, self._q_rest)
+        # Only a hit runs at the QP's full joint speeds; other moves keep a margin, so the arm's
+        # overshoot when it brakes out of a fast hit stays inside the limits.
+        speed_scale = 1.0 if self._lined_up else self.config.move_speed_scale
+        return self.qp.command(q, obs[6 + _N : 6 + 2 * _N], p_des, v_des, self._q_rest, speed_scale)
 
     # ------------------------------------------------------------------ modes
     def _wanted_mode(self, puck: np.ndarray, puck_vel: np.ndarray) -> tuple[Mode, bool]:
@@ -156,28 +183,47 @@ class BaselineAgent:
         if puck_vel[0] < -0.2:
             crossing = self.tracker.predict_crossing(cfg.skill.defend_line_x, horizon_s=cfg.prediction_horizon_s)
             if crossing is not None:
-                return Mode.DEFEND, crossing.time_s < 0.4
+                return Mode.DEFEND, crossing.time_s < cfg.urgent_defend_s
         if in_our_half and speed < cfg.slow_puck_speed:
-            if self.mode in (Mode.SMASH, Mode.PREPARE) and self._hit_done:
-                return Mode.READY, False
-            strike = self._strike(puck)
+            if self.mode in (Mode.SMASH, Mode.PREPARE) and self._lined_up:
+                # Committed to a hit: keep following it through (the mallet may lag the path
+                # and touch the puck after the path's arrival time), then give up on it.
+                if self._step - self._arrival_step > self._follow_through_steps:
+                    return Mode.READY, False
+                return self.mode, False
+            strike = self._strike(puck, puck_vel)
             if strike is None:
                 return Mode.READY, False  # out of reach: wait for it
             return (Mode.PREPARE if strike.kind == "prepare" else Mode.SMASH), False
         return Mode.READY, False
 
-    def _strike(self, puck: np.ndarray):
+    def _strike(self, puck: np.ndarray, puck_vel: np.ndarray):
+        """The strike at the puck where it will be when the mallet gets there (a slow puck
+        still drifts: aiming at where it is would line up behind an empty spot)."""
+        cfg = self.config
+        if self._lined_up:
+            lead_s = max(0.0, (self._arrival_step - self._step) * C.CONTROL_DT_S)
+        else:
+            strike = self._strike_at(puck)
+            if strike is None or float(np.hypot(*puck_vel)) < 0.02:
+                return strike
+            lead_s = (self._travel_time(self._ee_pos, strike.pre_hit, cfg.travel_speed)
+                      + 1.5 * cfg.pre_hit_distance / cfg.skill.max_hit_speed)
+        puck_then, _ = predict_position(tuple(puck), tuple(puck_vel), lead_s, cfg.tracker)
+        return self._strike_at(clip_to_workspace(puck_then, (-np.inf, np.inf), cfg.tracker.wall_y))
+
+    def _strike_at(self, puck: np.ndarray):
         cfg = self.config
         # A hit sends the puck off at about 1.5x the mallet's speed (measured on this table).
-        expected_speed = 1.5 * min(cfg.skill.max_hit_speed, 1.3)
         return plan_strike(puck, cfg.skill.bank_shots, cfg.workspace_x, cfg.workspace_y_abs, cfg.pre_hit_distance,
-                           puck_speed=expected_speed, tracker=cfg.tracker)
+                           puck_speed=1.5 * cfg.skill.max_hit_speed, tracker=cfg.tracker)
 
     def _enter(self, mode: Mode) -> None:
         self.mode = mode
         self.mode_changes += 1
         self._mode_steps = 0
         self._path = None
+        self.strike = None
         self._hit_done = False
         self._lined_up = False
         self._arrival_step = 0
@@ -195,12 +241,15 @@ class BaselineAgent:
             crossing = self.tracker.predict_crossing(cfg.skill.defend_line_x, horizon_s=cfg.prediction_horizon_s)
             y = 0.0 if crossing is None else crossing.y
             target = clip_to_workspace(np.array([cfg.skill.defend_line_x, y]), cfg.workspace_x, 0.3)
-            arrive = 0.15 if crossing is None else max(0.1, crossing.time_s - 0.1)
-            self._new_path(ee_pos, ee_vel, target, np.zeros(2), min(arrive, self._travel_time(ee_pos, target, 1.0)))
+            travel = self._travel_time(ee_pos, target, cfg.skill.defend_speed)
+            if cfg.skill.defend_hurry and crossing is not None:
+                travel = min(travel, max(0.1, crossing.time_s - 0.1))
+            self._new_path(ee_pos, ee_vel, target, np.zeros(2), travel)
             return
         if self._hit_done and self._path is not None:
             return  # follow through, then the mode machine sends us home
-        strike = self._strike(puck)
+        strike = self._strike(puck, puck_vel)
+        self.strike = strike
         if strike is None:
             self._new_path(ee_pos, ee_vel, ee_pos, np.zeros(2), 0.1)
             return
@@ -209,10 +258,17 @@ class BaselineAgent:
         if not self._lined_up:
             # Line up behind the puck first; once there, commit to the hit (no going back).
             pre = strike.pre_hit
-            if np.linalg.norm(ee_pos - pre) < cfg.line_up_tolerance and np.linalg.norm(ee_vel) < 0.4:
+            normal = np.array([-direction[1], direction[0]])
+            lateral = abs(float((ee_pos - pre) @ normal))
+            along = abs(float((ee_pos - pre) @ direction))
+            if (along < cfg.line_up_tolerance and lateral < cfg.line_up_lateral_tolerance
+                    and np.linalg.norm(ee_vel) < 0.4 and abs(float(ee_vel @ normal)) < 0.05):
                 self._lined_up = True
-                speed = self._hit_speed(hit, direction, speed_cap)
-                duration = max(0.12, 1.5 * float(np.linalg.norm(hit - ee_pos)) / max(speed, 0.1))
+                # From rest to the hitting speed at a constant acceleration (a Hermite with
+                # T = 2 L / v is exactly that), no more than the arm can follow.
+                run_up = float(np.linalg.norm(hit - ee_pos))
+                speed = min(self._hit_speed(hit, direction, speed_cap), math.sqrt(2 * cfg.hit_acceleration * run_up))
+                duration = max(0.12, 2.0 * run_up / max(speed, 0.1))
                 self._arrival_step = self._step + round(duration / C.CONTROL_DT_S)
                 self._hit_velocity_scale = speed
             else:
@@ -223,22 +279,26 @@ class BaselineAgent:
         if remaining < 0.04:
             self._hit_done = True  # contact time: the path's follow-through takes over
             return
-        self._new_path(ee_pos, ee_vel, hit, direction * self._hit_velocity_scale, remaining, settle_s=0.15)
+        self._new_path(ee_pos, ee_vel, hit, direction * self._hit_velocity_scale, remaining, settle_s=0.15,
+                       coast_s=0.06)
 
     def _hit_speed(self, hit: np.ndarray, direction: np.ndarray, cap: float) -> float:
         skill = self.config.skill
         try:
             q_hit = self.kinematics.ik_table_point(hit, q_init=self._q_rest)
-            _, jac = self.kinematics.jacobians(q_hit)
-            limit = 0.9 * C.Q_DOT_MAX
-            lp = max_hitting_velocity(jac.ee[:2], direction, -limit, limit)
             self._q_rest = q_hit
-            return min(cap, skill.hit_speed_fraction * lp.speed)
+            return min(cap, skill.hit_speed_fraction * self._lp_speed(q_hit, direction))
         except (IKError, HittingLPError, np.linalg.LinAlgError):
             return min(cap, 0.5)
 
-    def _new_path(self, p0, v0, p1, v1, duration, settle_s=0.0) -> None:
-        self._path = Path(p0.copy(), v0.copy(), p1, v1, max(duration, 0.06), settle_s)
+    def _lp_speed(self, q: np.ndarray, direction: np.ndarray) -> float:
+        """Fastest end-effector speed along `direction` at `q` with the height held."""
+        _, jac = self.kinematics.jacobians(q)
+        limit = self.config.hit_joint_speed_fraction * C.Q_DOT_MAX
+        return max_hitting_velocity(jac.ee, np.array([direction[0], direction[1], 0.0]), -limit, limit).speed
+
+    def _new_path(self, p0, v0, p1, v1, duration, settle_s=0.0, coast_s=0.0) -> None:
+        self._path = Path(p0.copy(), v0.copy(), p1, v1, max(duration, 0.06), settle_s, coast_s)
         self._path_t = 0.0
 
     @staticmethod

@@ -107,9 +107,12 @@ class JointVelocityQP:
         ee_pos_desired: np.ndarray,
         ee_vel_desired: np.ndarray,
         q_rest: np.ndarray,
+        speed_scale: float = 1.0,
     ) -> np.ndarray:
-        """(2, 7) [q_desired, q_dot_desired] that move the end-effector along the path."""
+        """(2, 7) [q_desired, q_dot_desired] that move the end-effector along the path;
+        `speed_scale` (<= 1) shrinks the joint speed box for moves that need no top speed."""
         cfg = self.config
+        q_dot_max = self._q_dot_max * min(max(speed_scale, 0.0), 1.0)
         q = self._reference.sync(q_measured, q_dot_measured)
         q_dot_prev = self._reference.q_dot
         ev = evaluate(self.kinematics, q, np.zeros(_N))
@@ -139,11 +142,11 @@ class JointVelocityQP:
 
         # Boxes: velocity limits, position limits over one step, acceleration bound.
         dt = C.CONTROL_DT_S
-        low = np.maximum.reduce([-self._q_dot_max, (-self._q_max - q) / dt, q_dot_prev - self._dq_max])
-        high = np.minimum.reduce([self._q_dot_max, (self._q_max - q) / dt, q_dot_prev + self._dq_max])
+        low = np.maximum.reduce([-q_dot_max, (-self._q_max - q) / dt, q_dot_prev - self._dq_max])
+        high = np.minimum.reduce([q_dot_max, (self._q_max - q) / dt, q_dot_prev + self._dq_max])
         bad = low > high  # the acceleration bound must give way to the limits
-        low[bad] = np.maximum(-self._q_dot_max, (-self._q_max - q) / dt)[bad]
-        high[bad] = np.minimum(self._q_dot_max, (self._q_max - q) / dt)[bad]
+        low[bad] = np.maximum(-q_dot_max, (-self._q_max - q) / dt)[bad]
+        high[bad] = np.minimum(q_dot_max, (self._q_max - q) / dt)[bad]
         # Barriers: c_i(q) <= -margin kept by  dc/dq q_dot <= -gamma (c_i + margin).
         values = ev.values[_CARTESIAN_ROWS]
         barrier_jac = ev.d_dq[_CARTESIAN_ROWS]

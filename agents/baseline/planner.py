@@ -24,14 +24,15 @@ OPPONENT_HOME = np.array([2 * C.BASE_POS_WORLD["away"][0] - 0.65, 0.0])
 OPPONENT_DEFEND_X = 2 * C.BASE_POS_WORLD["away"][0] - 0.8
 CONTACT_DISTANCE = C.PUCK_RADIUS + C.MALLET_RADIUS
 #: |y| (m) where bank shots cross the goal line: inside the 0.125 m half-mouth with margin.
-BANK_CORNER_Y = 0.08
+BANK_CORNER_Y = 0.05
 WALL_Y = C.TABLE_HALF_WIDTH - C.PUCK_RADIUS
 
 
 @dataclass(frozen=True)
 class Path:
-    """p(t) = cubic Hermite from (p0, v0) at t = 0 to (p1, v1) at t = duration, then p1 + v1 (t - T)
-    decelerating to rest over `settle_s` (a follow-through after a hit)."""
+    """p(t) = cubic Hermite from (p0, v0) at t = 0 to (p1, v1) at t = duration, then a
+    follow-through: on at v1 for `coast_s` (a mallet lagging the path still meets the puck at
+    speed), then decelerating to rest over `settle_s`."""
 
     p0: np.ndarray
     v0: np.ndarray
@@ -39,16 +40,17 @@ class Path:
     v1: np.ndarray
     duration: float
     settle_s: float = 0.0
+    coast_s: float = 0.0
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         T = self.duration
         if t >= T:
             if self.settle_s <= 0.0:
                 return self.p1.copy(), np.zeros(2)
-            # Constant deceleration from v1 to rest over settle_s.
-            tau = min(t - T, self.settle_s)
+            coast = min(t - T, self.coast_s)
+            tau = min(t - T - coast, self.settle_s)
             a = -self.v1 / self.settle_s
-            return self.p1 + self.v1 * tau + 0.5 * a * tau * tau, self.v1 + a * tau
+            return self.p1 + self.v1 * (coast + tau) + 0.5 * a * tau * tau, self.v1 + a * tau
         s = t / T
         h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
         d00, d10, d01, d11 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1, -6 * s**2 + 6 * s, 3 * s**2 - 2 * s

@@ -86,6 +86,34 @@ def predict_crossing(
     return None
 
 
+def predict_position(
+    pos: tuple[float, float], vel: tuple[float, float], t_s: float, config: TrackerConfig, max_bounces: int = 4
+) -> tuple[np.ndarray, np.ndarray]:
+    """Where the puck is, and how fast it goes, `t_s` seconds from now (same model as above)."""
+    x, y = pos
+    vx, vy = vel
+    c, wall = config.damping_rate, config.wall_y
+    remaining = t_s
+    for _ in range(max_bounces + 1):
+        if vy > 0:
+            t_wall = _time_to_travel(wall - y, vy, c)
+        elif vy < 0:
+            t_wall = _time_to_travel(-wall - y, vy, c)
+        else:
+            t_wall = math.inf
+        t_next = min(t_wall, remaining)
+        decay = math.exp(-c * t_next)
+        travel = (1.0 - decay) / c if c > 0 else t_next
+        x, y, vx, vy = x + vx * travel, y + vy * travel, vx * decay, vy * decay
+        remaining -= t_next
+        if remaining <= 0.0:
+            break
+        y = math.copysign(wall, y)
+        vx = _rim_friction(vx, vy, config)
+        vy = -config.restitution * vy
+    return np.array([x, y]), np.array([vx, vy])
+
+
 def _rim_friction(vx: float, vy: float, config: TrackerConfig) -> float:
     loss = min(config.rim_friction * (1.0 + config.restitution) * abs(vy), config.rim_tangential_loss_max * abs(vx))
     return math.copysign(abs(vx) - loss, vx)
