@@ -1,5 +1,7 @@
 """The scripted baseline in the real env: serving, defending, scoring, safety, no chatter."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -77,6 +79,37 @@ def test_baseline_against_itself_is_safe_clean_and_does_not_chatter():
     assert sum(r["violations"] for r in results) == 0
     # Hysteresis: at most one switch per 15 steps (0.3 s), and in practice far fewer.
     assert max(r["mode_changes_per_s"] for r in results) <= 2.0
+
+
+def test_hits_leave_along_the_planned_shot():
+    """20 serves against `hold`: the first contact comes from a committed hit (never after the
+    mallet gave up on it), and the puck leaves along the shot: a bank shot by the calibrated
+    bias steeper than the mallet moved (`BaselineConfig.bank_launch_bias_deg`), within a degree
+    or two of scatter."""
+    env, agent, hold = AirHockeyParallelEnv(), BaselineAgent(), HoldAgent()
+    steeper_deg = []  # launch angle minus the mallet's direction, positive toward the shot's rim
+    for seed in range(20):
+        observations, _ = env.reset(seed=seed, options={"server": "home"})
+        agent.reset(seed=seed)
+        contact_step, step = None, 0
+        while env.agents and step < 400:
+            action = agent.act(observations["home"])
+            strike = agent.strike
+            observations, _, _, _, infos = env.step({"home": action, "away": hold.act(observations["away"])})
+            step += 1
+            if contact_step is None and "home" in infos["home"]["events"].hits:
+                assert agent.mode in (Mode.SMASH, Mode.PREPARE) and strike is not None, (seed, agent.mode)
+                assert strike.kind.startswith("bank"), strike.kind  # against hold: always a bank shot
+                contact_step, direction = step, strike.direction
+            elif contact_step is not None and step == contact_step + 2:
+                vx, vy = observations["home"][3:5]
+                error = math.degrees(math.atan2(vy, vx) - math.atan2(direction[1], direction[0]))
+                steeper_deg.append(error * math.copysign(1.0, direction[1]))
+                break
+    assert len(steeper_deg) == 20
+    bias = agent.config.bank_launch_bias_deg
+    assert abs(np.mean(steeper_deg) - bias) <= 0.7 and np.std(steeper_deg) <= 1.2, steeper_deg
+    assert np.max(np.abs(np.array(steeper_deg) - bias)) <= 2.5, steeper_deg
 
 
 def test_skill_knob_and_registry():

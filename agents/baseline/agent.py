@@ -98,6 +98,9 @@ class BaselineConfig:
     """Within this distance (m) along the shot of the line-up point the hit starts ..."""
     line_up_lateral_tolerance: float = 0.01
     """... and within this distance (m) across it: a mallet off the line curves into the hit."""
+    bank_launch_bias_deg: float = 1.3
+    """A bank shot's puck leaves this much steeper than the mallet moves (1.3 +- 0.7 degrees over
+    60 seeded serves, `tests/test_baseline.py`); the mallet aims that much shallower."""
     move_speed_scale: float = 0.85
     """Joint speed box of every move but a hit, as a fraction of the QP's."""
     hit_joint_speed_fraction: float = 0.8
@@ -216,7 +219,8 @@ class BaselineAgent:
         cfg = self.config
         # A hit sends the puck off at about 1.5x the mallet's speed (measured on this table).
         return plan_strike(puck, cfg.skill.bank_shots, cfg.workspace_x, cfg.workspace_y_abs, cfg.pre_hit_distance,
-                           puck_speed=1.5 * cfg.skill.max_hit_speed, tracker=cfg.tracker)
+                           puck_speed=1.5 * cfg.skill.max_hit_speed, tracker=cfg.tracker,
+                           bank_launch_bias_rad=math.radians(cfg.bank_launch_bias_deg))
 
     def _enter(self, mode: Mode) -> None:
         self.mode = mode

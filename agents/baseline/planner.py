@@ -23,7 +23,10 @@ OPPONENT_HOME = np.array([2 * C.BASE_POS_WORLD["away"][0] - 0.65, 0.0])
 #: Where an opponent like ours intercepts: its defend line (0.8 m in its frame), in ours.
 OPPONENT_DEFEND_X = 2 * C.BASE_POS_WORLD["away"][0] - 0.8
 CONTACT_DISTANCE = C.PUCK_RADIUS + C.MALLET_RADIUS
-#: |y| (m) where bank shots cross the goal line: inside the 0.125 m half-mouth with margin.
+#: |y| (m) where bank shots cross the goal line. A bank shot comes down at 30-40 degrees; it
+#: scores past a mallet at the opponent's home spot only between ~0.01-0.03 m (nearer the
+#: centre it meets the mallet) and ~0.085 m (nearer the rim it meets the goal's corner), so it
+#: aims at the middle of that window.
 BANK_CORNER_Y = 0.05
 WALL_Y = C.TABLE_HALF_WIDTH - C.PUCK_RADIUS
 
@@ -65,7 +68,7 @@ def shot_directions(
     """Candidate shots (name, unit direction, clearance from the opponent's home spot).
 
     Bank shots are aimed with the tracker's model (damping, restitution, rim friction) so the
-    puck arrives at the goal's centre, starting from the mirror-image direction.
+    puck crosses the goal line at +-`BANK_CORNER_Y`, starting from the mirror-image direction.
     """
     goal = np.array([OPPONENT_GOAL_X, 0.0])
     targets = [("straight", goal, 0.0)]
@@ -98,9 +101,13 @@ def _aim_bank(
             return None
         return (crossing.y - target_y) * side  # > 0: lands nearer the rim than aimed (too steep)
 
-    low, high = base - 0.25 * side, base + 0.25 * side  # shallower, steeper
-    m_low, m_high = miss(low), miss(high)
-    if m_low is None or m_high is None or m_low * m_high > 0:
+    # A bracket [shallower, steeper] whose ends both bounce once and land either side.
+    for half_width in (0.2, 0.1, 0.05):
+        low, high = base - half_width * side, base + half_width * side
+        m_low, m_high = miss(low), miss(high)
+        if m_low is not None and m_high is not None and m_low * m_high <= 0:
+            break
+    else:
         return mirror_direction  # no bracket: fall back to the mirror image
     for _ in range(20):
         mid = 0.5 * (low + high)
@@ -162,6 +169,7 @@ def plan_strike(
     clearance_needed: float = 0.12,
     puck_speed: float = 1.5,
     tracker: TrackerConfig | None = None,
+    bank_launch_bias_rad: float = 0.0,
 ) -> Strike | None:
     """A smash whose hitting and line-up points the mallet can reach, else a prepare nudge.
 
@@ -169,10 +177,16 @@ def plan_strike(
     shots). Smashes are tried straight first (if it clears the opponent's home spot), then off the
     rims, the one hardest to intercept first; a puck by a rim or near our end usually leaves no reachable smash, and is nudged
     instead in the reachable direction that points most toward our half's middle.
-    None if the mallet cannot touch the puck from anywhere.
+    None if the mallet cannot touch the puck from anywhere. A bank shot leaves the mallet
+    `bank_launch_bias_rad` steeper (toward its rim) than the mallet moves, so the mallet aims
+    that much shallower.
     """
 
     def strike(kind: str, direction: np.ndarray) -> Strike | None:
+        if kind.startswith("bank") and bank_launch_bias_rad:
+            turn = -math.copysign(bank_launch_bias_rad, direction[1])
+            c, s_ = math.cos(turn), math.sin(turn)
+            direction = np.array([c * direction[0] - s_ * direction[1], s_ * direction[0] + c * direction[1]])
         hit = hitting_point(puck, direction)
         if not _inside(hit, x_range, y_abs_max):
             return None
