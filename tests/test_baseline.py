@@ -7,7 +7,9 @@ import pytest
 
 from agents import HoldAgent, make_agent
 from agents.baseline import WEAK_SKILL, BaselineAgent, BaselineConfig, BaselineSkill, Mode
+from agents.baseline.planner import shot_directions
 from envs import AirHockeyParallelEnv
+from envs import constants as C
 from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
 
 
@@ -41,6 +43,41 @@ def test_defend_pucks_shot_at_its_goal():
     assert violations == 0
 
 
+def _bank_shots_conceded(defender, speed: float, shots: int = 20) -> tuple[int, int]:
+    """Goals conceded by `defender` (home, starting from home) to bank shots into its goal's
+    corner from the opponent's hitting area (robot-frame x 0.9-1.2 m in the away half), and
+    its constraint violations."""
+    env, opponent = AirHockeyParallelEnv(), HoldAgent()
+    goals, violations = 0, 0
+    for seed in range(shots):
+        rng = np.random.default_rng(seed)
+        shooter_puck = np.array([rng.uniform(0.9, 1.2), rng.uniform(-0.3, 0.3)])  # the away side's frame
+        _, direction, _ = shot_directions(shooter_puck, True, speed)[1 + seed % 2]  # bank left / right
+        env.reset(seed=seed, options={"server": "home"})
+        defender.reset(seed=seed)
+        away_base_x = C.BASE_POS_WORLD["away"][0]
+        env.sim.set_puck(np.array([away_base_x - shooter_puck[0], -shooter_puck[1]]), -speed * direction)
+        observations = dict(zip(C.ROBOTS, env.sim.observations()))
+        for _ in range(150):
+            actions = {"home": defender.act(observations["home"]), "away": opponent.act(observations["away"])}
+            observations, _, _, _, infos = env.step(actions)
+            violations += infos["home"]["violation"]
+            if not env.agents:
+                break
+        goals += infos["home"]["events"].scorer == "away"
+    return goals, violations
+
+
+@pytest.mark.parametrize("speed", [3.0, 5.0])
+def test_defence_stops_bank_shots_faster_than_any_hit_of_its_own(speed):
+    """At 2-3x the puck speed the baseline's own hits reach (~1.7 m/s), the same shots that beat a
+    mallet held at home get at most one of 20 past the baseline. (Why baseline-vs-baseline goals
+    are rare.)"""
+    assert _bank_shots_conceded(HoldAgent(), speed)[0] >= 15  # the shots are on target
+    goals, violations = _bank_shots_conceded(BaselineAgent(), speed)
+    assert goals <= 1 and violations == 0, (goals, violations)
+
+
 def _episodes(home, away, episodes, alternate_serve):
     env = AirHockeyParallelEnv()
     results = []
@@ -71,8 +108,8 @@ def test_baseline_scores_against_hold_when_it_serves():
 
 
 def test_baseline_against_itself_is_safe_clean_and_does_not_chatter():
-    """20 episodes, serves alternating. (Goals are rare: its defence stops almost every shot
-    of its own; the closing note of the baseline issue gives the figures.)"""
+    """20 episodes, serves alternating. Goals are rare (0 here; 1 in 200 seeded episodes, 1 in a
+    40-minute match): its defence stops its own shots, see the test above and the README."""
     results = _episodes(BaselineAgent(), BaselineAgent(), 20, alternate_serve=True)
     faults = sum(r["faulter"] is not None for r in results)
     assert faults < 4, faults  # < 20 % of episodes
