@@ -52,10 +52,6 @@ class BaselineSkill:
     """The baseline sees the puck this many control steps late."""
     defend_line_x: float = 0.8
     """Robot-frame x (m) of the line where it intercepts incoming pucks."""
-    defend_speed: float = 1.0
-    """Speed scale (m/s) of defensive moves (a path of length L takes 1.5 L / speed) ..."""
-    defend_hurry: bool = True
-    """... unless the puck would arrive first: then it hurries (as fast as the QP allows)."""
     observation_noise: float = 0.0
     """Std (m) of noise added to the observed puck position."""
     bank_shots: bool = True
@@ -245,10 +241,8 @@ class BaselineAgent:
             crossing = self.tracker.predict_crossing(cfg.skill.defend_line_x, horizon_s=cfg.prediction_horizon_s)
             y = 0.0 if crossing is None else crossing.y
             target = clip_to_workspace(np.array([cfg.skill.defend_line_x, y]), cfg.workspace_x, 0.3)
-            travel = self._travel_time(ee_pos, target, cfg.skill.defend_speed)
-            if cfg.skill.defend_hurry and crossing is not None:
-                travel = min(travel, max(0.1, crossing.time_s - 0.1))
-            self._new_path(ee_pos, ee_vel, target, np.zeros(2), travel)
+            arrive = 0.15 if crossing is None else max(0.1, crossing.time_s - 0.1)
+            self._new_path(ee_pos, ee_vel, target, np.zeros(2), min(arrive, self._travel_time(ee_pos, target, 1.0)))
             return
         if self._hit_done and self._path is not None:
             return  # follow through, then the mode machine sends us home

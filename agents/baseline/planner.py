@@ -9,6 +9,7 @@ touches the puck along the shot, and the speed comes from the hitting-velocity L
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -69,7 +70,18 @@ def shot_directions(
 
     Bank shots are aimed with the tracker's model (damping, restitution, rim friction) so the
     puck crosses the goal line at +-`BANK_CORNER_Y`, starting from the mirror-image direction.
+    The puck is taken to 0.1 mm: a resting puck is aimed once, not at every step.
     """
+    key = (round(float(puck[0]), 4), round(float(puck[1]), 4), bool(bank_shots), float(puck_speed))
+    shots = _shot_directions(*key, tracker or TrackerConfig())
+    return [(name, np.array(direction), clearance) for name, direction, clearance in shots]
+
+
+@functools.lru_cache(maxsize=512)
+def _shot_directions(
+    x: float, y: float, bank_shots: bool, puck_speed: float, tracker: TrackerConfig
+) -> tuple[tuple[str, tuple[float, float], float], ...]:
+    puck = np.array([x, y])
     goal = np.array([OPPONENT_GOAL_X, 0.0])
     targets = [("straight", goal, 0.0)]
     if bank_shots:
@@ -82,9 +94,9 @@ def shot_directions(
     for name, target, target_y in targets:
         direction = (target - puck) / np.linalg.norm(target - puck)
         if name != "straight":
-            direction = _aim_bank(puck, direction, target_y, puck_speed, tracker or TrackerConfig())
-        out.append((name, direction, _clearance(puck, target, OPPONENT_HOME)))
-    return out
+            direction = _aim_bank(puck, direction, target_y, puck_speed, tracker)
+        out.append((name, (float(direction[0]), float(direction[1])), _clearance(puck, target, OPPONENT_HOME)))
+    return tuple(out)
 
 
 def _aim_bank(
