@@ -62,27 +62,16 @@ def predict_crossing(
     wall = config.wall_y
     elapsed = 0.0
     for bounces in range(max_bounces + 1):
-        # Distance covered along each axis after time t: v0 (1 - exp(-c t)) / c; never more than v0 / c.
         t_line = _time_to_travel(line_x - x, vx, c)
-        if vy > 0:
-            t_wall = _time_to_travel(wall - y, vy, c)
-        elif vy < 0:
-            t_wall = _time_to_travel(-wall - y, vy, c)
-        else:
-            t_wall = math.inf
+        t_wall = _time_to_rim(y, vy, wall, c)
         t_next = min(t_line, t_wall)
         if elapsed + t_next > horizon_s or math.isinf(t_next):
             return None
-        decay = math.exp(-c * t_next)
-        travel = (1.0 - decay) / c if c > 0 else t_next
-        x, y = x + vx * travel, y + vy * travel
-        vx, vy = vx * decay, vy * decay
+        x, y, vx, vy = _slide(x, y, vx, vy, t_next, c)
         elapsed += t_next
         if t_line <= t_wall:
             return Crossing(y=y, time_s=elapsed, velocity=(vx, vy), bounces=bounces)
-        y = math.copysign(wall, y)
-        vx = _rim_friction(vx, vy, config)
-        vy = -config.restitution * vy
+        y, vx, vy = _bounce(y, vx, vy, config)
     return None
 
 
@@ -95,23 +84,31 @@ def predict_position(
     c, wall = config.damping_rate, config.wall_y
     remaining = t_s
     for _ in range(max_bounces + 1):
-        if vy > 0:
-            t_wall = _time_to_travel(wall - y, vy, c)
-        elif vy < 0:
-            t_wall = _time_to_travel(-wall - y, vy, c)
-        else:
-            t_wall = math.inf
-        t_next = min(t_wall, remaining)
-        decay = math.exp(-c * t_next)
-        travel = (1.0 - decay) / c if c > 0 else t_next
-        x, y, vx, vy = x + vx * travel, y + vy * travel, vx * decay, vy * decay
+        t_next = min(_time_to_rim(y, vy, wall, c), remaining)
+        x, y, vx, vy = _slide(x, y, vx, vy, t_next, c)
         remaining -= t_next
         if remaining <= 0.0:
             break
-        y = math.copysign(wall, y)
-        vx = _rim_friction(vx, vy, config)
-        vy = -config.restitution * vy
+        y, vx, vy = _bounce(y, vx, vy, config)
     return np.array([x, y]), np.array([vx, vy])
+
+
+def _time_to_rim(y: float, vy: float, wall: float, c: float) -> float:
+    if vy == 0.0:
+        return math.inf
+    return _time_to_travel(math.copysign(wall, vy) - y, vy, c)
+
+
+def _slide(x: float, y: float, vx: float, vy: float, t: float, c: float) -> tuple[float, float, float, float]:
+    """The damped motion over `t`: v(t) = v0 exp(-c t), so it covers v0 (1 - exp(-c t)) / c."""
+    decay = math.exp(-c * t)
+    travel = (1.0 - decay) / c if c > 0 else t
+    return x + vx * travel, y + vy * travel, vx * decay, vy * decay
+
+
+def _bounce(y: float, vx: float, vy: float, config: TrackerConfig) -> tuple[float, float, float]:
+    """Off a long rim: on it, the tangential speed cut by friction, the normal one reversed."""
+    return math.copysign(config.wall_y, y), _rim_friction(vx, vy, config), -config.restitution * vy
 
 
 def _rim_friction(vx: float, vy: float, config: TrackerConfig) -> float:
