@@ -143,6 +143,7 @@ class BaselineAgent:
         self._q_rest = C.Q_HOME.copy()
         self._delay = deque(maxlen=self.config.skill.reaction_delay_steps + 1)
         self._follow_through_steps = round(self.config.follow_through_s / C.CONTROL_DT_S)
+        self._ee_pos = np.array(self.config.home_xy)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=float)
@@ -284,16 +285,15 @@ class BaselineAgent:
         skill = self.config.skill
         try:
             q_hit = self.kinematics.ik_table_point(hit, q_init=self._q_rest)
+            _, jac = self.kinematics.jacobians(q_hit)
+            # The LP over the full 3-D Jacobian with no vertical speed: the mallet must stay at
+            # the table's height (over x-y alone it promises 2-3x what the arm can do here).
+            limit = self.config.hit_joint_speed_fraction * C.Q_DOT_MAX
+            lp = max_hitting_velocity(jac.ee, np.array([direction[0], direction[1], 0.0]), -limit, limit)
             self._q_rest = q_hit
-            return min(cap, skill.hit_speed_fraction * self._lp_speed(q_hit, direction))
+            return min(cap, skill.hit_speed_fraction * lp.speed)
         except (IKError, HittingLPError, np.linalg.LinAlgError):
             return min(cap, 0.5)
-
-    def _lp_speed(self, q: np.ndarray, direction: np.ndarray) -> float:
-        """Fastest end-effector speed along `direction` at `q` with the height held."""
-        _, jac = self.kinematics.jacobians(q)
-        limit = self.config.hit_joint_speed_fraction * C.Q_DOT_MAX
-        return max_hitting_velocity(jac.ee, np.array([direction[0], direction[1], 0.0]), -limit, limit).speed
 
     def _new_path(self, p0, v0, p1, v1, duration, settle_s=0.0, coast_s=0.0) -> None:
         self._path = Path(p0.copy(), v0.copy(), p1, v1, max(duration, 0.06), settle_s, coast_s)
