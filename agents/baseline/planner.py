@@ -111,7 +111,7 @@ def _aim_bank(
         crossing = predict_crossing((puck[0], puck[1]), v, OPPONENT_GOAL_X, tracker, horizon_s=4.0)
         if crossing is None or crossing.bounces != 1:
             return None
-        return (crossing.y - target_y) * side  # > 0: lands nearer the rim than aimed (too steep)
+        return (crossing.y - target_y) * side  # > 0: lands nearer the rim than aimed (too shallow)
 
     # A bracket [shallower, steeper] whose ends both bounce once and land either side.
     for half_width in (0.2, 0.1, 0.05):
