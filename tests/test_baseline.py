@@ -13,9 +13,9 @@ from envs import constants as C
 from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
 
 
-def _run_task(task: Task, episodes: int):
+def _run_task(task: Task, episodes: int, agent: BaselineAgent | None = None):
     env = AirHockeyTaskEnv(TaskConfig(task=task), HoldAgent())
-    agent = BaselineAgent()
+    agent = agent or BaselineAgent()
     successes, violations = 0, 0
     for seed in range(episodes):
         obs, _ = env.reset(seed=seed)
@@ -33,6 +33,14 @@ def test_serve_a_resting_puck_into_the_opponents_half():
     """50 seeded serves anywhere in the baseline's serve region (robot-frame x 0.81-1.31 m, |y| <= 0.39 m)."""
     successes, violations = _run_task(Task.HIT, 50)
     assert successes >= 45, successes  # >= 90 %
+    assert violations == 0
+
+
+def test_the_weak_baseline_serves_too():
+    """Slow, late and seeing the puck with 1 cm of noise, it still lines up and serves (a noisy
+    resting puck must not look like a drifting one)."""
+    successes, violations = _run_task(Task.HIT, 20, make_agent("baseline-weak"))
+    assert successes >= 16, successes
     assert violations == 0
 
 

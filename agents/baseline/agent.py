@@ -205,7 +205,9 @@ class BaselineAgent:
             lead_s = max(0.0, (self._arrival_step - self._step) * C.CONTROL_DT_S)
         else:
             strike = self._strike_at(puck)
-            if strike is None or float(np.hypot(*puck_vel)) < 0.02:
+            # A speed the filter reads off observation noise alone is no drift (its p95 is ~13x
+            # the noise's std for a resting puck): leading it would shake the aim point.
+            if strike is None or float(np.hypot(*puck_vel)) < 0.02 + 13.0 * cfg.skill.observation_noise:
                 return strike
             lead_s = (self._travel_time(self._ee_pos, strike.pre_hit, cfg.travel_speed)
                       + 1.5 * cfg.pre_hit_distance / cfg.skill.max_hit_speed)
