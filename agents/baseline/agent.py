@@ -143,7 +143,6 @@ class BaselineAgent:
         self._q_rest = C.Q_HOME.copy()
         self._delay = deque(maxlen=self.config.skill.reaction_delay_steps + 1)
         self._follow_through_steps = round(self.config.follow_through_s / C.CONTROL_DT_S)
-        self._ee_pos = np.array(self.config.home_xy)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=float)
@@ -159,8 +158,7 @@ class BaselineAgent:
         puck, puck_vel = puck_state[:2], puck_state[2:]
 
         ee_pos, ee_vel = self._ee_state(q)
-        self._ee_pos = ee_pos
-        wanted, urgent = self._wanted_mode(puck, puck_vel)
+        wanted, urgent = self._wanted_mode(puck, puck_vel, ee_pos)
         self._mode_steps += 1
         if wanted != self.mode and (self._mode_steps >= self.config.min_mode_steps or urgent):
             self._enter(wanted)
@@ -176,7 +174,7 @@ class BaselineAgent:
         return self.qp.command(q, obs[6 + _N : 6 + 2 * _N], p_des, v_des, self._q_rest, speed_scale)
 
     # ------------------------------------------------------------------ modes
-    def _wanted_mode(self, puck: np.ndarray, puck_vel: np.ndarray) -> tuple[Mode, bool]:
+    def _wanted_mode(self, puck: np.ndarray, puck_vel: np.ndarray, ee_pos: np.ndarray) -> tuple[Mode, bool]:
         cfg = self.config
         speed = float(np.hypot(*puck_vel))
         in_our_half = puck[0] < OWN_HALF_X
@@ -191,13 +189,13 @@ class BaselineAgent:
                 if self._step - self._arrival_step > self._follow_through_steps:
                     return Mode.READY, False
                 return self.mode, False
-            strike = self._strike(puck, puck_vel)
+            strike = self._strike(puck, puck_vel, ee_pos)
             if strike is None:
                 return Mode.READY, False  # out of reach: wait for it
             return (Mode.PREPARE if strike.kind == "prepare" else Mode.SMASH), False
         return Mode.READY, False
 
-    def _strike(self, puck: np.ndarray, puck_vel: np.ndarray):
+    def _strike(self, puck: np.ndarray, puck_vel: np.ndarray, ee_pos: np.ndarray):
         """The strike at the puck where it will be when the mallet gets there (a slow puck
         still drifts: aiming at where it is would line up behind an empty spot)."""
         cfg = self.config
@@ -209,9 +207,10 @@ class BaselineAgent:
             # the noise's std for a resting puck): leading it would shake the aim point.
             if strike is None or float(np.hypot(*puck_vel)) < 0.02 + 13.0 * cfg.skill.observation_noise:
                 return strike
-            lead_s = (self._travel_time(self._ee_pos, strike.pre_hit, cfg.travel_speed)
+            lead_s = (self._travel_time(ee_pos, strike.pre_hit, cfg.travel_speed)
                       + 1.5 * cfg.pre_hit_distance / cfg.skill.max_hit_speed)
         puck_then, _ = predict_position(tuple(puck), tuple(puck_vel), lead_s, cfg.tracker)
+        # An estimate a hair beyond a rim, moving outward, slides on past it in the model.
         return self._strike_at(clip_to_workspace(puck_then, (-np.inf, np.inf), cfg.tracker.wall_y))
 
     def _strike_at(self, puck: np.ndarray):
@@ -249,7 +248,7 @@ class BaselineAgent:
             return
         if self._hit_done and self._path is not None:
             return  # follow through, then the mode machine sends us home
-        strike = self._strike(puck, puck_vel)
+        strike = self._strike(puck, puck_vel, ee_pos)
         self.strike = strike
         if strike is None:
             self._new_path(ee_pos, ee_vel, ee_pos, np.zeros(2), 0.1)
