@@ -1,3 +1,5 @@
+import os
+
 import numpy as np
 import pytest
 
@@ -35,8 +37,13 @@ def ray_cluster(tmp_path_factory):
     """The test session's one Ray: a two-node `ray.cluster_utils.Cluster` (1 CPU per node,
     2 in all), so the multi-node path is exercised; shut down at the end."""
     import ray
+    from ray._common.utils import get_default_ray_temp_dir
     from ray.cluster_utils import Cluster
 
+    # Cluster writes the head's address to <default temp dir>/ray_current_cluster whatever
+    # temp_dir it is given; on a machine where no Ray has run yet that folder is missing
+    # and the fixture fails with FileNotFoundError (the intermittent failure seen in CI).
+    os.makedirs(get_default_ray_temp_dir(), exist_ok=True)
     cluster = Cluster(initialize_head=True, head_node_args={
         "num_cpus": 1, "include_dashboard": False, "temp_dir": str(tmp_path_factory.mktemp("ray"))})
     cluster.add_node(num_cpus=1)
