@@ -10,9 +10,13 @@ networks, thesis Table 4.4), it times
   (b) sac:  this project's SAC path — `TsacLearner` with beta fixed at 1 and one Monte
       Carlo sample, which is exactly SAC's target (the flat-SAC learner of `agents.flat_sac`),
       7-D actions;
-  (c) tsac: the full TSAC update with 50 MC samples and the termination learned, 2-D options,
-      at the initial beta (~0.05) and with beta fixed at 0.5 (25 fresh options per row);
-each in float32 and, for (b) and (c), in the bfloat16 precision mode. The cases are timed in
+  (c) tsac: the full TSAC update, 2-D options, 50 MC samples, in the thesis code's form
+      (default: one fresh option in the critic target, V over 50 fresh options for the
+      termination's advantage) with the termination learned (initial beta ~0.05) and with
+      beta fixed at 0.5 (no V needed: the target alone);
+  (d) tsac literal: Eqs. 3.5/3.21 literally, V over pi_Omega in every critic target, at the
+      initial beta and at beta 0.5 (25 fresh options per row), bfloat16 only;
+each of (b) and (c) in float32 and in the bfloat16 precision mode. The cases are timed in
 interleaved blocks (so the VM's speed drift hits all alike); prints the median updates/s and
 the ratios to (a).
 """
@@ -32,7 +36,7 @@ from torch import nn
 from agents.flat_sac import flat_sac_config
 from agents.rl.runtime import configure_torch
 from agents.tsac import TsacConfig, TsacLearner
-from agents.tsac.config import Precision
+from agents.tsac.config import Precision, TsacForm
 
 BATCH = 256
 OBS = 20
@@ -158,8 +162,11 @@ def main() -> None:
         tag = precision.value
         tsac = TsacConfig(precision=precision)
         updates[f"sac path ({tag})"] = project_learner(flat_sac_config(precision=precision)).update
-        updates[f"tsac, 50 MC, initial beta ({tag})"] = project_learner(tsac).update
-        updates[f"tsac, 50 MC, beta 0.5 ({tag})"] = project_learner(replace(tsac, fixed_beta=0.5)).update
+        updates[f"tsac, 50 MC, learned beta ({tag})"] = project_learner(tsac).update
+        updates[f"tsac, beta 0.5 ({tag})"] = project_learner(replace(tsac, fixed_beta=0.5)).update
+    literal = TsacConfig(form=TsacForm.LITERAL)
+    updates["tsac literal, 50 MC, initial beta (bfloat16)"] = project_learner(literal).update
+    updates["tsac literal, 50 MC, beta 0.5 (bfloat16)"] = project_learner(replace(literal, fixed_beta=0.5)).update
     cases = interleaved_rates(updates, args.updates)
     reference = cases["reference eager SAC"]
     if args.json:
@@ -168,7 +175,7 @@ def main() -> None:
     print(f"batch {BATCH}, 3 x 256 networks, {args.threads} threads, {args.updates} timed updates each "
           f"(10 interleaved blocks, median)")
     for name, value in cases.items():
-        print(f"{name:38s} {value:7.1f} updates/s   {value / reference:5.2f} x reference")
+        print(f"{name:46s} {value:7.1f} updates/s   {value / reference:5.2f} x reference")
 
 
 if __name__ == "__main__":

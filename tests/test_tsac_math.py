@@ -14,7 +14,7 @@ from torch.distributions.transforms import AffineTransform, TanhTransform
 from agents.flat_sac import flat_sac_config
 from agents.rl.networks import SquashedGaussianActor, TerminationNet
 from agents.rl.replay import Batch
-from agents.tsac import EntropyBonus, TsacConfig, TsacLearner
+from agents.tsac import EntropyBonus, TsacConfig, TsacForm, TsacLearner
 from agents.tsac import losses
 from agents.tsac.config import Precision
 
@@ -77,7 +77,7 @@ def hand_values(entropy_next: bool):
 
 
 def test_critic_target_and_v_estimate_by_hand():
-    learner = tiny_learner()
+    learner = tiny_learner(form=TsacForm.LITERAL)
     q_kept, v, u = hand_values(entropy_next=True)
     targets = learner.targets(BATCH, keep=KEEP, noise=torch.zeros(5, 1))
     assert targets.beta_next.tolist() == pytest.approx([0.5, 0.5])
@@ -100,7 +100,7 @@ def test_critic_target_and_v_estimate_by_hand():
 
 
 def test_entropy_bonus_current_is_eq_3_4_literally():
-    learner = tiny_learner(entropy_bonus=EntropyBonus.CURRENT)
+    learner = tiny_learner(entropy_bonus=EntropyBonus.CURRENT, form=TsacForm.LITERAL)
     _, _, u = hand_values(entropy_next=False)
     # -alpha log pi(w_t | s_t) of the stored option: invert the squashing by hand.
     log_pi_w = [
@@ -113,12 +113,53 @@ def test_entropy_bonus_current_is_eq_3_4_literally():
     assert targets.y.tolist() == pytest.approx(y, abs=1e-4)
 
 
+@pytest.mark.parametrize("adv_bonus", [0.1, 0.01])
+def test_code_form_target_and_clipped_advantage_by_hand(adv_bonus):
+    """Thesis code: y = r + gamma (1 - d) [(1 - b) Q'(s', w) + b Q'(s', w') - alpha log pi(w'|s')];
+    A = clip(Q'(s', w~) - mean_m Q'(s', w'_m) + v, +-5 v), w~ = w where kept, else w'."""
+    learner = tiny_learner(adv_bonus=adv_bonus)
+    keep = torch.tensor([True, False])
+    targets = learner.targets(BATCH, noise=torch.zeros(2 + 2 * 4, 1), keep=keep)
+    s2, w = (0.3, 0.5), (0.1, -0.2)
+    q_kept = [q1(a, b) for a, b in zip(s2, w)]
+    q_new = [q1(a, MEAN_OPTION) for a in s2]  # zero noise: every fresh option is the mean
+    u0 = 0.5 * q_kept[0] + 0.5 * q_new[0] - ALPHA * LOG_PI
+    assert targets.y.tolist() == pytest.approx([1.0 + GAMMA * u0, -1.0], abs=1e-5)
+    assert targets.v_next.tolist() == pytest.approx(q_new, abs=1e-5)
+    bound = 5 * adv_bonus
+    adv = [min(max(q_kept[0] - q_new[0] + adv_bonus, -bound), bound), adv_bonus]
+    assert adv[0] == (-bound if adv_bonus == 0.01 else pytest.approx(q_kept[0] - q_new[0] + 0.1))
+    assert targets.advantage.tolist() == pytest.approx(adv, abs=1e-5)
+    assert targets.option_judged.squeeze(1).tolist() == pytest.approx([0.1, MEAN_OPTION], abs=1e-6)
+
+
+@pytest.mark.parametrize("form", [TsacForm.LITERAL, TsacForm.CODE])
+def test_a_worse_option_raises_beta_only_in_the_code_form(form):
+    """The collapse: with beta ~ 0.01 and a stored option worse than the policy's options
+    (Q increases with w; w = -0.9 vs the mean option 0.46), the literal advantage is
+    beta (Q - E Q) + v ~ v > 0 and a descent step lowers beta further; the code form's
+    (1 - beta)(Q - E Q) + v < 0 raises it, so the agent can learn to leave a bad option."""
+    learner = tiny_learner(form=form)
+    with torch.no_grad():
+        learner.termination.net.biases[-1].fill_(-4.6)  # beta = 0.01
+    batch = BATCH._replace(option=torch.tensor([[-0.9], [-0.9]]), done=torch.zeros(2))
+    targets = learner.targets(batch)
+    before = learner.termination(batch.next_obs, batch.option).detach()
+    beta = learner.termination(batch.next_obs, targets.option_judged)
+    losses.termination_loss(beta, targets.advantage).backward()
+    with torch.no_grad():
+        for p in learner.termination.parameters():
+            p -= 10.0 * p.grad
+    after = learner.termination(batch.next_obs, batch.option).detach()
+    assert bool((after > before).all()) == (form is TsacForm.CODE)
+
+
 def test_alpha_and_actor_losses_by_hand():
     log_alpha = torch.tensor(math.log(ALPHA), requires_grad=True)
     log_prob = torch.tensor([LOG_PI, LOG_PI - 1.0])
     expected = -ALPHA * ((LOG_PI - 2.0) + (LOG_PI - 1.0 - 2.0)) / 2
     loss = losses.alpha_loss(log_alpha, log_prob, target_entropy=-2.0)
-    assert float(loss) == pytest.approx(expected, abs=1e-6)
+    assert float(loss.detach()) == pytest.approx(expected, abs=1e-6)
     loss.backward()  # d/d log_alpha = the loss itself (alpha = exp(log_alpha))
     assert float(log_alpha.grad) == pytest.approx(expected, abs=1e-6)
     q = torch.tensor([3.0, 1.0])

@@ -37,6 +37,30 @@ class Precision(enum.Enum):
     BFLOAT16 = "bfloat16"
 
 
+class TsacForm(enum.Enum):
+    """How the next state's value enters the critic target and the termination's advantage.
+
+    CODE     (default) the thesis's published code (Yuheng1997/HRL_Thesis, branch `atacom`,
+             `t_sac.py`). Critic target with one fresh option w' ~ pi_psi(.|s'), beta weighted
+             analytically: y = r + gamma (1 - done) [(1 - beta') Q'(s', w) + beta' Q'(s', w')
+             - alpha log pi(w'|s')]. Termination: V(s') is the mean of the target critics'
+             minimum over `mc_samples` fresh options from pi_psi(.|s'); Q' is taken at w~, which
+             keeps w with probability 1 - beta(s', w), else is a fresh option;
+             A = clip(Q'(s', w~) - V(s') + v, +-`adv_clip` v); loss mean beta(s', w~) A.
+             E[A] = (1 - beta)(Q'(s', w) - E_pi Q'(s', .)) + v does not vanish as beta falls.
+             (The code leaves the entropy term unmasked at terminal states; here `done` masks
+             the whole bracket.)
+    LITERAL  thesis Eqs. 3.5, 3.20, 3.21: U = (1 - beta') Q'(s', w) + beta' V(s'), V the mean
+             over `mc_samples` options from pi_Omega(.|s', w) (keep w with 1 - beta', else
+             fresh); A = Q(s', w) - V(s') + v with the online critics, loss mean beta(s', w) A.
+             There Q - V = beta (Q - E_pi Q): while beta is small A ~ v > 0 everywhere and
+             beta collapses to 0 (measured: README).
+    """
+
+    CODE = "code"
+    LITERAL = "literal"
+
+
 @dataclass(frozen=True)
 class TsacConfig:
     obs_dim: int = OBS_SIZE
@@ -61,7 +85,12 @@ class TsacConfig:
     adv_bonus: float = 0.1
     """v of A = Q(s', w) - V(s') + v (Eq. 3.20): favours keeping the option when Q ~ V."""
     mc_samples: int = 50
-    """Options drawn from pi_Omega(.|s', w) for the Monte Carlo V(s') (Eq. 3.21)."""
+    """Options drawn for the Monte Carlo V(s') (Eq. 3.21): fresh from pi_psi for the
+    termination's advantage (`TsacForm.CODE`), or from pi_Omega(.|s', w) (`TsacForm.LITERAL`,
+    where V enters the critic target too)."""
+    form: TsacForm = TsacForm.CODE
+    adv_clip: float = 5.0
+    """`TsacForm.CODE` clips the termination's advantage to +- adv_clip x adv_bonus (thesis code: 5)."""
     critic_warmup: int = 20_000
     """Env steps in the replay buffer before the critics are updated."""
     actor_warmup: int = 20_000
@@ -99,6 +128,11 @@ class TsacConfig:
             raise ValueError(f"random_steps must be >= 0, got {self.random_steps}")
         if self.updates_per_step < 0:
             raise ValueError(f"updates_per_step must be >= 0, got {self.updates_per_step}")
+        if self.adv_clip <= 0:
+            raise ValueError(f"adv_clip must be > 0, got {self.adv_clip}")
+        if self.form is TsacForm.CODE and self.fixed_beta is None and self.adv_bonus == 0:
+            raise ValueError("TsacForm.CODE clips the advantage to +- adv_clip x adv_bonus: adv_bonus 0 would stop "
+                             "the termination learning; give adv_bonus > 0 or use TsacForm.LITERAL")
         if self.initial_alpha <= 0:
             raise ValueError(f"initial_alpha must be > 0, got {self.initial_alpha}")
         if not self.hidden or any(h <= 0 for h in self.hidden):

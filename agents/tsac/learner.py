@@ -28,7 +28,7 @@ from agents.rl.optim import adam, load_optimizer_state, optimizer_state, polyak
 from agents.rl.replay import Batch, ReplayBuffer
 from agents.rl.storage import CheckpointError, atomic_write_json, expect_tensors, load_tensors, read_json, save_tensors
 from agents.tsac import losses
-from agents.tsac.config import EntropyBonus, Precision, TsacConfig
+from agents.tsac.config import EntropyBonus, Precision, TsacConfig, TsacForm
 
 
 class TsacMetrics(NamedTuple):
@@ -50,9 +50,14 @@ class Targets(NamedTuple):
     """The critic target (B,)."""
     beta_next: torch.Tensor
     v_next: torch.Tensor
-    """V(s') of the target critics, with the entropy bonus where `EntropyBonus.NEXT`."""
+    """V(s') of the target critics: the Monte Carlo mean over pi_Omega with the entropy
+    bonus where `EntropyBonus.NEXT` (literal form); the mean over fresh options without it
+    (code form, when the advantage is computed), else the one fresh option's soft value."""
     advantage: torch.Tensor | None
-    """A(s', w) of the online critics (None when the termination is not learned)."""
+    """The termination's advantage (None when the termination is not learned)."""
+    option_judged: torch.Tensor
+    """The option (B, d) at which A and the termination loss's beta are taken: w (literal
+    form), or w~ ~ pi_Omega(.|s', w) (code form)."""
 
 
 class TsacLearner:
@@ -121,8 +126,10 @@ class TsacLearner:
         batch = self.buffer.sample(cfg.batch_size, self.generator)
         learn_actor = self.steps_seen >= cfg.actor_warmup
         learn_termination = cfg.fixed_beta is None and self.steps_seen >= cfg.termination_warmup
-        # beta(s', w) once: its graph serves the termination loss, its value the target.
-        if learn_termination:
+        literal = cfg.form is TsacForm.LITERAL
+        # beta(s', w) once: its value serves the target and, in the literal form, its graph
+        # the termination loss (the code form's loss takes beta at the judged option w~).
+        if learn_termination and literal:
             beta_next = self.termination(batch.next_obs, batch.option)
         else:
             with torch.no_grad():
@@ -149,7 +156,8 @@ class TsacLearner:
             policy_loss = actor_loss + alpha_loss
             entropy = float(-log_prob.detach().mean())
         if learn_termination:
-            termination_loss = losses.termination_loss(beta_next, targets.advantage)
+            beta_judged = beta_next if literal else self.termination(batch.next_obs, targets.option_judged)
+            termination_loss = losses.termination_loss(beta_judged, targets.advantage)
             policy_loss = policy_loss + termination_loss
         if policy_loss.requires_grad:
             self.policy_opt.zero_grad(set_to_none=True)
@@ -173,17 +181,64 @@ class TsacLearner:
     @torch.no_grad()
     def targets(self, batch: Batch, beta_next: torch.Tensor | None = None, with_advantage: bool | None = None,
                 noise: torch.Tensor | None = None, keep: torch.Tensor | None = None) -> Targets:
-        """Critic target y, beta(s', w), V(s') and A(s', w) for a batch. beta(s', w) (B,),
-        `keep` (B, M) and the fresh options' `noise` (K, d) may be given; else they are
-        computed or drawn."""
-        cfg = self.config
+        """Critic target y, beta(s', w), V(s') and A for a batch, in the config's `TsacForm`.
+        beta(s', w) (B,), the keep decisions `keep` and the fresh options' `noise` may be
+        given; else they are computed or drawn (their shapes: `_code_targets`,
+        `_literal_targets`)."""
         if with_advantage is None:
-            with_advantage = cfg.fixed_beta is None  # A(s', w) only serves the termination's loss
+            with_advantage = self.config.fixed_beta is None  # A only serves the termination's loss
+        if beta_next is None:
+            beta_next = self.beta(batch.next_obs, batch.option)
+        if self.config.form is TsacForm.CODE:
+            return self._code_targets(batch, beta_next, with_advantage, noise, keep)
+        return self._literal_targets(batch, beta_next, with_advantage, noise, keep)
+
+    def _entropy_current(self, batch: Batch, alpha: torch.Tensor) -> torch.Tensor | None:
+        if self.config.entropy_bonus is EntropyBonus.CURRENT:
+            return alpha * self.actor.log_prob(batch.obs, batch.option)
+        return None
+
+    def _code_targets(self, batch: Batch, beta_next: torch.Tensor, with_advantage: bool,
+                      noise: torch.Tensor | None, keep: torch.Tensor | None) -> Targets:
+        """`TsacForm.CODE`. noise (B + B M, d): rows 0..B-1 draw the critic target's fresh
+        w' (which also serves as w~ where the option ends), row B + b M + m the m-th option of
+        V(s'_b); keep (B,) bool: w~ keeps w. One target-critic pass over 2B (+ B M) rows."""
+        cfg = self.config
+        alpha = self.log_alpha.exp()
+        s2, w = batch.next_obs, batch.option
+        n, m = s2.shape[0], cfg.mc_samples
+        mean2, log_std2 = self.actor.distribution(s2)
+        if noise is None:
+            noise = torch.randn((n + (n * m if with_advantage else 0), cfg.option_dim), generator=self.generator)
+        w_fresh, log_prob_fresh = self.actor.squash(mean2, log_std2, noise[:n])
+        x = [torch.cat([s2, w], dim=1), torch.cat([s2, w_fresh], dim=1)]
+        if with_advantage:
+            w_v, _ = self.actor.squash(mean2.repeat_interleave(m, 0), log_std2.repeat_interleave(m, 0), noise[n:])
+            x.append(torch.cat([s2.repeat_interleave(m, 0), w_v], dim=1))
+        q = twin_forward(torch.cat(x), self.critic_target.params(), 2).min(dim=0).values
+        q_kept, q_new = q[:n], q[n : 2 * n]
+        entropy_new = alpha * log_prob_fresh if cfg.entropy_bonus is EntropyBonus.NEXT else torch.zeros(n)
+        # (1 - beta') Q'(s', w) + beta' Q'(s', w') - alpha log pi(w'|s'): the entropy term is
+        # not weighted by beta' (thesis code).
+        u_next = losses.value_on_arrival(beta_next, q_kept, q_new) - entropy_new
+        y = losses.critic_target(batch.reward, batch.done, cfg.gamma, u_next, self._entropy_current(batch, alpha))
+        if not with_advantage:
+            return Targets(y, beta_next, q_new - entropy_new, None, w)
+        if keep is None:
+            keep = torch.rand(n, generator=self.generator) >= beta_next
+        judged = torch.where(keep.unsqueeze(1), w, w_fresh)
+        v_fresh = q[2 * n :].view(n, m).mean(dim=1)
+        adv = losses.clipped_advantage(torch.where(keep, q_kept, q_new), v_fresh, cfg.adv_bonus, cfg.adv_clip)
+        return Targets(y, beta_next, v_fresh, adv, judged)
+
+    def _literal_targets(self, batch: Batch, beta_next: torch.Tensor, with_advantage: bool,
+                         noise: torch.Tensor | None, keep: torch.Tensor | None) -> Targets:
+        """`TsacForm.LITERAL`. keep (B, M) bool: the m-th option of V(s'_b) keeps w; noise
+        (K, d) draws the K = (~keep).sum() fresh ones (row-major)."""
+        cfg = self.config
         alpha = self.log_alpha.exp()
         s2, w = batch.next_obs, batch.option
         n = s2.shape[0]
-        if beta_next is None:
-            beta_next = self.beta(s2, w)
         # With beta = 1 (flat SAC) nothing is kept and Q(s', w) has weight 1 - beta = 0.
         always_fresh = cfg.fixed_beta == 1.0
         if keep is None:
@@ -206,16 +261,13 @@ class TsacLearner:
         entropy_alpha = alpha if cfg.entropy_bonus is EntropyBonus.NEXT else 0.0
         v_next = losses.mc_value(q_target[:n], keep, q_target[n:], log_prob_fresh, entropy_alpha)
         u_next = losses.value_on_arrival(beta_next, q_target[:n], v_next)
-        entropy_current = None
-        if cfg.entropy_bonus is EntropyBonus.CURRENT:
-            entropy_current = alpha * self.actor.log_prob(batch.obs, batch.option)
-        y = losses.critic_target(batch.reward, batch.done, cfg.gamma, u_next, entropy_current)
+        y = losses.critic_target(batch.reward, batch.done, cfg.gamma, u_next, self._entropy_current(batch, alpha))
         adv = None
         if with_advantage:
             q_online = twin_forward(x, self.critic.params(), 2).min(dim=0).values
             v_online = losses.mc_value(q_online[:n], keep, q_online[n:], log_prob_fresh, 0.0)
             adv = losses.advantage(q_online[:n], v_online, cfg.adv_bonus)
-        return Targets(y, beta_next, v_next, adv)
+        return Targets(y, beta_next, v_next, adv, w)
 
     def beta(self, obs: torch.Tensor, option: torch.Tensor) -> torch.Tensor:
         if self.config.fixed_beta is not None:
@@ -299,6 +351,7 @@ def config_to_json(config: TsacConfig) -> dict:
     out = asdict(config)
     out["entropy_bonus"] = config.entropy_bonus.value
     out["precision"] = config.precision.value
+    out["form"] = config.form.value
     return out
 
 
@@ -307,6 +360,7 @@ def config_from_json(obj: dict) -> TsacConfig:
         fields = dict(obj)
         fields["entropy_bonus"] = EntropyBonus(fields.get("entropy_bonus", "next"))
         fields["precision"] = Precision(fields.get("precision", "float32"))
+        fields["form"] = TsacForm(fields.get("form", "literal"))  # checkpoints before the code form
         for key in ("option_low", "option_high", "hidden"):
             fields[key] = tuple(fields[key])
         return TsacConfig(**fields)

@@ -1,6 +1,8 @@
 """The TSAC targets and losses (thesis §3.3, Eqs. 3.4-3.21) as pure functions of tensors.
 
-Shapes: B transitions, M Monte Carlo samples per transition. The Monte Carlo V(s') draws M
+Two forms (`TsacForm`): the thesis code's (one fresh option in the critic target, a clipped
+advantage against V over fresh options) and the literal equations. Shapes: B transitions,
+M Monte Carlo samples per transition. The literal form's Monte Carlo V(s') draws M
 options from pi_Omega(.|s', w) (Eq. 3.8): each keeps w with probability 1 - beta(s', w),
 else is a fresh option from pi_psi(.|s'). A kept option is worth Q(s', w), which the target
 needs anyway, so only the fresh ones cost a critic evaluation (`mc_value` takes their
@@ -63,7 +65,14 @@ def advantage(q_kept: torch.Tensor, v_next: torch.Tensor, adv_bonus: float) -> t
     return q_kept - v_next + adv_bonus
 
 
+def clipped_advantage(q_judged: torch.Tensor, v_fresh: torch.Tensor, adv_bonus: float, clip: float) -> torch.Tensor:
+    """A = clip(Q(s', w~) - V(s') + v, -clip |v|, clip |v|) (thesis code: clip 5), with V(s')
+    the mean value of fresh options: the form in which beta does not collapse."""
+    bound = clip * abs(adv_bonus)
+    return (q_judged - v_fresh + adv_bonus).clamp(-bound, bound)
+
+
 def termination_loss(beta_next: torch.Tensor, adv: torch.Tensor) -> torch.Tensor:
-    """E[beta(s', w) A(s', w)]: its gradient is the termination gradient of Eq. 3.19 with the
+    """E[beta(s', w) A(s', w)] (beta at the option A judges): its gradient is the termination gradient of Eq. 3.19 with the
     sign for descent, so beta falls where A > 0 (keep the option) and rises where A < 0."""
     return (beta_next * adv.detach()).mean()
