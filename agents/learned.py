@@ -3,8 +3,8 @@ checkpoint folder (`runs/X/checkpoints/ckpt-000020000`).
 
 A folder holds `learner.json` (config, file hashes) and `policy.safetensors` (actor and
 termination weights). 2-D options make a `HierarchicalAgent` over ATACOM; 7-D actions a
-`HierarchicalAgent` over `JointVelocityAtacom` (flat SAC). Evaluation is deterministic by
-default (mean option, beta > 0.5 ends it).
+`HierarchicalAgent` over `JointVelocityAtacom` (flat SAC). They act in
+`agents.tsac.EVAL_MODE` unless a mode is given (`ActingMode`: sample, mean, threshold).
 """
 
 from __future__ import annotations
@@ -29,11 +29,12 @@ def resolve_checkpoint(path: Path) -> Path:
     raise CheckpointError(f"{path} is neither a checkpoint folder (no learner.json) nor a run directory with checkpoints")
 
 
-def load_learned_agent(path: Path, deterministic: bool = True, seed: int | None = None, name: str | None = None):
-    from agents.tsac.policy import load_policy
+def load_learned_agent(path: Path, mode=None, seed: int | None = None, name: str | None = None):
+    """`mode`: an `ActingMode` (default `EVAL_MODE`)."""
+    from agents.tsac.policy import EVAL_MODE, load_policy
 
     folder = resolve_checkpoint(path)
-    policy = load_policy(folder, deterministic=deterministic, seed=seed)
+    policy = load_policy(folder, mode=EVAL_MODE if mode is None else mode, seed=seed)
     label = name or str(path)
     if policy.config.option_dim == 2:
         from agents.hierarchical import HierarchicalAgent

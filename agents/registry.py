@@ -42,9 +42,10 @@ def register_agent(name: str, factory: Callable[[], Agent]) -> None:
     _FACTORIES[name] = factory
 
 
-def make_agent(name: str) -> Agent:
-    """A fresh agent of that name, or loaded from that checkpoint path; anything else is a
-    `ValueError` listing the known names (a checkpoint that fails to load says why)."""
+def make_agent(name: str, acting=None) -> Agent:
+    """A fresh agent of that name, or loaded from that checkpoint path (acting in `acting`,
+    an `agents.tsac.ActingMode`; default `EVAL_MODE`); anything else is a `ValueError`
+    listing the known names (a checkpoint that fails to load says why)."""
     factory = _FACTORIES.get(name)
     if factory is not None:
         return factory()
@@ -53,7 +54,7 @@ def make_agent(name: str) -> Agent:
         from agents.rl.storage import CheckpointError
 
         try:
-            return load_learned_agent(Path(name))
+            return load_learned_agent(Path(name), mode=acting)
         except CheckpointError as error:
             raise ValueError(f"agent {name!r} does not load: {error}") from None
     raise ValueError(f"unknown agent {name!r}; known agents: {', '.join(agent_names())}, or a checkpoint path")

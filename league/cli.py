@@ -86,6 +86,9 @@ def build_parser() -> argparse.ArgumentParser:
     play.add_argument("--seed", type=int, default=0, help="seed of the env and agents (default 0)")
     play.add_argument("--video", type=_video_path, default=None, help="write an .mp4 or .gif of the match")
     play.add_argument("--json", action="store_true", help="print the result as JSON")
+    play.add_argument("--acting", choices=ACTING_CHOICES, default=None,
+                      help="how learned agents act: 'mean' (default: termination sampled from beta, mean option), "
+                           "'sample' (as in training) or 'threshold' (beta > 0.5 ends an option)")
 
     tour = commands.add_parser("tournament", help="round robin: every pair, each seed, both sides")
     tour.add_argument("--agents", default="all",
@@ -98,6 +101,8 @@ def build_parser() -> argparse.ArgumentParser:
     tour.add_argument("--workers", type=_positive_int, default=2, help="games in parallel (default 2)")
     tour.add_argument("--out", type=Path, default=Path("tournament"), help="output folder (default ./tournament)")
     tour.add_argument("--local", action="store_true", help="play in-process instead of on Ray")
+    tour.add_argument("--acting", choices=ACTING_CHOICES, default=None,
+                      help="how learned agents act (default mean; see league play --help)")
 
     train = commands.add_parser("train", help="train a learned agent on a task against a fixed opponent")
     train.add_argument("--task", choices=("hit", "defend", "game"), default="hit", help="task (default hit, the serve)")
@@ -113,6 +118,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="critic, actor and termination warm-up in env steps (default 20000, thesis)")
     train.add_argument("--utd", type=_ratio, default=None, help="updates per env step (default 1)")
     train.add_argument("--mc-samples", type=_positive_int, default=None, help="Monte Carlo samples of V (default 50)")
+    train.add_argument("--form", choices=("code", "literal"), default=None,
+                       help="TSAC's value estimates: the thesis code's (default) or its literal equations")
     train.add_argument("--threads", type=_positive_int, default=2, help="torch threads (default 2)")
     train.add_argument("--resume", type=Path, default=None, metavar="RUN_DIR",
                        help="continue the run in RUN_DIR from its latest checkpoint (--steps: new total)")
@@ -143,7 +150,13 @@ def build_parser() -> argparse.ArgumentParser:
     start.add_argument("--hidden", default=None, help="hidden layer widths, e.g. 256,256,256 (default, thesis)")
     start.add_argument("--batch-size", type=_positive_int, default=None, help="learner minibatch (default 256)")
     start.add_argument("--utd", type=_ratio, default=None, help="learner updates per env step (default 1)")
+    start.add_argument("--mc-samples", type=_positive_int, default=None,
+                       help="Monte Carlo samples of the termination's V (default 50)")
+    start.add_argument("--form", choices=("code", "literal"), default=None,
+                       help="TSAC's value estimates: the thesis code's (default) or its literal equations")
     start.add_argument("--eval-episodes", type=_non_negative_int, default=4, help="evaluation episodes per epoch (default 4)")
+    start.add_argument("--eval-mode", choices=ACTING_CHOICES, default=None,
+                       help="how the learner acts in the evaluation (default mean; see league play --help)")
     start.add_argument("--seed", type=int, default=0)
 
     status = commands.add_parser("status", help="summarise a league run")
@@ -162,22 +175,37 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _play(args: argparse.Namespace) -> int:
     from agents.registry import make_agent
+    from agents.tsac import EVAL_MODE, ActingMode
+    from envs.constants import CONTROL_DT_S
     from league.match import MatchConfig, play_match
 
+    acting = ActingMode(args.acting) if args.acting else EVAL_MODE
     try:
-        home, away = (make_agent(pool_agent_path(args.run_dir, name)) for name in (args.home, args.away))
+        home, away = (make_agent(pool_agent_path(args.run_dir, name), acting=acting) for name in (args.home, args.away))
     except ValueError as error:
         print(f"league play: error: {error}", file=sys.stderr)
         return 2
     result = play_match(home, away, MatchConfig(steps=args.steps, seed=args.seed, video_path=args.video))
+    # Learned agents: the acting mode and how often their termination switched options.
+    switches = {side: agent.policy.switches for side, agent in (("home", home), ("away", away))
+                if hasattr(getattr(agent, "policy", None), "switches")}
     if args.json:
-        print(json.dumps(asdict(result) | {"steps_per_s": result.steps_per_s}, indent=2))
+        extra = {"steps_per_s": result.steps_per_s, "acting": acting.value if switches else None,
+                 "option_switches": switches}
+        print(json.dumps(asdict(result) | extra, indent=2))
     else:
         print(result.summary())
+        if switches:
+            game_s = result.steps * CONTROL_DT_S
+            print(f"acting {acting.value} (learned agents); option switches "
+                  + ", ".join(f"{side} {n} ({n / game_s:.2f}/s)" for side, n in switches.items()))
         if args.video:
             print(f"video  {args.video}")
     return 0
 
+
+ACTING_CHOICES = ("mean", "sample", "threshold")
+"""`agents.tsac.ActingMode` values, for --acting."""
 
 #: The built-in agents `--agents all` includes (not `random` unless asked for).
 DEFAULT_TOURNAMENT_AGENTS = ("baseline", "baseline-weak", "hold")
@@ -228,7 +256,8 @@ def _tournament(args: argparse.Namespace) -> int:
             names = tuple(a.strip() for a in args.agents.split(",") if a.strip())
         check_agents(names)
         config = TournamentConfig(agents=names, steps=args.steps, seeds=args.seeds, workers=args.workers,
-                                  out=args.out, executor="local" if args.local else "ray")
+                                  out=args.out, executor="local" if args.local else "ray",
+                                  **({"acting": args.acting} if args.acting else {}))
     except ValueError as error:
         print(f"league tournament: error: {error}", file=sys.stderr)
         return 2
@@ -239,10 +268,15 @@ def _tournament(args: argparse.Namespace) -> int:
     def progress(done, total):
         bar.update(done)
 
-    rows = run_tournament(config, progress)
+    try:
+        rows = run_tournament(config, progress)
+    except ValueError as error:  # e.g. resuming games of another acting mode
+        bar.close()
+        print(f"league tournament: error: {error}", file=sys.stderr)
+        return 2
     bar.close()
     anchor = "baseline" if "baseline" in names else names[0]
-    table = write_report(rows, config.out, RatingsConfig(anchor=anchor))
+    table = write_report(rows, config.out, RatingsConfig(anchor=anchor), acting=config.acting)
     print((config.out / "table.md").read_text())
     print(f"wrote {config.out}/games.csv, ratings.csv, table.md and 4 plots ({len(rows)} games)")
     return 0 if len(table) else 1
@@ -250,7 +284,7 @@ def _tournament(args: argparse.Namespace) -> int:
 
 def _train(args: argparse.Namespace) -> int:
     from agents.rl.storage import CheckpointError
-    from agents.tsac import TsacConfig
+    from agents.tsac import TsacConfig, TsacForm
     from envs.tasks import Task
     from league.train import Algo, Trainer, TrainConfig, resume_config, summary_line
 
@@ -266,6 +300,8 @@ def _train(args: argparse.Namespace) -> int:
                 overrides["updates_per_step"] = args.utd
             if args.mc_samples is not None:
                 overrides["mc_samples"] = args.mc_samples
+            if args.form is not None:
+                overrides["form"] = TsacForm(args.form)
             learner = replace(learner, **overrides)
             run_dir = args.run_dir or Path("runs") / f"{args.algo}-{args.task}-seed{args.seed}"
             config = TrainConfig(run_dir=run_dir, task=Task(args.task), opponent=args.opponent, algo=Algo(args.algo),
@@ -301,7 +337,7 @@ def _plot(args: argparse.Namespace) -> int:
 
 
 def _start(args: argparse.Namespace) -> int:
-    from agents.tsac import TsacConfig
+    from agents.tsac import ActingMode, TsacConfig, TsacForm
     from league.pool import PoolError, Sampling
     from league.service import League, LeagueConfig, LeagueError, resume_league_config, start_ray
 
@@ -319,13 +355,18 @@ def _start(args: argparse.Namespace) -> int:
                 learner = replace(learner, batch_size=args.batch_size)
             if args.utd is not None:
                 learner = replace(learner, updates_per_step=args.utd)
+            if args.mc_samples is not None:
+                learner = replace(learner, mc_samples=args.mc_samples)
+            if args.form is not None:
+                learner = replace(learner, form=TsacForm(args.form))
             epochs = args.epochs or 10
             pretrain = min(100, epochs // 2) if args.pretrain_epochs is None else args.pretrain_epochs
             config = LeagueConfig(run_dir=args.run_dir, pool_size=args.pool_size, preset=args.preset, epochs=epochs,
                                   steps_per_epoch=args.steps_per_epoch, workers=args.workers, local=args.local,
                                   address=args.address, sampling=Sampling(args.sampling), learner=learner,
                                   eval_episodes=args.eval_episodes, seed=args.seed, pretrain_epochs=pretrain,
-                                  dashboard_host=args.dashboard_host)
+                                  dashboard_host=args.dashboard_host,
+                                  **({"eval_mode": ActingMode(args.eval_mode)} if args.eval_mode else {}))
             if (config.run_dir / "league.json").exists():
                 raise LeagueError(f"{config.run_dir} already holds a league run; add --resume or choose another --run-dir")
         dashboard = start_ray(config)
@@ -346,11 +387,17 @@ def _start(args: argparse.Namespace) -> int:
             print(f"dashboard {dashboard}  (token authentication: the browser asks for the token in ~/.ray/auth_token)")
         from tqdm import tqdm
 
-        bar = tqdm(total=config.epochs * config.steps_per_epoch, initial=league.epoch * config.steps_per_epoch
-                   + league.epoch_steps, unit="step", mininterval=1.0, dynamic_ncols=True, desc="league")
+        # The bar counts the learner's env steps, which only grow (an epoch's last episodes
+        # overshoot its step budget), and advances by update() so that tqdm's smoothed rate,
+        # not the warm-up's speed, sets the remaining time.
+        total = config.epochs * config.steps_per_epoch
+        bar = tqdm(total=total, initial=min(league.learner.steps_seen, total), unit="step", mininterval=1.0,
+                   smoothing=0.05, dynamic_ncols=True, desc="league")
 
         def progress(lg) -> None:
-            bar.n = min(lg.epoch * config.steps_per_epoch + lg.epoch_steps, bar.total)
+            steps = min(lg.learner.steps_seen, bar.total)
+            if steps > bar.n:
+                bar.update(steps - bar.n)
             t = lg.totals.s
             bar.set_postfix(epoch=lg.epoch + 1, upd=lg.learner.updates, goals=f"{t['goals']}:{t['concedes']}",
                             pool=len(lg.pool.entries), refresh=False)

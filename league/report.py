@@ -62,18 +62,19 @@ def label(name: str) -> str:
     return f"{path.parent.parent.name}/{path.name}" if path.parent.name == "pool" else path.name
 
 
-def write_report(rows: list[dict], out: Path, config: RatingsConfig) -> pd.DataFrame:
+def write_report(rows: list[dict], out: Path, config: RatingsConfig, acting: str = "mean") -> pd.DataFrame:
+    """`acting`: the `ActingMode` the learned agents played in (stated in table.md)."""
     games = records(rows)
     table = ratings_table(games, config)
     _atomic_write(out / "ratings.csv", table.to_csv(index=False))
     agents = list(table["agent"])
     wins = goal_matrix(games, agents)
-    _atomic_write(out / "table.md", _markdown(table, wins, agents, config))
+    _atomic_write(out / "table.md", _markdown(table, wins, agents, config, acting))
     _plots(table, wins, agents, out, config)
     return table
 
 
-def _markdown(table: pd.DataFrame, wins: np.ndarray, agents: list[str], config: RatingsConfig) -> str:
+def _markdown(table: pd.DataFrame, wins: np.ndarray, agents: list[str], config: RatingsConfig, acting: str) -> str:
     lines = ["# Round-robin table", "",
              "Goals for:against of the row agent against the column agent, all games and sides.", "",
              "| agent | " + " | ".join(label(a) for a in agents) + " | rating (95% CI) | fault rate |",
@@ -84,7 +85,8 @@ def _markdown(table: pd.DataFrame, wins: np.ndarray, agents: list[str], config: 
         lines.append(f"| {label(a)} | " + " | ".join(cells) +
                      f" | {row.rating:.0f} ({row.ci_low:.0f}–{row.ci_high:.0f}) | {row.fault_rate:.3f} |")
     lines += ["", f"Ratings: Bradley–Terry on goals, Elo scale, {config.anchor} = {config.anchor_rating:.0f}; "
-              f"intervals from {config.bootstrap_samples} bootstrap resamples of the games."]
+              f"intervals from {config.bootstrap_samples} bootstrap resamples of the games. "
+              f"Learned agents acted in mode {acting!r} (league tournament --acting)."]
     return "\n".join(lines) + "\n"
 
 

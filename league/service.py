@@ -6,7 +6,7 @@ Loop: every idle worker gets a few episodes (opponents drawn from the pool, or o
 fixed opponents before self-learning starts), each result's transitions go into the replay
 buffer and the learner takes the updates the update-to-data ratio owes, publishing new
 weights every `publish_every` updates. An epoch is `steps_per_epoch` env steps; at its end:
-a short deterministic evaluation against the baseline, the learner's snapshot into the pool,
+a short evaluation against the baseline (the policy in `eval_mode`), the learner's snapshot into the pool,
 one row of `epochs.csv`, and a checkpoint.
 
 Run directory
@@ -45,7 +45,7 @@ from agents.rl.storage import (
 )
 from agents.tsac import TsacConfig, TsacLearner
 from agents.tsac.learner import config_from_json, config_to_json
-from agents.tsac.policy import save_policy
+from agents.tsac.policy import EVAL_MODE, ActingMode, save_policy
 from league.csv_log import CsvLog
 from league.curriculum import Curriculum, CurriculumConfig, CurriculumKind
 from league.pool import BASELINE_ID, OpponentPool, PoolError, PoolState, Sampling
@@ -63,7 +63,7 @@ PRESETS: dict[str, tuple[bool, CurriculumKind]] = {
 
 EPOCH_FIELDS = (
     "epoch", "env_steps", "episodes", "goals", "concedes", "faults", "hits", "violations", "eval_goals",
-    "eval_concedes", "eval_faults", "eval_episodes", "updates", "weight_version", "steps_per_s", "updates_per_s",
+    "eval_concedes", "eval_faults", "eval_episodes", "eval_mode", "updates", "weight_version", "steps_per_s", "updates_per_s",
     "lost_calls", "opponents", "curriculum", "critic_loss", "alpha", "entropy", "beta_mean", "wall_s",
 )
 
@@ -92,7 +92,9 @@ class LeagueConfig:
     publish_every: int = 50
     """Updates between weight publications to the workers."""
     eval_episodes: int = 4
-    """Deterministic episodes against the baseline at each epoch's end (0: none)."""
+    """Evaluation episodes against the baseline at each epoch's end (0: none)."""
+    eval_mode: ActingMode = EVAL_MODE
+    """How the learner acts in those (`ActingMode`; default: termination sampled, mean option)."""
     horizon: int = 600
     learner: TsacConfig = field(default_factory=TsacConfig)
     curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
@@ -131,7 +133,8 @@ class LeagueConfig:
                 "steps_per_epoch": self.steps_per_epoch, "workers": self.workers,
                 "episodes_per_call": self.episodes_per_call, "pretrain_epochs": self.pretrain_epochs,
                 "sampling": self.sampling.value, "win_rate_decay": self.win_rate_decay,
-                "publish_every": self.publish_every, "eval_episodes": self.eval_episodes, "horizon": self.horizon,
+                "publish_every": self.publish_every, "eval_episodes": self.eval_episodes,
+                "eval_mode": self.eval_mode.value, "horizon": self.horizon,
                 "learner": config_to_json(self.learner), "seed": self.seed, "local": self.local,
                 "worker_cpus": self.worker_cpus, "torch_threads": self.torch_threads}
 
@@ -141,6 +144,7 @@ class LeagueConfig:
             fields = dict(obj)
             fields["run_dir"] = Path(fields["run_dir"])
             fields["sampling"] = Sampling(fields["sampling"])
+            fields["eval_mode"] = ActingMode(fields.get("eval_mode", EVAL_MODE.value))
             fields["learner"] = config_from_json(fields["learner"])
             return cls(**fields)
         except (KeyError, TypeError, ValueError) as exc:
@@ -294,7 +298,7 @@ class League:
         self.executor.submit(worker, plan=plan, reward=self.curriculum.reward_config(), version=self.version,
                              weights=self._weights_ref if stale else None,
                              random_options=self.learner.steps_seen < self.learner.config.random_option_steps,
-                             learn=learn)
+                             learn=learn, eval_mode=cfg.eval_mode.value)
 
     # ------------------------------------------------------------------ loop
     def run(self, progress=None) -> list[dict]:
@@ -377,13 +381,14 @@ class League:
         new_pool, evicted = self.pool.with_snapshot(
             self.epoch, lambda folder: save_policy(folder, learner.config, learner.policy_tensors()))
         row = self.totals.row(self.epoch, learner, self.version, evaluation,
-                              opponents=";".join(e.id for e in new_pool.entries), curriculum=self.curriculum.describe())
+                              opponents=";".join(e.id for e in new_pool.entries), curriculum=self.curriculum.describe(),
+                              eval_mode=self.config.eval_mode.value)
         self.epoch_log.append(row)
         self.epoch_steps = 0
         self.totals = _Totals()
         self.save_checkpoint(new_pool)
         self.log(f"epoch {row['epoch']}: {row['episodes']} episodes, goals {row['goals']}:{row['concedes']}, "
-                 f"vs baseline (eval) {row['eval_goals']}:{row['eval_concedes']}, {row['steps_per_s']} steps/s, "
+                 f"vs baseline (eval, {row['eval_mode']}) {row['eval_goals']}:{row['eval_concedes']}, {row['steps_per_s']} steps/s, "
                  f"{row['updates_per_s']} updates/s, pool {row['opponents']}"
                  + (f", evicted {', '.join(e.id for e in evicted)}" if evicted else ""))
 
@@ -416,7 +421,7 @@ class _Totals:
         s["violations"] += ep.violations
 
     def row(self, epoch: int, learner, version: int, evaluation: list[EpisodeStats], opponents: str,
-            curriculum: str) -> dict:
+            curriculum: str, eval_mode: str) -> dict:
         s = self.s
         wall = max(s["wall_s"], 1e-9)
         n_up = max(s["updates"], 1)
@@ -424,7 +429,7 @@ class _Totals:
             "epoch": epoch, "env_steps": learner.steps_seen, "episodes": s["episodes"], "goals": s["goals"],
             "concedes": s["concedes"], "faults": s["faults"], "hits": s["hits"], "violations": s["violations"],
             "eval_goals": sum(e.goals for e in evaluation), "eval_concedes": sum(e.concedes for e in evaluation),
-            "eval_faults": sum(e.faults for e in evaluation), "eval_episodes": len(evaluation),
+            "eval_faults": sum(e.faults for e in evaluation), "eval_episodes": len(evaluation), "eval_mode": eval_mode,
             "updates": s["updates"], "weight_version": version, "steps_per_s": round(s["env_steps"] / wall, 1),
             "updates_per_s": round(s["updates"] / wall, 1), "lost_calls": s["lost_calls"], "opponents": opponents,
             "curriculum": curriculum, "critic_loss": round(s["critic_loss"] / n_up, 6), "alpha": round(s["alpha"], 6),

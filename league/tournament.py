@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.registry import make_agent
+from agents.tsac.policy import EVAL_MODE, ActingMode
 from envs.parallel_env import AirHockeyParallelEnv, EnvConfig
 
 ENV_VERSION = AirHockeyParallelEnv.metadata["name"]
@@ -33,8 +34,11 @@ class TournamentConfig:
     executor: str = "ray"
     """'ray' (a local Ray unless RAY_ADDRESS is set) or 'local' (in-process, for debugging)."""
     env: EnvConfig = field(default_factory=EnvConfig)
+    acting: str = EVAL_MODE.value
+    """How learned agents act (an `agents.tsac.ActingMode` value); recorded in every game row."""
 
     def __post_init__(self) -> None:
+        ActingMode(self.acting)  # ValueError for an unknown mode
         if len(set(self.agents)) < 2:
             raise ValueError(f"a tournament needs at least two different agents, got {list(self.agents)}")
         if self.steps <= 0 or self.seeds <= 0 or self.workers <= 0:
@@ -78,6 +82,8 @@ class GameRow:
     act_p99_ms_away: float
     weights_home: str
     weights_away: str
+    acting: str
+    """The `ActingMode` learned agents played in."""
     env_version: str
     wall_s: float
 
@@ -99,16 +105,23 @@ def check_agents(names: tuple[str, ...]) -> None:
         make_agent(name)
 
 
+def games_of_other_modes(rows: list[dict], acting: str) -> int:
+    """Finished games played in another acting mode than `acting` (a resumed tournament must
+    not mix them)."""
+    return sum(row["acting"] != acting for row in rows)
+
+
 def weights_id(agent, name: str) -> str:
     """sha256 of a learned agent's policy file; 'builtin:NAME' for scripted agents."""
     sha = getattr(agent, "weights_sha256", None)
     return f"sha256:{sha}" if sha else f"builtin:{name}"
 
 
-def play_game(spec: GameSpec, steps: int, env_config: EnvConfig) -> GameRow:
+def play_game(spec: GameSpec, steps: int, env_config: EnvConfig, acting: str = EVAL_MODE.value) -> GameRow:
     from league.match import MatchConfig, TimedAgent, play_match
 
-    home, away = TimedAgent(make_agent(spec.home)), TimedAgent(make_agent(spec.away))
+    mode = ActingMode(acting)
+    home, away = TimedAgent(make_agent(spec.home, acting=mode)), TimedAgent(make_agent(spec.away, acting=mode))
     result = play_match(home, away, MatchConfig(steps=steps, seed=spec.seed, env=env_config))
     h, a = result.players["home"], result.players["away"]
     times = {side: np.array(t.times) * 1e3 for side, t in (("home", home), ("away", away))}
@@ -120,7 +133,7 @@ def play_game(spec: GameSpec, steps: int, env_config: EnvConfig) -> GameRow:
         act_mean_ms_home=round(float(times["home"].mean()), 4), act_p99_ms_home=round(float(np.percentile(times["home"], 99)), 4),
         act_mean_ms_away=round(float(times["away"].mean()), 4), act_p99_ms_away=round(float(np.percentile(times["away"], 99)), 4),
         weights_home=weights_id(home.agent, spec.home), weights_away=weights_id(away.agent, spec.away),
-        env_version=ENV_VERSION, wall_s=round(result.wall_s, 2),
+        acting=acting, env_version=ENV_VERSION, wall_s=round(result.wall_s, 2),
     )
 
 
@@ -167,13 +180,17 @@ def run_tournament(config: TournamentConfig, progress=None) -> list[dict]:
     config.out.mkdir(parents=True, exist_ok=True)
     games_path = config.out / "games.csv"
     _drop_torn_tail(games_path)
-    done = {row["game_id"] for row in read_games(games_path)}
+    finished = read_games(games_path)
+    if games_of_other_modes(finished, config.acting):
+        raise ValueError(f"{games_path} holds games played in another acting mode than {config.acting!r}; "
+                         f"use another --out or the same --acting")
+    done = {row["game_id"] for row in finished}
     todo = [spec for spec in schedule(config) if spec.game_id not in done]
     if progress is not None:
         progress(len(done), len(done) + len(todo))
     if config.executor == "local":
         for spec in todo:
-            _append(games_path, play_game(spec, config.steps, config.env))
+            _append(games_path, play_game(spec, config.steps, config.env, config.acting))
             if progress is not None:
                 progress(1, None)
     else:
@@ -193,7 +210,7 @@ def _run_on_ray(config: TournamentConfig, todo: list[GameSpec], games_path: Path
             ray.init(address="local", num_cpus=config.workers, include_dashboard=False, log_to_driver=False)
     try:
         remote = ray.remote(num_cpus=1, max_retries=1)(play_game)
-        pending = [remote.remote(spec, config.steps, config.env) for spec in todo]
+        pending = [remote.remote(spec, config.steps, config.env, config.acting) for spec in todo]
         while pending:
             finished, pending = ray.wait(pending, num_returns=1)
             _append(games_path, ray.get(finished[0]))

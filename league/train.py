@@ -47,9 +47,14 @@ from agents.rl.storage import (
 )
 from agents.tsac import TsacConfig, TsacLearner, TsacOptionPolicy
 from agents.tsac.learner import config_from_json, config_to_json
+from envs.constants import BASE_POS_WORLD
 from envs.rewards import REWARD_TERMS
 from league.csv_log import CsvLog, fmt
 from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
+
+
+CENTRE_X_ROBOT = -float(BASE_POS_WORLD["home"][0])
+"""The centre line's x in a robot's own frame (m): the puck is in that robot's half below it."""
 
 
 class Algo(enum.Enum):
@@ -118,25 +123,36 @@ class TrainConfig:
 
 EPISODE_FIELDS = (
     "episode", "env_steps", "length", "reward", *(f"reward_{t}" for t in REWARD_TERMS), "success", "outcome",
-    "goals", "concedes", "faults", "hits", "violations", "terminations", "beta_mean",
+    "goals", "concedes", "faults", "hits", "crossings", "violations", "terminations", "beta_mean",
+    "option_x_mean", "option_y_mean", "option_spread",
 )
+"""Per episode. crossings: the puck entering the opponent's half from the learner's;
+option_*: mean of the option held at each step (robot frame, m; first two dimensions) and
+`option_spread`, the root-mean-square distance of those options from their mean (m)."""
+_EPISODE_SUMS = ("success", "goals", "concedes", "faults", "hits", "crossings", "violations", "terminations")
+_UPDATE_FIELDS = ("critic_loss", "actor_loss", "alpha_loss", "termination_loss", "alpha", "entropy", "q_mean",
+                  "advantage_mean")
 EPOCH_FIELDS = (
-    "epoch", "env_steps", "episodes", "reward_mean", "success_rate", "goals", "concedes", "faults", "hits",
-    "violations", "terminations_per_episode", "beta_mean", "updates", "critic_loss", "actor_loss", "alpha_loss",
-    "termination_loss", "alpha", "entropy", "q_mean", "steps_per_s", "updates_per_s", "wall_s",
+    "epoch", "env_steps", "episodes", "reward_mean", *(f"reward_{t}" for t in REWARD_TERMS), "success_rate",
+    "goals", "concedes", "faults", "hits", "crossings", "violations", "terminations_per_episode", "beta_mean",
+    "option_x_mean", "option_y_mean", "option_spread", "updates", *_UPDATE_FIELDS, "steps_per_s",
+    "updates_per_s", "wall_s",
 )
-_UPDATE_FIELDS = ("critic_loss", "actor_loss", "alpha_loss", "termination_loss", "alpha", "entropy", "q_mean")
+"""Per epoch: sums of the episode counts, means of the rest (reward terms per episode, options
+per step, update metrics per update)."""
+_STEP_MEANS = ("option_x_mean", "option_y_mean", "option_spread")
 
 
 class _EpochTotals:
     """Running sums of one epoch (kept in checkpoints, so a resumed epoch row is exact)."""
 
     def __init__(self, state: dict | None = None) -> None:
-        self.s = dict(state) if state else {"episodes": 0, "reward": 0.0, "success": 0, "goals": 0, "concedes": 0,
-                                            "faults": 0, "hits": 0, "violations": 0, "terminations": 0,
-                                            "beta_sum": 0.0, "beta_n": 0, "updates": 0, "wall_s": 0.0,
-                                            "env_steps": 0, **{f"sum_{k}": 0.0 for k in _UPDATE_FIELDS},
-                                            **{f"n_{k}": 0 for k in _UPDATE_FIELDS}}
+        fresh = {"episodes": 0, "reward": 0.0, **dict.fromkeys(_EPISODE_SUMS, 0), "beta_sum": 0.0, "beta_n": 0,
+                 "updates": 0, "wall_s": 0.0, "env_steps": 0, **{f"reward_{t}": 0.0 for t in REWARD_TERMS},
+                 **{f"sum_{k}": 0.0 for k in (*_UPDATE_FIELDS, *_STEP_MEANS)},
+                 **{f"n_{k}": 0 for k in _UPDATE_FIELDS}}
+        # A checkpoint from before a field existed resumes with that field at zero.
+        self.s = fresh | dict(state) if state else fresh
 
     def add_update(self, metrics) -> None:
         self.s["updates"] += 1
@@ -150,8 +166,12 @@ class _EpochTotals:
         s = self.s
         s["episodes"] += 1
         s["reward"] += row["reward"]
-        for key in ("success", "goals", "concedes", "faults", "hits", "violations", "terminations"):
+        for t in REWARD_TERMS:
+            s[f"reward_{t}"] += row[f"reward_{t}"]
+        for key in _EPISODE_SUMS:
             s[key] += int(row[key])
+        for key in _STEP_MEANS:  # weighted by the episode's length: a mean per step
+            s[f"sum_{key}"] += row[key] * row["length"]
 
     def row(self, epoch: int, env_steps: int) -> dict:
         s = self.s
@@ -159,8 +179,11 @@ class _EpochTotals:
         wall = max(s["wall_s"], 1e-9)
         out = {
             "epoch": epoch, "env_steps": env_steps, "episodes": s["episodes"], "reward_mean": s["reward"] / n,
+            **{f"reward_{t}": s[f"reward_{t}"] / n for t in REWARD_TERMS},
             "success_rate": s["success"] / n, "goals": s["goals"], "concedes": s["concedes"], "faults": s["faults"],
-            "hits": s["hits"], "violations": s["violations"], "terminations_per_episode": s["terminations"] / n,
+            "hits": s["hits"], "crossings": s["crossings"], "violations": s["violations"],
+            "terminations_per_episode": s["terminations"] / n,
+            **{k: s[f"sum_{k}"] / max(s["env_steps"], 1) for k in _STEP_MEANS},
             "beta_mean": s["beta_sum"] / s["beta_n"] if s["beta_n"] else float("nan"), "updates": s["updates"],
             "steps_per_s": s["env_steps"] / wall, "updates_per_s": s["updates"] / wall, "wall_s": s["wall_s"],
         }
@@ -202,7 +225,7 @@ class Trainer:
     # ------------------------------------------------------------------ setup
     def _make_agent(self):
         lc = self.learner.config
-        self.policy = TsacOptionPolicy(lc, self.learner.actor, self.learner.termination, deterministic=False)
+        self.policy = TsacOptionPolicy(lc, self.learner.actor, self.learner.termination)
         if self.config.algo is Algo.TSAC:
             from agents.hierarchical import HierarchicalAgent
             from controllers.atacom import AtacomController
@@ -266,9 +289,10 @@ class Trainer:
         self.agent.reset(seed=seed + 7)
         lc = self.learner.config
         row = {"episode": self.episodes + 1, "length": 0, "reward": 0.0, **{f"reward_{t}": 0.0 for t in REWARD_TERMS},
-               "success": False, "outcome": "", "goals": 0, "concedes": 0, "faults": 0, "hits": 0, "violations": 0,
-               "terminations": 0}
+               "success": False, "outcome": "", **dict.fromkeys(_EPISODE_SUMS[1:], 0)}
         beta_sum = 0.0
+        options = []
+        in_own_half = obs[0] < CENTRE_X_ROBOT
         start = time.perf_counter()
         done = False
         while not done:
@@ -288,6 +312,10 @@ class Trainer:
             for t, v in info["reward_terms"].items():
                 row[f"reward_{t}"] += v
             row["terminations"] += int(choice.terminated and row["length"] > 1)
+            options.append(choice.option[:2])
+            now_own_half = next_obs[0] < CENTRE_X_ROBOT
+            row["crossings"] += int(in_own_half and not now_own_half)
+            in_own_half = now_own_half
             beta_sum += choice.beta if row["length"] > 1 else 0.0
             row["violations"] += int(info["violation"])
             events = info["events"]
@@ -303,6 +331,9 @@ class Trainer:
         self.episodes += 1
         row["env_steps"] = self.env_steps
         row["beta_mean"] = beta_sum / max(row["length"] - 1, 1)
+        held = np.asarray(options)
+        row["option_x_mean"], row["option_y_mean"] = held.mean(axis=0)
+        row["option_spread"] = float(np.sqrt(((held - held.mean(axis=0)) ** 2).sum(axis=1).mean()))
         self.totals.add_episode(row)
         self.totals.s["beta_sum"] += beta_sum
         self.totals.s["beta_n"] += max(row["length"] - 1, 0)

@@ -8,8 +8,9 @@ import pandas as pd
 
 
 def plot_run(run_dir: Path, out: Path | None = None, window: int = 20) -> Path:
-    """Draw reward, success, goals/concedes, entropy and alpha, beta and terminations, and
-    the critic loss from `episodes.csv` and `epochs.csv`; returns the PNG's path."""
+    """Draw reward, success, goals/concedes/faults, hits and crossings, the options held,
+    reward per term, entropy and alpha, beta and terminations, and the critic's loss and Q
+    scale from `episodes.csv` and `epochs.csv`; returns the PNG's path."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -25,7 +26,7 @@ def plot_run(run_dir: Path, out: Path | None = None, window: int = 20) -> Path:
         raise ValueError(f"{episodes_path} has no episodes yet")
     x = episodes["env_steps"]
     roll = lambda col: episodes[col].astype(float).rolling(window, min_periods=1).mean()  # noqa: E731
-    fig, axes = plt.subplots(2, 3, figsize=(14, 7.5), constrained_layout=True)
+    fig, axes = plt.subplots(3, 3, figsize=(14, 11), constrained_layout=True)
     ax = axes[0, 0]
     ax.plot(x, episodes["reward"], ".", alpha=0.25, ms=3, label="episode")
     ax.plot(x, roll("reward"), label=f"mean of {window}")
@@ -58,7 +59,30 @@ def plot_run(run_dir: Path, out: Path | None = None, window: int = 20) -> Path:
     if not epochs.empty:
         ax.plot(epochs["env_steps"], epochs["critic_loss"], "o-")
         ax.set_yscale("log")
-    ax.set_title("critic loss (per epoch)")
+        twin = ax.twinx()
+        twin.plot(epochs["env_steps"], epochs["q_mean"], "s-", color="tab:orange")
+        twin.set_ylabel("mean Q", color="tab:orange")
+    ax.set_title("critic loss (log) and Q scale (per epoch)")
+    ax = axes[2, 0]
+    for col in ("hits", "crossings"):
+        if col in episodes:
+            ax.plot(x, roll(col), label=f"{col} / episode")
+    ax.set_title(f"hits and crossings into the opponent's half (mean of {window})")
+    ax.legend()
+    ax = axes[2, 1]
+    if "option_x_mean" in episodes:
+        for col, name in (("option_x_mean", "x"), ("option_y_mean", "y")):
+            ax.plot(x, roll(col), label=f"mean option {name}")
+        ax.plot(x, roll("option_spread"), label="spread (rms, m)")
+        ax.legend()
+    ax.set_title("options held (robot frame, m)")
+    ax = axes[2, 2]
+    if not epochs.empty:
+        for col in [c for c in epochs.columns if c.startswith("reward_")]:
+            if epochs[col].abs().sum() > 0:
+                ax.plot(epochs["env_steps"], epochs[col], "o-", label=col.removeprefix("reward_"))
+        ax.legend(fontsize=8)
+    ax.set_title("reward per term, per episode (per epoch)")
     for a in axes.flat:
         a.set_xlabel("env steps")
     fig.suptitle(f"training run {run_dir.name}")

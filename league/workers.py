@@ -19,6 +19,7 @@ import numpy as np
 import torch
 
 from agents.rl.replay import Batch
+from agents.tsac.policy import EVAL_MODE, ActingMode
 from envs.rewards import RewardConfig
 
 
@@ -107,18 +108,19 @@ class MatchWorker:
             from agents.registry import make_agent
 
             self._opponents[spec.id] = (make_agent(spec.id) if spec.path is None
-                                        else load_learned_agent(Path(spec.path), deterministic=False, name=spec.id))
+                                        else load_learned_agent(Path(spec.path), mode=ActingMode.SAMPLE, name=spec.id))
         return self._opponents[spec.id]
 
     def play(self, plan: list[tuple[OpponentSpec, int]], reward: RewardConfig, version: int,
              weights: dict[str, torch.Tensor] | None = None, random_options: bool = False,
-             learn: bool = True) -> WorkerResult:
+             learn: bool = True, eval_mode: str = EVAL_MODE.value) -> WorkerResult:
         """Play one episode per (opponent, seed) of `plan`; `learn=False` is an evaluation:
-        deterministic policy, no transitions returned."""
+        the policy acts in `eval_mode` (an `ActingMode` value), no transitions returned.
+        Pool snapshots play as they were trained (`ActingMode.SAMPLE`)."""
         start = time.perf_counter()
         if weights is not None and version != self.version:
             self.set_weights(version, weights)
-        self.policy.deterministic = not learn
+        self.policy.mode = ActingMode.SAMPLE if learn else ActingMode(eval_mode)
         self.policy.random_options = random_options and learn
         self.env.env.set_reward_config("home", reward)
         rows: dict[str, list] = {k: [] for k in Batch._fields}

@@ -13,7 +13,7 @@ import pytest
 
 from agents.learned import load_learned_agent
 from agents.simple import HoldAgent
-from agents.tsac import TsacConfig
+from agents.tsac import ActingMode, TsacConfig
 from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
 from league.train import TrainConfig, Trainer
 
@@ -53,7 +53,7 @@ def test_tsac_learns_the_serve_within_30000_steps(tmp_path: Path):
     # measured in the same run on the same serves' distribution.
     random_rate = float(episodes["success"][episodes["env_steps"] <= 10_000].mean())
     final_rate = float(episodes["success"].tail(40).mean())
-    trained_eval = success_rate(load_learned_agent(tmp_path / "serve", deterministic=False, seed=0))
+    trained_eval = success_rate(load_learned_agent(tmp_path / "serve", mode=ActingMode.SAMPLE, seed=0))
     print(f"serve success: 40-episode training rate first >= 0.8 at {reached.head(1).tolist()} steps, "
           f"last 40 episodes {final_rate:.2f}; random options {random_rate:.2f}; "
           f"trained policy on 30 seeded serves {trained_eval:.2f}")

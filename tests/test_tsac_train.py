@@ -16,7 +16,7 @@ from agents.learned import load_learned_agent
 from agents.registry import make_agent
 from agents.rl.replay import Batch
 from agents.rl.storage import CheckpointError
-from agents.tsac import TsacConfig, TsacLearner, load_policy
+from agents.tsac import ActingMode, TsacConfig, TsacLearner, load_policy
 from envs.tasks import Task
 from league.cli import main
 from league.match import MatchConfig, play_match
@@ -49,7 +49,7 @@ def test_checkpoint_round_trip_gives_identical_actions_and_next_update(tmp_path)
     assert loaded.steps_seen == learner.steps_seen and loaded.updates == learner.updates
     assert loaded.alpha == learner.alpha
     obs = np.random.default_rng(0).normal(size=20).astype(np.float32)
-    a, b = load_policy(tmp_path / "ckpt", deterministic=False, seed=5), load_policy(tmp_path / "ckpt", deterministic=False, seed=5)
+    a, b = load_policy(tmp_path / "ckpt", mode=ActingMode.SAMPLE, seed=5), load_policy(tmp_path / "ckpt", mode=ActingMode.SAMPLE, seed=5)
     assert [a.option(obs).tolist() for _ in range(5)] == [b.option(obs).tolist() for _ in range(5)]
     with torch.no_grad():
         assert torch.equal(learner.actor.mode(torch.from_numpy(obs)[None]), loaded.actor.mode(torch.from_numpy(obs)[None]))

@@ -1,13 +1,14 @@
 """Acting with a TSAC high level: each step beta(s, w_prev) decides keep-or-resample.
 
 `TsacOptionPolicy` holds the actor and the termination network (shared with a learner in
-single-process training, or loaded from a checkpoint's `policy.safetensors`). Stochastic
-mode: terminate with probability beta, then draw w ~ pi_psi(.|s). Deterministic
-(evaluation) mode: terminate when beta > 0.5, then take the squashed mean option.
+single-process training, or loaded from a checkpoint's `policy.safetensors`); its
+`ActingMode` says how it terminates and picks options. Training samples both; evaluation
+(`EVAL_MODE`) keeps the termination as learned (sampled from beta) and takes the mean option.
 """
 
 from __future__ import annotations
 
+import enum
 from pathlib import Path
 from typing import NamedTuple
 
@@ -17,6 +18,26 @@ import torch
 from agents.rl.networks import SquashedGaussianActor, TerminationNet
 from agents.rl.storage import CheckpointError, expect_tensors, load_tensors, read_json
 from agents.tsac.config import TsacConfig
+
+
+class ActingMode(enum.Enum):
+    """How a TSAC option policy acts.
+
+    SAMPLE     training: end the option with probability beta(s, w), draw w ~ pi_psi(.|s).
+    MEAN       evaluation (`EVAL_MODE`): end the option with probability beta, as trained,
+               and take the squashed mean option. Keeps the learned switching rate.
+    THRESHOLD  fully deterministic: end the option when beta > 0.5, the mean option. An
+               agent whose beta stays below 0.5 never switches (its first option is frozen).
+    """
+
+    SAMPLE = "sample"
+    MEAN = "mean"
+    THRESHOLD = "threshold"
+
+
+EVAL_MODE = ActingMode.MEAN
+"""What `league play`, the tournament and the league's evaluation use unless told otherwise
+(measured: README, "Evaluating learned agents")."""
 
 
 class OptionChoice(NamedTuple):
@@ -36,13 +57,13 @@ class TsacOptionPolicy:
         config: TsacConfig,
         actor: SquashedGaussianActor,
         termination: TerminationNet,
-        deterministic: bool = False,
+        mode: ActingMode = ActingMode.SAMPLE,
         seed: int | None = None,
     ) -> None:
         self.config = config
         self.actor = actor
         self.termination = termination
-        self.deterministic = deterministic
+        self.mode = ActingMode(mode)
         self.random_options = False
         """Draw options uniformly from the box (the learner's warm-up), still terminating by beta."""
         self.generator = torch.Generator().manual_seed(0 if seed is None else seed)
@@ -50,6 +71,9 @@ class TsacOptionPolicy:
         self._high = torch.tensor(config.option_high)
         self._option: torch.Tensor | None = None
         self.last: OptionChoice | None = None
+        self.switches = 0
+        """Held options ended by the termination so far (an episode's first option not
+        counted; never reset): the switching rate that evaluation is checked against."""
 
     def reset(self, seed: int | None = None) -> None:
         if seed is not None:
@@ -75,8 +99,9 @@ class TsacOptionPolicy:
                     else float(self.termination(s, previous.unsqueeze(0)))
                 )
                 draw = float(torch.rand((), generator=self.generator))
-                terminate = beta > 0.5 if self.deterministic else draw < beta
+                terminate = beta > 0.5 if self.mode is ActingMode.THRESHOLD else draw < beta
             if terminate:
+                self.switches += previous is not None
                 self._option = self._new_option(s)
             option = self._option.numpy().astype(np.float64)
         prev = option if previous is None else previous.numpy().astype(np.float64)
@@ -87,7 +112,7 @@ class TsacOptionPolicy:
         if self.random_options:
             u = torch.rand(self._low.shape, generator=self.generator)
             return self._low + (self._high - self._low) * u
-        if self.deterministic:
+        if self.mode is not ActingMode.SAMPLE:
             return self.actor.mode(s)[0].clone()
         return self.actor.sample(s, self.generator)[0][0].clone()
 
@@ -109,7 +134,7 @@ def save_policy(folder: Path, config: TsacConfig, tensors: dict[str, torch.Tenso
     return sha
 
 
-def load_policy(folder: Path, deterministic: bool = True, seed: int | None = None) -> TsacOptionPolicy:
+def load_policy(folder: Path, mode: ActingMode = EVAL_MODE, seed: int | None = None) -> TsacOptionPolicy:
     """A policy from a checkpoint folder (`learner.json` + `policy.safetensors`) or a pool
     snapshot (`policy.json` + `policy.safetensors`)."""
     from agents.tsac.learner import config_from_json
@@ -124,7 +149,7 @@ def load_policy(folder: Path, deterministic: bool = True, seed: int | None = Non
     termination = TerminationNet(config.obs_dim, config.option_dim, config.hidden, config.termination_bias_init)
     path = folder / state["policy"]["file"]
     load_policy_tensors(path, load_tensors(path, state["policy"]["sha256"]), actor, termination)
-    return TsacOptionPolicy(config, actor, termination, deterministic=deterministic, seed=seed)
+    return TsacOptionPolicy(config, actor, termination, mode=mode, seed=seed)
 
 
 def load_policy_tensors(path: Path, tensors: dict[str, torch.Tensor], actor: torch.nn.Module, termination: torch.nn.Module) -> None:
