@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from agents.config_json import from_json, to_json
 from agents.rl.storage import (
     LATEST,
     CheckpointError,
@@ -44,7 +45,7 @@ from agents.rl.storage import (
     read_json,
 )
 from agents.tsac import TsacConfig, TsacLearner
-from agents.tsac.learner import config_from_json, config_to_json
+from agents.tsac.learner import LEGACY_FIELDS, config_to_json
 from agents.tsac.policy import EVAL_MODE, ActingMode, save_policy
 from league.csv_log import CsvLog
 from league.curriculum import Curriculum, CurriculumConfig, CurriculumKind
@@ -129,25 +130,13 @@ class LeagueConfig:
         return replace(self.curriculum, kind=PRESETS[self.preset][1])
 
     def to_json(self) -> dict:
-        return {"run_dir": str(self.run_dir), "pool_size": self.pool_size, "preset": self.preset, "epochs": self.epochs,
-                "steps_per_epoch": self.steps_per_epoch, "workers": self.workers,
-                "episodes_per_call": self.episodes_per_call, "pretrain_epochs": self.pretrain_epochs,
-                "sampling": self.sampling.value, "win_rate_decay": self.win_rate_decay,
-                "publish_every": self.publish_every, "eval_episodes": self.eval_episodes,
-                "eval_mode": self.eval_mode.value, "horizon": self.horizon,
-                "learner": config_to_json(self.learner), "seed": self.seed, "local": self.local,
-                "worker_cpus": self.worker_cpus, "torch_threads": self.torch_threads}
+        return to_json(self)
 
     @classmethod
     def from_json(cls, obj: dict) -> LeagueConfig:
         try:
-            fields = dict(obj)
-            fields["run_dir"] = Path(fields["run_dir"])
-            fields["sampling"] = Sampling(fields["sampling"])
-            fields["eval_mode"] = ActingMode(fields.get("eval_mode", EVAL_MODE.value))
-            fields["learner"] = config_from_json(fields["learner"])
-            return cls(**fields)
-        except (KeyError, TypeError, ValueError) as exc:
+            return from_json(cls, obj, missing={"learner": LEGACY_FIELDS})
+        except ValueError as exc:
             raise LeagueError(f"league.json holds an invalid league config ({exc})") from None
 
 

@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from agents.config_json import from_json, to_json
 from agents.registry import make_agent
 from agents.rl.storage import (
     LATEST,
@@ -46,7 +47,7 @@ from agents.rl.storage import (
     read_json,
 )
 from agents.tsac import TsacConfig, TsacLearner, TsacOptionPolicy
-from agents.tsac.learner import config_from_json, config_to_json
+from agents.tsac.learner import LEGACY_FIELDS
 from envs.constants import BASE_POS_WORLD
 from envs.rewards import REWARD_TERMS
 from league.csv_log import CsvLog, fmt
@@ -101,23 +102,13 @@ class TrainConfig:
         return flat_sac_config(**keep)
 
     def to_json(self) -> dict:
-        return {
-            "run_dir": str(self.run_dir), "task": self.task.value, "opponent": self.opponent, "algo": self.algo.value,
-            "steps": self.steps, "seed": self.seed, "epoch_steps": self.epoch_steps,
-            "learner": config_to_json(self.learner), "torch_threads": self.torch_threads,
-            "success_window": self.success_window,
-        }
+        return to_json(self)
 
     @classmethod
     def from_json(cls, obj: dict) -> TrainConfig:
         try:
-            return cls(
-                run_dir=Path(obj["run_dir"]), task=Task(obj["task"]), opponent=obj["opponent"], algo=Algo(obj["algo"]),
-                steps=int(obj["steps"]), seed=int(obj["seed"]), epoch_steps=int(obj["epoch_steps"]),
-                learner=config_from_json(obj["learner"]), torch_threads=int(obj["torch_threads"]),
-                success_window=int(obj["success_window"]),
-            )
-        except (KeyError, TypeError, ValueError) as exc:
+            return from_json(cls, obj, missing={"learner": LEGACY_FIELDS})
+        except ValueError as exc:
             raise CheckpointError(f"run.json holds an invalid training config ({exc})") from None
 
 

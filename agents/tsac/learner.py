@@ -16,13 +16,13 @@ makes it fast on this CPU (DESIGN.md: overhead, not arithmetic, dominates):
 from __future__ import annotations
 
 import copy
-from dataclasses import asdict
 from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 import torch
 
+from agents.config_json import from_json, to_json
 from agents.rl.networks import SquashedGaussianActor, TerminationNet, TwinCritic, twin_forward
 from agents.rl.optim import adam, load_optimizer_state, optimizer_state, polyak
 from agents.rl.replay import Batch, ReplayBuffer
@@ -347,22 +347,16 @@ class TsacLearner:
         return learner
 
 
+#: What a checkpoint written before a field existed meant by its absence.
+LEGACY_FIELDS = {"form": TsacForm.LITERAL.value, "precision": Precision.FLOAT32.value}
+
+
 def config_to_json(config: TsacConfig) -> dict:
-    out = asdict(config)
-    out["entropy_bonus"] = config.entropy_bonus.value
-    out["precision"] = config.precision.value
-    out["form"] = config.form.value
-    return out
+    return to_json(config)
 
 
 def config_from_json(obj: dict) -> TsacConfig:
     try:
-        fields = dict(obj)
-        fields["entropy_bonus"] = EntropyBonus(fields.get("entropy_bonus", "next"))
-        fields["precision"] = Precision(fields.get("precision", "float32"))
-        fields["form"] = TsacForm(fields.get("form", "literal"))  # checkpoints before the code form
-        for key in ("option_low", "option_high", "hidden"):
-            fields[key] = tuple(fields[key])
-        return TsacConfig(**fields)
-    except (TypeError, ValueError, KeyError) as exc:
+        return from_json(TsacConfig, obj, missing=LEGACY_FIELDS)
+    except (TypeError, ValueError) as exc:
         raise CheckpointError(f"checkpoint holds an invalid TsacConfig ({exc})") from None
