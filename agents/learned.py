@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from agents.rl.storage import LATEST, CheckpointError, latest_checkpoint, sha256_file
+from agents.storage import LATEST, CheckpointError, latest_checkpoint, sha256_file
 from envs import constants as C
 
 

@@ -51,7 +51,7 @@ def make_agent(name: str, acting=None) -> Agent:
         return factory()
     if Path(name).exists():
         from agents.learned import load_learned_agent
-        from agents.rl.storage import CheckpointError
+        from agents.storage import CheckpointError
 
         try:
             return load_learned_agent(Path(name), mode=acting)

@@ -230,7 +230,7 @@ def pool_agent_path(run_dir: Path | None, name: str) -> str:
 def run_agents(run_dir: Path) -> list[Path]:
     """The learned agents of a run directory: a league run's pool snapshots, a training
     run's latest checkpoint. A folder that is neither is a ValueError."""
-    from agents.rl.storage import latest_checkpoint
+    from agents.storage import latest_checkpoint
     from league.pool import OpponentPool, PoolError
 
     if (run_dir / "pool" / "manifest.json").is_file():
@@ -283,7 +283,7 @@ def _tournament(args: argparse.Namespace) -> int:
 
 
 def _train(args: argparse.Namespace) -> int:
-    from agents.rl.storage import CheckpointError
+    from agents.storage import CheckpointError
     from agents.tsac import TsacConfig, TsacForm
     from envs.tasks import Task
     from league.train import Algo, Trainer, TrainConfig, resume_config, summary_line
@@ -325,7 +325,7 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _plot(args: argparse.Namespace) -> int:
-    from league.train_plot import plot_run
+    from league.train import plot_run
 
     try:
         out = plot_run(args.run_dir, args.out)

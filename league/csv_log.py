@@ -1,6 +1,7 @@
-"""Append-only CSV logs of runs (episodes.csv, epochs.csv): one fsynced row at a time, a
-torn last line (a kill mid-write) ignored on reading, and `truncate(n)` to drop rows logged
-after the checkpoint a run resumes from."""
+"""Append-only CSV logs (episodes.csv, epochs.csv, a tournament's games.csv): one fsynced
+row at a time; a torn last line (a kill mid-write) is cut off on opening, so the next row
+starts on a line of its own; `truncate(n)` drops rows logged after the checkpoint a run
+resumes from. A file whose header names other columns is an error, never appended to."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import io
 import os
 from pathlib import Path
 
-from agents.rl.storage import atomic_write_bytes
+from agents.storage import atomic_write_bytes
 
 
 def fmt(value) -> str:
@@ -20,10 +21,21 @@ def fmt(value) -> str:
 
 
 class CsvLog:
-    def __init__(self, path: Path, fields: tuple[str, ...]) -> None:
-        self.path, self.fields = Path(path), fields
-        if not self.path.exists():
+    def __init__(self, path: Path, fields: tuple[str, ...] | list[str]) -> None:
+        self.path, self.fields = Path(path), tuple(fields)
+        if not self.path.exists() or self.path.stat().st_size == 0:
             self._write([])
+            return
+        data = self.path.read_bytes()
+        header = next(csv.reader(io.StringIO(data.decode(errors="replace"))), [])
+        if tuple(header) != self.fields:
+            raise ValueError(f"{self.path} holds the columns {header}, not {list(self.fields)}; "
+                             f"it was written by another version: move it aside")
+        if not data.endswith(b"\n"):  # torn by a kill mid-write: that row is lost, not merged
+            with open(self.path, "r+b") as f:
+                f.truncate(data.rfind(b"\n") + 1)
+                f.flush()
+                os.fsync(f.fileno())
 
     def append(self, row: dict) -> None:
         with open(self.path, "a", newline="") as f:
@@ -33,7 +45,7 @@ class CsvLog:
 
     def rows(self) -> list[dict]:
         with open(self.path, newline="") as f:
-            return [r for r in csv.DictReader(f) if None not in r.values()]  # a torn last line is dropped
+            return [r for r in csv.DictReader(f) if None not in r.values() and None not in r]  # torn lines
 
     def truncate(self, n: int) -> None:
         self._write(self.rows()[:n])

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.rl.storage import CheckpointError, atomic_write_json, read_json, sha256_file
+from agents.storage import CheckpointError, atomic_write_json, read_json, sha256_file
 
 MANIFEST = "manifest.json"
 BASELINE_ID = "baseline"

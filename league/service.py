@@ -28,7 +28,6 @@ loses that call's episodes (counted as `lost_calls`); Ray restarts it and the ep
 from __future__ import annotations
 
 import logging
-import os
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -36,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.config_json import from_json, to_json
-from agents.rl.storage import (
+from agents.storage import (
     LATEST,
     CheckpointError,
     atomic_write_json,
@@ -49,6 +48,7 @@ from agents.tsac.learner import LEGACY_FIELDS, config_to_json
 from agents.tsac.policy import EVAL_MODE, ActingMode, save_policy
 from league.csv_log import CsvLog
 from league.curriculum import Curriculum, CurriculumConfig, CurriculumKind
+from league.ray_runtime import RayAddressError, init_ray
 from league.pool import BASELINE_ID, OpponentPool, PoolError, PoolState, Sampling
 from league.workers import EpisodeStats, LocalExecutor, OpponentSpec, RayExecutor
 
@@ -145,32 +145,10 @@ def start_ray(config: LeagueConfig) -> str | None:
     Ray with its dashboard on `dashboard_host`; returns the dashboard URL (None when local)."""
     if config.local:
         return None
-    import ray
-
-    address = config.address or os.environ.get("RAY_ADDRESS")
-    if address:
-        check_ray_address(address)
-        context = ray.init(address=address, log_to_driver=False)
-    else:
-        # address="local": a new embedded Ray, never an unrelated one found on this machine
-        context = ray.init(address="local", include_dashboard=True, dashboard_host=config.dashboard_host,
-                           log_to_driver=False)
-    url = context.dashboard_url
-    return f"http://{url}" if url and not url.startswith("http") else url
-
-
-def check_ray_address(address: str) -> None:
-    """Fail fast (ray.init retries for minutes) when nothing listens at host:port."""
-    import socket
-
-    if address == "auto":
-        return
-    host, _, port = address.removeprefix("ray://").rpartition(":")
     try:
-        with socket.create_connection((host or "127.0.0.1", int(port)), timeout=3.0):
-            pass
-    except (OSError, ValueError):
-        raise LeagueError(f"no Ray cluster answers at {address!r} (expected host:port of a Ray head)") from None
+        return init_ray(config.address, dashboard_host=config.dashboard_host)
+    except RayAddressError as exc:
+        raise LeagueError(str(exc)) from None
 
 
 class League:

@@ -8,9 +8,7 @@ the plots are made from `games.csv` alone (`league.report`).
 
 from __future__ import annotations
 
-import csv
 import itertools
-import os
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
@@ -19,6 +17,8 @@ import numpy as np
 from agents.registry import make_agent
 from agents.tsac.policy import EVAL_MODE, ActingMode
 from envs.parallel_env import AirHockeyParallelEnv, EnvConfig
+from league.csv_log import CsvLog
+from league.ray_runtime import init_ray
 
 ENV_VERSION = AirHockeyParallelEnv.metadata["name"]
 
@@ -138,51 +138,18 @@ def play_game(spec: GameSpec, steps: int, env_config: EnvConfig, acting: str = E
 
 
 def read_games(path: Path) -> list[dict]:
-    """The finished games in games.csv; a line cut short by a kill is ignored."""
-    if not path.exists():
-        return []
-    rows = []
-    with path.open(newline="") as f:
-        for row in csv.DictReader(f):
-            if None in row.values() or len(row) != len(COLUMNS) or None in row:
-                continue  # a torn last line
-            rows.append(row)
-    return rows
-
-
-def _drop_torn_tail(path: Path) -> None:
-    """A kill during a write can leave a last line without its newline: cut it off, so the
-    next appended game starts on a line of its own (the torn game is played again)."""
-    if not path.exists():
-        return
-    data = path.read_bytes()
-    if data and not data.endswith(b"\n"):
-        with path.open("r+b") as f:
-            f.truncate(data.rfind(b"\n") + 1)
-            f.flush()
-            os.fsync(f.fileno())
-
-
-def _append(path: Path, row: GameRow) -> None:
-    new = not path.exists() or path.stat().st_size == 0
-    with path.open("a", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=COLUMNS)
-        if new:
-            writer.writeheader()
-        writer.writerow(asdict(row))
-        f.flush()
-        os.fsync(f.fileno())
+    """The finished games in games.csv (a line cut short by a kill is ignored)."""
+    return CsvLog(path, COLUMNS).rows() if path.exists() else []
 
 
 def run_tournament(config: TournamentConfig, progress=None) -> list[dict]:
     """Play every missing game of the schedule; returns all rows of games.csv."""
     check_agents(config.agents)
     config.out.mkdir(parents=True, exist_ok=True)
-    games_path = config.out / "games.csv"
-    _drop_torn_tail(games_path)
-    finished = read_games(games_path)
+    games = CsvLog(config.out / "games.csv", COLUMNS)
+    finished = games.rows()
     if games_of_other_modes(finished, config.acting):
-        raise ValueError(f"{games_path} holds games played in another acting mode than {config.acting!r}; "
+        raise ValueError(f"{games.path} holds games played in another acting mode than {config.acting!r}; "
                          f"use another --out or the same --acting")
     done = {row["game_id"] for row in finished}
     todo = [spec for spec in schedule(config) if spec.game_id not in done]
@@ -190,30 +157,26 @@ def run_tournament(config: TournamentConfig, progress=None) -> list[dict]:
         progress(len(done), len(done) + len(todo))
     if config.executor == "local":
         for spec in todo:
-            _append(games_path, play_game(spec, config.steps, config.env, config.acting))
+            games.append(asdict(play_game(spec, config.steps, config.env, config.acting)))
             if progress is not None:
                 progress(1, None)
     else:
-        _run_on_ray(config, todo, games_path, progress)
-    return read_games(games_path)
+        _run_on_ray(config, todo, games, progress)
+    return games.rows()
 
 
-def _run_on_ray(config: TournamentConfig, todo: list[GameSpec], games_path: Path, progress) -> None:
+def _run_on_ray(config: TournamentConfig, todo: list[GameSpec], games: CsvLog, progress) -> None:
     import ray
 
     started_here = not ray.is_initialized()
-    if started_here:
-        if os.environ.get("RAY_ADDRESS"):
-            ray.init(log_to_driver=False)  # join the cluster it names
-        else:
-            # address="local": a new embedded Ray, never an unrelated one found on this machine
-            ray.init(address="local", num_cpus=config.workers, include_dashboard=False, log_to_driver=False)
+    if started_here:  # RAY_ADDRESS joins that cluster, else a local Ray of `workers` CPUs
+        init_ray(num_cpus=config.workers, dashboard=False)
     try:
         remote = ray.remote(num_cpus=1, max_retries=1)(play_game)
         pending = [remote.remote(spec, config.steps, config.env, config.acting) for spec in todo]
         while pending:
             finished, pending = ray.wait(pending, num_returns=1)
-            _append(games_path, ray.get(finished[0]))
+            games.append(asdict(ray.get(finished[0])))
             if progress is not None:
                 progress(1, None)
     finally:

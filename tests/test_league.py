@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import torch
 
-from agents.rl.storage import sha256_file
+from agents.storage import sha256_file
 from agents.tsac import TsacConfig, TsacLearner
 from league.cli import main
 from league.curriculum import Curriculum, CurriculumConfig, CurriculumKind

@@ -36,13 +36,13 @@ def success_rate(agent, seeds=EVAL_SEEDS) -> float:
 
 @pytest.mark.slow
 def test_tsac_learns_the_serve_within_30000_steps(tmp_path: Path):
-    # Warm-ups shortened from the thesis's 20,000: critic and actor learn after 10,000 steps
-    # of uniformly random options. The termination keeps its initial network (beta ~ 0.047,
-    # options of ~20 steps) for the whole test: with the thesis's A = Q - V + bonus and a
-    # critic that is still flat, A ~ the bonus everywhere and a learned beta collapses to ~0
-    # within ~1,000 updates, ending exploration before the actor has learned (measured: a
-    # run learning beta from 10,000 steps stayed at 0-11 % success).
-    learner = TsacConfig(critic_warmup=10_000, actor_warmup=10_000, termination_warmup=40_000, buffer_size=100_000)
+    # Warm-ups shortened from the thesis's 20,000: critic, actor and termination learn after
+    # 10,000 steps of uniformly random options. The termination is learned in the thesis
+    # code's form (TsacForm.CODE, the default) with 10 samples for its V: beta dips to ~0.01
+    # and recovers to 0.1-0.2 (in the literal form it collapses to ~1e-9 and the serve stays
+    # at 0.1-0.4: README, "The termination: literal vs code form").
+    learner = TsacConfig(critic_warmup=10_000, actor_warmup=10_000, termination_warmup=10_000, mc_samples=10,
+                         buffer_size=100_000)
     config = TrainConfig(run_dir=tmp_path / "serve", task=Task.HIT, opponent="hold", steps=30_000,
                          epoch_steps=2_000, learner=learner, seed=0, torch_threads=1)
     Trainer(config).run(progress=False)
@@ -54,9 +54,11 @@ def test_tsac_learns_the_serve_within_30000_steps(tmp_path: Path):
     random_rate = float(episodes["success"][episodes["env_steps"] <= 10_000].mean())
     final_rate = float(episodes["success"].tail(40).mean())
     trained_eval = success_rate(load_learned_agent(tmp_path / "serve", mode=ActingMode.SAMPLE, seed=0))
+    beta_late = float(episodes["beta_mean"][episodes["env_steps"] > 20_000].mean())
     print(f"serve success: 40-episode training rate first >= 0.8 at {reached.head(1).tolist()} steps, "
           f"last 40 episodes {final_rate:.2f}; random options {random_rate:.2f}; "
-          f"trained policy on 30 seeded serves {trained_eval:.2f}")
+          f"trained policy on 30 seeded serves {trained_eval:.2f}; mean beta after 20,000 steps {beta_late:.3f}")
     assert len(reached) > 0 and int(reached.iloc[0]) <= 30_000 + 600
     assert random_rate <= 0.4 and final_rate - random_rate >= 0.35
     assert trained_eval >= 0.7
+    assert beta_late > 0.02  # the learned termination did not collapse

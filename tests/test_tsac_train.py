@@ -15,7 +15,7 @@ import torch
 from agents.learned import load_learned_agent
 from agents.registry import make_agent
 from agents.rl.replay import Batch
-from agents.rl.storage import CheckpointError
+from agents.storage import CheckpointError
 from agents.tsac import ActingMode, TsacConfig, TsacLearner, load_policy
 from envs.tasks import Task
 from league.cli import main

@@ -1,1 +1,1 @@
-"""Building blocks shared by the learners: networks, replay buffer, optimisers, storage."""
+"""Building blocks shared by the learners: networks, replay buffer, optimisers, torch runtime."""

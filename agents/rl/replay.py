@@ -13,7 +13,7 @@ from typing import NamedTuple
 import numpy as np
 import torch
 
-from agents.rl.storage import CheckpointError, expect_tensors, load_tensors, save_tensors
+from agents.storage import CheckpointError, expect_tensors, load_tensors, save_tensors
 
 
 class Batch(NamedTuple):

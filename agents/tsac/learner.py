@@ -26,7 +26,7 @@ from agents.config_json import from_json, to_json
 from agents.rl.networks import SquashedGaussianActor, TerminationNet, TwinCritic, twin_forward
 from agents.rl.optim import adam, load_optimizer_state, optimizer_state, polyak
 from agents.rl.replay import Batch, ReplayBuffer
-from agents.rl.storage import CheckpointError, atomic_write_json, expect_tensors, load_tensors, read_json, save_tensors
+from agents.storage import CheckpointError, atomic_write_json, expect_tensors, load_tensors, read_json, save_tensors
 from agents.tsac import losses
 from agents.tsac.config import EntropyBonus, Precision, TsacConfig, TsacForm
 

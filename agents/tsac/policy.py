@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from agents.rl.networks import SquashedGaussianActor, TerminationNet
-from agents.rl.storage import CheckpointError, expect_tensors, load_tensors, read_json
+from agents.storage import CheckpointError, expect_tensors, load_tensors, read_json
 from agents.tsac.config import TsacConfig
 
 
@@ -123,7 +123,7 @@ POLICY_JSON = "policy.json"
 def save_policy(folder: Path, config: TsacConfig, tensors: dict[str, torch.Tensor]) -> str:
     """Write an acting-only snapshot (a pool entry): `policy.safetensors` + `policy.json`;
     returns the weights' sha256."""
-    from agents.rl.storage import atomic_write_json, save_tensors
+    from agents.storage import atomic_write_json, save_tensors
     from agents.tsac.learner import config_to_json
 
     folder = Path(folder)

@@ -38,7 +38,7 @@ import numpy as np
 
 from agents.config_json import from_json, to_json
 from agents.registry import make_agent
-from agents.rl.storage import (
+from agents.storage import (
     LATEST,
     CheckpointError,
     atomic_write_json,
