@@ -32,7 +32,7 @@ scaled into the velocity limits and integrated inside the position limits.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -78,9 +78,10 @@ class AtacomConfig:
     resync_threshold: float = 0.05
     """If the measured joints are further (rad) from the controller's reference, restart
     the reference from the measurement (after a collision or a reset of the env)."""
-    option_x_range: tuple[float, float] = (0.61, 1.31)
-    """The option box, robot frame (m) (thesis code)."""
-    option_y_abs_max: float = 0.45
+    option_x_range: tuple[float, float] = field(
+        default_factory=lambda: (C.GEOMETRY.option_low[0], C.GEOMETRY.option_high[0]))
+    """The option box, robot frame (m): the table's (`envs.constants.TableGeometry`)."""
+    option_y_abs_max: float = field(default_factory=lambda: C.GEOMETRY.option_high[1])
 
     def __post_init__(self) -> None:
         if self.slack_beta * self.action_max * C.CONTROL_DT_S >= 1.0:

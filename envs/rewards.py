@@ -25,8 +25,10 @@ The thesis variants are weight settings: "origin" is the default; the curriculum
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import NamedTuple
+
+from envs import constants as C
 
 REWARD_TERMS: tuple[str, ...] = ("hit", "hit_velocity", "own_zone", "goal", "concede", "line_crossing")
 
@@ -41,14 +43,14 @@ class RewardConfig:
     """Weight of the puck's |y velocity| (m/s) after the first hit."""
     own_zone: float = -20.0
     """Added when the puck enters the zone in front of the player's own goal."""
-    own_zone_x_robot: float = 0.71
-    """That zone's edge, robot-frame x (m); world x = -0.8 for home."""
+    own_zone_x_robot: float = field(default_factory=lambda: C.GEOMETRY.x_robot(-0.8))
+    """That zone's edge, robot-frame x (m): 0.8 m into the player's own half (0.71)."""
     goal: float = 200.0
     concede: float = -200.0
     line_crossing: float = 0.0
     """Bonus for a crossing of the curriculum line; 0 disables the term."""
-    line_x_robot: float = 1.81
-    """The curriculum line, robot-frame x (m); 1.81 is 0.3 m into the opponent's half."""
+    line_x_robot: float = field(default_factory=lambda: C.GEOMETRY.x_robot(0.3))
+    """The curriculum line, robot-frame x (m): 0.3 m into the opponent's half (1.81)."""
 
     def curriculum(self, eta: float, line_bonus: float) -> RewardConfig:
         """Thesis curriculum reward: eta * base reward + (1 - eta) * line bonus."""

@@ -9,10 +9,11 @@ defend task). Sampling is a pure function of the config, the side and a Generato
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from envs import constants as C
 from envs.constants import BASE_POS_WORLD, GOAL_HALF_WIDTH, TABLE_HALF_LENGTH
 from envs.frames import position_robot_to_world, vector_robot_to_world
 
@@ -26,12 +27,16 @@ class ServeMode(enum.Enum):
 class ServeConfig:
     mode: ServeMode = ServeMode.REST
     """REST: puck at rest in the server's half; LAUNCH: shot at the server's goal."""
-    x_range_robot: tuple[float, float] = (0.81, 1.31)
-    """REST: puck x in the server's base frame (m); the reference hit task's range."""
+    x_range_robot: tuple[float, float] = field(default_factory=lambda: (C.GEOMETRY.x_robot(-0.7),
+                                                                          C.GEOMETRY.x_robot(-0.2)))
+    """REST: puck x in the server's base frame (m): 0.7 to 0.2 m before the centre line
+    (0.81, 1.31), the reference hit task's range."""
     y_abs_max: float = 0.39
     """REST: |puck y| in the server's base frame (m)."""
-    launch_x_range_robot: tuple[float, float] = (1.7, 2.2)
-    """LAUNCH: start x in the defender's base frame (m), i.e. in the opponent's half."""
+    launch_x_range_robot: tuple[float, float] = field(default_factory=lambda: (C.GEOMETRY.x_robot(0.19),
+                                                                                 C.GEOMETRY.x_robot(0.69)))
+    """LAUNCH: start x in the defender's base frame (m): 0.19 to 0.69 m into the opponent's
+    half (1.7, 2.2)."""
     launch_y_abs_max: float = 0.35
     """LAUNCH: |start y| (m)."""
     launch_speed_range: tuple[float, float] = (1.0, 2.0)
@@ -69,7 +74,7 @@ def sample_serve(config: ServeConfig, side: str, rng: np.random.Generator) -> Se
                 rng.uniform(-config.launch_y_abs_max, config.launch_y_abs_max),
             ]
         )
-        goal_line_x_robot = BASE_POS_WORLD["away"][0] - TABLE_HALF_LENGTH  # same for both sides
+        goal_line_x_robot = C.GEOMETRY.own_end_x_robot  # same for both sides
         aim = np.array(
             [goal_line_x_robot, rng.uniform(-config.launch_aim_y_abs_max, config.launch_aim_y_abs_max)]
         )

@@ -29,6 +29,7 @@ from envs import constants as C
 from envs.constraints import STATE_SIZE, constraint_values_from_state
 from envs.interpolation import HermiteBasis
 from envs.rules import Outcome, RulesConfig, half_of
+from envs.scene import build_scene_model
 from envs.serve import Serve
 
 _STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -96,7 +97,7 @@ class AirHockeySim:
 
     def __init__(self, config: SimConfig | None = None) -> None:
         self.config = config or SimConfig()
-        self.model = mujoco.MjModel.from_xml_path(str(C.SCENE_XML))
+        self.model = build_scene_model()
         self.data = mujoco.MjData(self.model)
         m = self.model
         assert abs(m.opt.timestep - C.PHYSICS_DT_S) < 1e-12

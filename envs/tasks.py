@@ -119,7 +119,7 @@ class AirHockeyTaskEnv(gymnasium.Env):
 
     def _success(self, obs: np.ndarray, events) -> tuple[bool, bool]:
         """(success, task over) after this step."""
-        in_opponent_half = float(obs[0]) > C.BASE_POS_WORLD["away"][0]  # robot frame x > 1.51
+        in_opponent_half = float(obs[0]) > C.GEOMETRY.centre_x_robot
         task = self.config.task
         if task is Task.HIT:
             return in_opponent_half, in_opponent_half

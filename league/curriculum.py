@@ -16,6 +16,7 @@ import enum
 from collections import deque
 from dataclasses import dataclass, field, replace
 
+from envs import constants as C
 from envs.rewards import RewardConfig
 
 
@@ -28,11 +29,12 @@ class CurriculumKind(enum.Enum):
 @dataclass(frozen=True)
 class CurriculumConfig:
     kind: CurriculumKind = CurriculumKind.NONE
-    lines_x_robot: tuple[float, ...] = (1.81, 1.96, 2.11, 2.26, 2.41)
+    lines_x_robot: tuple[float, ...] = field(
+        default_factory=lambda: tuple(C.GEOMETRY.x_robot(d) for d in (0.3, 0.45, 0.6, 0.75, 0.9)))
     """Curriculum-line positions, robot frame (m): from 0.3 m into the opponent's half to
-    7 cm before its end line (x = 2.484)."""
+    0.9 m, 7 cm before its end line (1.81 ... 2.41; the end line at 2.484)."""
     etas: tuple[float, ...] = (0.9, 0.7, 0.5, 0.3, 0.1)
-    fixed_line_x_robot: float = 2.11
+    fixed_line_x_robot: float = field(default_factory=lambda: C.GEOMETRY.x_robot(0.6))
     """The crossing line of the curriculum reward."""
     line_bonus: float = 30.0
     """Reward for a crossing of the line (the curriculum line's bonus; the curriculum

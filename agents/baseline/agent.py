@@ -29,7 +29,7 @@ from controllers.kinematics import ArmKinematics, IKError
 from envs import constants as C
 
 _N = C.N_JOINTS
-OWN_HALF_X = C.BASE_POS_WORLD["away"][0]  # robot-frame x of the centre line (1.51 m)
+OWN_HALF_X = C.GEOMETRY.centre_x_robot  # robot-frame x of the centre line (1.51 m)
 
 
 class Mode(enum.Enum):

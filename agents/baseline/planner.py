@@ -19,7 +19,7 @@ from agents.baseline.tracker import TrackerConfig, predict_crossing
 from envs import constants as C
 
 #: The opponent's goal line and home position (its mallet's usual place) in our frame.
-OPPONENT_GOAL_X = 2 * C.BASE_POS_WORLD["away"][0] - (C.BASE_POS_WORLD["away"][0] - C.TABLE_HALF_LENGTH)
+OPPONENT_GOAL_X = C.GEOMETRY.opponent_end_x_robot
 OPPONENT_HOME = np.array([2 * C.BASE_POS_WORLD["away"][0] - 0.65, 0.0])
 #: Where an opponent like ours intercepts: its defend line (0.8 m in its frame), in ours.
 OPPONENT_DEFEND_X = 2 * C.BASE_POS_WORLD["away"][0] - 0.8

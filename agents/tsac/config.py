@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
+from envs import constants as C
 from envs.parallel_env import OBS_SIZE
 
 
@@ -65,9 +66,10 @@ class TsacForm(enum.Enum):
 class TsacConfig:
     obs_dim: int = OBS_SIZE
     """Observation size (thesis Table 4.3: 20)."""
-    option_low: tuple[float, ...] = (0.61, -0.45)
-    """Lower corner of the option box: a target (x, y) on the table, robot frame (m)."""
-    option_high: tuple[float, ...] = (1.31, 0.45)
+    option_low: tuple[float, ...] = field(default_factory=lambda: C.GEOMETRY.option_low)
+    """Lower corner of the option box: a target (x, y) on the table, robot frame (m);
+    default the table's (`envs.constants.TableGeometry`, thesis code: (0.61, -0.45))."""
+    option_high: tuple[float, ...] = field(default_factory=lambda: C.GEOMETRY.option_high)
     hidden: tuple[int, ...] = (256, 256, 256)
     """Hidden layers of the critics, the actor and the termination network (Table 4.4)."""
     gamma: float = 0.995

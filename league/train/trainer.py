@@ -48,14 +48,10 @@ from agents.storage import (
 )
 from agents.tsac import TsacConfig, TsacLearner, TsacOptionPolicy
 from agents.tsac.learner import LEGACY_FIELDS
-from envs.constants import BASE_POS_WORLD
+from envs import constants as C
 from envs.rewards import REWARD_TERMS
 from league.csv_log import CsvLog, fmt
 from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
-
-
-CENTRE_X_ROBOT = -float(BASE_POS_WORLD["home"][0])
-"""The centre line's x in a robot's own frame (m): the puck is in that robot's half below it."""
 
 
 class Algo(enum.Enum):
@@ -283,7 +279,7 @@ class Trainer:
                "success": False, "outcome": "", **dict.fromkeys(_EPISODE_SUMS[1:], 0)}
         beta_sum = 0.0
         options = []
-        in_own_half = obs[0] < CENTRE_X_ROBOT
+        in_own_half = obs[0] < C.GEOMETRY.centre_x_robot
         start = time.perf_counter()
         done = False
         while not done:
@@ -304,7 +300,7 @@ class Trainer:
                 row[f"reward_{t}"] += v
             row["terminations"] += int(choice.terminated and row["length"] > 1)
             options.append(choice.option[:2])
-            now_own_half = next_obs[0] < CENTRE_X_ROBOT
+            now_own_half = next_obs[0] < C.GEOMETRY.centre_x_robot
             row["crossings"] += int(in_own_half and not now_own_half)
             in_own_half = now_own_half
             beta_sum += choice.beta if row["length"] > 1 else 0.0
