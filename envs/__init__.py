@@ -14,7 +14,8 @@ from envs.parallel_env import AirHockeyParallelEnv, EnvConfig  # noqa: E402
 from envs.rewards import REWARD_TERMS, RewardConfig  # noqa: E402
 from envs.rules import Outcome, RulesConfig  # noqa: E402
 from envs.serve import Serve, ServeConfig, ServeMode  # noqa: E402
-from envs.sim import AirHockeySim, SimConfig, StepEvents  # noqa: E402
+from envs.rules import StepEvents  # noqa: E402
+from envs.sim import AirHockeySim, SimConfig  # noqa: E402
 
 __all__ = [
     "AirHockeyParallelEnv",

@@ -39,7 +39,8 @@ from envs import constants as C
 from envs.rewards import REWARD_TERMS, RewardConfig, RewardEvents, reward_terms, total_reward
 from envs.rules import Outcome, next_server
 from envs.serve import ServeConfig, sample_serve
-from envs.sim import AirHockeySim, SimConfig, StepEvents
+from envs.rules import StepEvents
+from envs.sim import AirHockeySim, SimConfig
 
 OBS_SIZE = 6 + 2 * C.N_JOINTS
 _ZERO_TERMS = dict.fromkeys(REWARD_TERMS, 0.0)

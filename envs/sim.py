@@ -8,8 +8,10 @@ open-loop control sequence, so everything that acts at 1 ms (joint PD, gravity a
 feed-forward, the mallet's keep-vertical PD) runs inside MuJoCo, and Python runs once per
 control step.
 
-Per step it reports `StepEvents` (hits, goal, fault, stuck, off-table, blow-up) and the
-constraint values of both robots; per episode it counts constraint violations.
+Per step it gathers the raw facts — which mallets started touching the puck, the puck's
+path over the 20 substeps, its velocity, a numerical blow-up — and its `envs.rules.Referee`
+turns them into `StepEvents` (hits, goal, fault, stuck, off-table, blow-up); it reports the
+constraint values of both robots and counts constraint violations per episode.
 Commands outside the hard joint limits are clipped to them; a clipped command counts as a
 violation of that step.
 """
@@ -28,7 +30,7 @@ from mujoco import rollout
 from envs import constants as C
 from envs.constraints import STATE_SIZE, constraint_values_from_state
 from envs.interpolation import HermiteBasis
-from envs.rules import Outcome, RulesConfig, half_of
+from envs.rules import Referee, RulesConfig, StepEvents
 from envs.scene import build_scene_model
 from envs.serve import Serve
 
@@ -46,38 +48,6 @@ class SimConfig:
     """Goal, fault, stuck and blow-up rules."""
     arm_reset_noise: float = 0.0
     """Std (rad) of Gaussian noise added to the home pose at each reset; 0 for none."""
-
-
-class StepEvents(NamedTuple):
-    """What happened during one control step (an immutable record; a NamedTuple because one
-    is built every step and it constructs several times faster than a frozen dataclass)."""
-
-    hits: tuple[str, ...] = ()
-    """Robots whose mallet started touching the puck during this step."""
-    puck_speed_after_hit: float | None = None
-    """Puck speed (m/s) at the end of a step with a hit; None otherwise."""
-    scorer: str | None = None
-    """The robot that scored a goal this step."""
-    faulter: str | None = None
-    """The robot that committed a fault this step."""
-    stuck: bool = False
-    off_table: bool = False
-    blowup: bool = False
-
-    @property
-    def outcome(self) -> Outcome | None:
-        """The rule that ends the episode at this step, if any."""
-        if self.blowup:
-            return Outcome.BLOWUP
-        if self.scorer is not None:
-            return Outcome.GOAL
-        if self.off_table:
-            return Outcome.OFF_TABLE
-        if self.faulter is not None:
-            return Outcome.FAULT
-        if self.stuck:
-            return Outcome.STUCK
-        return None
 
 
 class StepResult(NamedTuple):
@@ -198,9 +168,7 @@ class AirHockeySim:
         self._command_low = -self._command_high
         self._robot_state = np.zeros((2, STATE_SIZE))  # see envs.constraints
         self._touching = np.zeros((C.SUBSTEPS + 1, 2), dtype=bool)  # row 0: previous step's last
-        self._half = "home"
-        self._steps_in_half = 0
-        self._steps_stuck = 0
+        self.referee = Referee(self.config.rules)
         self.violation_steps = np.zeros(2, dtype=np.int64)
         self.steps = 0
 
@@ -224,9 +192,7 @@ class AirHockeySim:
         self._knots[0] = arm_q
         self._knots[1] = 0.0
         self._touching[:] = False
-        self._half = half_of(float(serve.puck_pos_world[0]))
-        self._steps_in_half = 0
-        self._steps_stuck = 0
+        self.referee.reset(float(serve.puck_pos_world[0]))
         self.violation_steps[:] = 0
         self.steps = 0
         self.set_puck(serve.puck_pos_world, serve.puck_vel_world)
@@ -305,7 +271,7 @@ class AirHockeySim:
     @property
     def half_owner(self) -> str:
         """Whose half the puck is in."""
-        return self._half
+        return self.referee.half
 
     # ------------------------------------------------------------------ step
     def step(self, commands: np.ndarray) -> StepResult:
@@ -403,15 +369,9 @@ class AirHockeySim:
     def _blew_up(self, warnings_before: int, final_state: np.ndarray) -> bool:
         if self._bad_state_warning_count() != warnings_before:
             return True  # MuJoCo found NaN/inf/huge values and already reset the data
-        # NaN compares False, so one comparison catches both NaN and a runaway velocity.
-        qvel = final_state[self._state_qvel]
-        rules = self.config.rules
-        return not (np.abs(qvel[3:]).max() <= rules.blowup_velocity
-                    and abs(qvel[0]) <= rules.blowup_velocity and abs(qvel[1]) <= rules.blowup_velocity
-                    and abs(qvel[2]) <= rules.blowup_spin)
+        return self.referee.blew_up(final_state[self._state_qvel])
 
     def _events(self) -> StepEvents:
-        rules = self.config.rules
         touching = self._touching  # (21, 2): last substep of the previous step, then this step's
         touch = self._touch_view
         if touch.any():
@@ -422,34 +382,5 @@ class AirHockeySim:
         else:  # the common case: no mallet touched the puck during this step
             touching[-1] = False
             hits = ()
-        x_end, y_end = self._qpos[0:2].tolist()
-        vx, vy = self._qvel[0:2].tolist()
-        speed = (vx * vx + vy * vy) ** 0.5
-        speed_after_hit = speed if hits else None
-
-        if abs(x_end) > C.TABLE_HALF_LENGTH or abs(y_end) > C.TABLE_HALF_WIDTH:
-            # Left the play area during this step: a goal if the first substep outside the
-            # end line was inside the goal mouth, else off the table.
-            puck_xy = self._states[0][:, self._state_qpos0 : self._state_qpos0 + 2]
-            ax, ay = np.abs(puck_xy[:, 0]), np.abs(puck_xy[:, 1])
-            goal = (ax > C.TABLE_HALF_LENGTH) & (ay < C.GOAL_HALF_WIDTH)
-            out = (ay > C.TABLE_HALF_WIDTH) | ((ax > C.TABLE_HALF_LENGTH) & (ay >= C.GOAL_HALF_WIDTH))
-            first_goal = int(np.argmax(goal)) if goal.any() else C.SUBSTEPS
-            first_out = int(np.argmax(out)) if out.any() else C.SUBSTEPS
-            if first_goal <= first_out:
-                scorer = "home" if puck_xy[first_goal, 0] > 0 else "away"
-                return StepEvents(hits, speed_after_hit, scorer=scorer)
-            return StepEvents(hits, speed_after_hit, off_table=True)
-
-        half = "home" if x_end < 0.0 else "away"
-        if half == self._half:
-            self._steps_in_half += 1
-        else:
-            self._half, self._steps_in_half = half, 0
-        fault_steps = rules.fault_steps
-        faulter = self._half if fault_steps is not None and self._steps_in_half >= fault_steps else None
-
-        resting_in_middle = speed < rules.stuck_speed and abs(x_end) < rules.stuck_half_width
-        self._steps_stuck = self._steps_stuck + 1 if resting_in_middle else 0
-        stuck = self._steps_stuck >= rules.stuck_steps
-        return StepEvents(hits, speed_after_hit, faulter=faulter, stuck=stuck)
+        puck_path = self._states[0][:, self._state_qpos0 : self._state_qpos0 + 2]  # (20, 2) world
+        return self.referee.events(hits, self._qpos[0:2].tolist(), self._qvel[0:2].tolist(), puck_path)
