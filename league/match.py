@@ -16,6 +16,7 @@ import numpy as np
 from agents.base import Agent
 from envs import constants as C
 from envs.parallel_env import AirHockeyParallelEnv, EnvConfig
+from league.episode import EpisodeTally
 
 
 @dataclass(frozen=True)
@@ -103,7 +104,7 @@ def play_match(home: Agent, away: Agent, config: MatchConfig) -> MatchResult:
     env = AirHockeyParallelEnv(config.env, render_mode="rgb_array" if config.video_path else None)
     frames: list[np.ndarray] = []
     frame_every = round((1.0 / C.CONTROL_DT_S) / config.video_fps)
-    goals, faults, hits, violations = Counter(), Counter(), Counter(), Counter()
+    tallies = {side: EpisodeTally(side) for side in C.ROBOTS}  # the whole match's counts per side
     outcomes: Counter = Counter()
     episodes = 0
     start = time.perf_counter()
@@ -117,17 +118,10 @@ def play_match(home: Agent, away: Agent, config: MatchConfig) -> MatchResult:
                 frames.append(env.render())
             actions = {side: agents[side].act(observations[side]) for side in C.ROBOTS}
             observations, _, terminations, truncations, infos = env.step(actions)
-            events = infos["home"]["events"]
-            hits.update(events.hits)
             for side in C.ROBOTS:
-                violations[side] += infos[side]["violation"]
+                tallies[side].add_step(infos[side])
             if terminations["home"] or truncations["home"]:
-                outcome = infos["home"]["outcome"]
-                outcomes[outcome] += 1
-                if events.scorer:
-                    goals[events.scorer] += 1
-                if events.faulter:
-                    faults[events.faulter] += 1
+                outcomes[infos["home"]["outcome"]] += 1
                 if step + 1 < config.steps:
                     observations, _ = env.reset()
                     for side in C.ROBOTS:
@@ -144,8 +138,7 @@ def play_match(home: Agent, away: Agent, config: MatchConfig) -> MatchResult:
         episodes=episodes,
         outcomes=dict(outcomes),
         players={
-            side: PlayerStats(goals[side], faults[side], hits[side], violations[side])
-            for side in C.ROBOTS
+            side: PlayerStats(t.goals, t.faults, t.hits, t.violations) for side, t in tallies.items()
         },
         wall_s=wall_s,
     )

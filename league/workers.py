@@ -20,6 +20,7 @@ import torch
 
 from agents.rl.replay import Batch
 from agents.tsac.policy import EVAL_MODE, ActingMode
+from league.episode import play_episode
 from envs.rewards import RewardConfig
 
 
@@ -124,35 +125,20 @@ class MatchWorker:
         self.policy.random_options = random_options and learn
         self.env.env.set_reward_config("home", reward)
         rows: dict[str, list] = {k: [] for k in Batch._fields}
+
+        def collect(obs, choice, r, next_obs, terminated) -> None:
+            for name, value in zip(Batch._fields, (obs, choice.option_prev, choice.option, r, next_obs, terminated)):
+                rows[name].append(value)
+
         stats = []
         for spec, seed in plan:
             self.env.opponent = self._opponent(spec)
-            obs, _ = self.env.reset(seed=seed, options={"server": "home" if seed % 2 == 0 else "away"})
-            self.agent.reset(seed=seed + 7)
-            s = {"steps": 0, "reward": 0.0, "goals": 0, "concedes": 0, "faults": 0, "opponent_faults": 0, "hits": 0,
-                 "violations": 0, "crossed": False, "outcome": ""}
-            done = False
-            while not done:
-                action = self.agent.act(obs)
-                choice = self.policy.last
-                next_obs, r, terminated, truncated, info = self.env.step(action)
-                if learn:
-                    for name, value in zip(Batch._fields, (obs, choice.option_prev, choice.option, r, next_obs, terminated)):
-                        rows[name].append(value)
-                obs = next_obs
-                events = info["events"]
-                s["steps"] += 1
-                s["reward"] += r
-                s["hits"] += int("home" in events.hits)
-                s["violations"] += int(info["violation"])
-                s["crossed"] |= info["reward_terms"]["line_crossing"] > 0
-                if events.scorer is not None:
-                    s["goals" if events.scorer == "home" else "concedes"] += 1
-                if events.faulter is not None:
-                    s["faults" if events.faulter == "home" else "opponent_faults"] += 1
-                done = terminated or truncated
-            s["outcome"] = info["outcome"] or ""
-            stats.append(EpisodeStats(opponent=spec.id, **s))
+            t = play_episode(self.env, self.agent, seed, {"server": "home" if seed % 2 == 0 else "away"},
+                             self.policy, collect if learn else None)
+            stats.append(EpisodeStats(opponent=spec.id, steps=t.steps, reward=t.reward, goals=t.goals,
+                                      concedes=t.concedes, faults=t.faults, opponent_faults=t.opponent_faults,
+                                      hits=t.hits, violations=t.violations, crossed=t.line_crossed,
+                                      outcome=t.outcome))
         batch = None
         if learn and rows["obs"]:
             batch = Batch(*(torch.as_tensor(np.asarray(rows[name], dtype=np.float32)) for name in Batch._fields))

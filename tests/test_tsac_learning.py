@@ -38,11 +38,11 @@ def success_rate(agent, seeds=EVAL_SEEDS) -> float:
 def test_tsac_learns_the_serve_within_30000_steps(tmp_path: Path):
     # Warm-ups shortened from the thesis's 20,000: critic, actor and termination learn after
     # 10,000 steps of uniformly random options. The termination is learned in the thesis
-    # code's form (TsacForm.CODE, the default) with 10 samples for its V: beta dips to ~0.01
-    # and recovers to 0.1-0.2 (in the literal form it collapses to ~1e-9 and the serve stays
-    # at 0.1-0.4: README, "The termination: literal vs code form").
-    learner = TsacConfig(critic_warmup=10_000, actor_warmup=10_000, termination_warmup=10_000, mc_samples=10,
-                         buffer_size=100_000)
+    # code's form (TsacForm.CODE, the default) with the thesis's 50 samples for its V: beta
+    # dips to ~0.01 and recovers to 0.1-0.2 (in the literal form it collapses to ~1e-9 and the
+    # serve stays at 0.1-0.4; with 10 samples this seed's run ended at 0.35 with beta alive:
+    # README, "The termination: literal vs code form").
+    learner = TsacConfig(critic_warmup=10_000, actor_warmup=10_000, termination_warmup=10_000, buffer_size=100_000)
     config = TrainConfig(run_dir=tmp_path / "serve", task=Task.HIT, opponent="hold", steps=30_000,
                          epoch_steps=2_000, learner=learner, seed=0, torch_threads=1)
     Trainer(config).run(progress=False)

@@ -48,9 +48,9 @@ from agents.storage import (
 )
 from agents.tsac import TsacConfig, TsacLearner, TsacOptionPolicy
 from agents.tsac.learner import LEGACY_FIELDS
-from envs import constants as C
 from envs.rewards import REWARD_TERMS
 from league.csv_log import CsvLog, fmt
+from league.episode import EpisodeTally, play_episode
 from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
 
 
@@ -128,6 +128,17 @@ EPOCH_FIELDS = (
 """Per epoch: sums of the episode counts, means of the rest (reward terms per episode, options
 per step, update metrics per update)."""
 _STEP_MEANS = ("option_x_mean", "option_y_mean", "option_spread")
+
+
+def episode_row(tally: EpisodeTally, episode: int, env_steps: int) -> dict:
+    """An `EPISODE_FIELDS` row of episodes.csv from an episode's tally."""
+    x, y, spread = tally.option_stats()
+    return {"episode": episode, "env_steps": env_steps, "length": tally.steps, "reward": tally.reward,
+            **{f"reward_{t}": tally.reward_terms[t] for t in REWARD_TERMS}, "success": tally.success,
+            "outcome": tally.outcome or ("success" if tally.success else ""), "goals": tally.goals, "concedes": tally.concedes, "faults": tally.faults,
+            "hits": tally.hits, "crossings": tally.crossings, "violations": tally.violations,
+            "terminations": tally.terminations, "beta_mean": tally.beta_mean, "option_x_mean": x,
+            "option_y_mean": y, "option_spread": spread}
 
 
 class _EpochTotals:
@@ -272,60 +283,29 @@ class Trainer:
         cfg = self.config
         seed = int(self.rng.integers(2**31))
         options = {"server": self.next_server} if cfg.task is Task.GAME else None
-        obs, _ = self.env.reset(seed=seed, options=options)
-        self.agent.reset(seed=seed + 7)
-        lc = self.learner.config
-        row = {"episode": self.episodes + 1, "length": 0, "reward": 0.0, **{f"reward_{t}": 0.0 for t in REWARD_TERMS},
-               "success": False, "outcome": "", **dict.fromkeys(_EPISODE_SUMS[1:], 0)}
-        beta_sum = 0.0
-        options = []
-        in_own_half = obs[0] < C.GEOMETRY.centre_x_robot
-        start = time.perf_counter()
-        done = False
-        while not done:
-            self.policy.random_options = self.learner.steps_seen < lc.random_option_steps
-            action = self.agent.act(obs)
-            choice = self.policy.last
-            next_obs, reward, terminated, truncated, info = self.env.step(action)
+        random_steps = self.learner.config.random_option_steps
+
+        def before_act() -> None:
+            self.policy.random_options = self.learner.steps_seen < random_steps
+
+        def learn(obs, choice, reward, next_obs, terminated) -> None:
             self.learner.add(obs, choice.option_prev, choice.option, reward, next_obs, terminated)
             for _ in range(self.learner.due_updates()):
                 self.totals.add_update(self.learner.update())
-            obs = next_obs
             self.env_steps += 1
             if self.env_steps <= cfg.steps:
                 bar.update(1)
-            row["length"] += 1
-            row["reward"] += reward
-            for t, v in info["reward_terms"].items():
-                row[f"reward_{t}"] += v
-            row["terminations"] += int(choice.terminated and row["length"] > 1)
-            options.append(choice.option[:2])
-            now_own_half = next_obs[0] < C.GEOMETRY.centre_x_robot
-            row["crossings"] += int(in_own_half and not now_own_half)
-            in_own_half = now_own_half
-            beta_sum += choice.beta if row["length"] > 1 else 0.0
-            row["violations"] += int(info["violation"])
-            events = info["events"]
-            row["hits"] += int("home" in events.hits)
-            if events.scorer is not None:
-                row["goals" if events.scorer == "home" else "concedes"] += 1
-            row["faults"] += int(events.faulter == "home")
-            done = terminated or truncated
-            if done:
-                row["success"] = bool(info["success"])
-                row["outcome"] = info["outcome"] or ("success" if info["success"] else "")
+
+        start = time.perf_counter()
+        tally = play_episode(self.env, self.agent, seed, options, self.policy, learn, before_act)
         self.next_server = self.env.env.next_server
         self.episodes += 1
-        row["env_steps"] = self.env_steps
-        row["beta_mean"] = beta_sum / max(row["length"] - 1, 1)
-        held = np.asarray(options)
-        row["option_x_mean"], row["option_y_mean"] = held.mean(axis=0)
-        row["option_spread"] = float(np.sqrt(((held - held.mean(axis=0)) ** 2).sum(axis=1).mean()))
+        row = episode_row(tally, self.episodes, self.env_steps)
         self.totals.add_episode(row)
-        self.totals.s["beta_sum"] += beta_sum
-        self.totals.s["beta_n"] += max(row["length"] - 1, 0)
+        self.totals.s["beta_sum"] += tally.beta_sum
+        self.totals.s["beta_n"] += max(tally.steps - 1, 0)
         self.totals.s["wall_s"] += time.perf_counter() - start
-        self.totals.s["env_steps"] += row["length"]
+        self.totals.s["env_steps"] += tally.steps
         self.episode_log.append(row)
         return row
 
