@@ -1,9 +1,9 @@
 """Learned agents from checkpoints: `load_learned_agent("runs/X")` (a run's latest) or a
 checkpoint folder (`runs/X/checkpoints/ckpt-000020000`).
 
-A folder holds `learner.json` (config, file hashes) and `policy.safetensors` (actor and
-termination weights). 2-D options make a `HierarchicalAgent` over ATACOM; 7-D actions a
-`HierarchicalAgent` over `JointVelocityAtacom` (flat SAC). They act in
+A folder holds `learner.json` (or a pool snapshot's `policy.json`: kind, config, file
+hashes) and `policy.safetensors`; the algorithm its `kind` names builds the agent (TSAC: a
+`HierarchicalAgent` over ATACOM; flat SAC: over `JointVelocityAtacom`). They act in
 `agents.tsac.EVAL_MODE` unless a mode is given (`ActingMode`: sample, mean, threshold).
 """
 
@@ -12,7 +12,6 @@ from __future__ import annotations
 from pathlib import Path
 
 from agents.storage import LATEST, CheckpointError, latest_checkpoint, sha256_file
-from envs import constants as C
 
 
 def resolve_checkpoint(path: Path) -> Path:
@@ -30,22 +29,22 @@ def resolve_checkpoint(path: Path) -> Path:
 
 
 def load_learned_agent(path: Path, mode=None, seed: int | None = None, name: str | None = None):
-    """`mode`: an `ActingMode` (default `EVAL_MODE`)."""
-    from agents.tsac.policy import EVAL_MODE, load_policy
+    """The acting agent of the checkpoint or run at `path`, built by its algorithm (the
+    checkpoint's `kind`, `agents.algorithms`); `mode`: an `ActingMode` (default `EVAL_MODE`)."""
+    from agents.algorithms import algorithm, checkpoint_kind
+    from agents.tsac.policy import EVAL_MODE, policy_meta
+    from agents.storage import load_tensors
 
     folder = resolve_checkpoint(path)
-    policy = load_policy(folder, mode=EVAL_MODE if mode is None else mode, seed=seed)
-    label = name or str(path)
-    if policy.config.option_dim == 2:
-        from agents.hierarchical import HierarchicalAgent
-        from controllers.atacom import AtacomController
-
-        agent = HierarchicalAgent(policy, AtacomController(), name=label)
-    elif policy.config.option_dim == C.N_JOINTS:
-        from agents.flat_sac import flat_sac_agent
-
-        agent = flat_sac_agent(policy, name=label)
-    else:
-        raise CheckpointError(f"{folder}: a policy with {policy.config.option_dim}-D actions is neither TSAC nor flat SAC")
-    agent.weights_sha256 = sha256_file(folder / "policy.safetensors")
-    return agent
+    meta, state = policy_meta(folder)
+    try:
+        algo = algorithm(checkpoint_kind(state))
+        config = algo.config_from_json(state["config"])
+        weights = folder / state["policy"]["file"]
+        tensors = load_tensors(weights, state["policy"]["sha256"])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise CheckpointError(f"{meta} does not describe a loadable policy ({exc})") from None
+    acting = algo.acting(config, mode=EVAL_MODE if mode is None else mode, seed=seed, name=name or str(path))
+    acting.load(tensors, source=weights)
+    acting.agent.weights_sha256 = sha256_file(weights)
+    return acting.agent

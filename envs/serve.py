@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from envs import constants as C
-from envs.constants import BASE_POS_WORLD, GOAL_HALF_WIDTH, TABLE_HALF_LENGTH
+from envs.constants import GOAL_HALF_WIDTH
 from envs.frames import position_robot_to_world, vector_robot_to_world
 
 

@@ -72,6 +72,8 @@ def _ratio(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from agents.algorithms import algorithm_names
+
     from agents.registry import agent_names
 
     parser = argparse.ArgumentParser(prog="league", description="Self-play league for robotic air hockey.")
@@ -107,7 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
     train = commands.add_parser("train", help="train a learned agent on a task against a fixed opponent")
     train.add_argument("--task", choices=("hit", "defend", "game"), default="hit", help="task (default hit, the serve)")
     train.add_argument("--opponent", default="baseline", help="a registered agent (default baseline)")
-    train.add_argument("--algo", choices=("tsac", "sac"), default="tsac",
+    train.add_argument("--algo", choices=algorithm_names(), default="tsac",
                        help="tsac: hierarchical TSAC over ATACOM; sac: flat SAC in joint space (default tsac)")
     train.add_argument("--steps", type=_positive_int, default=None, help="env steps to train (default 100000)")
     train.add_argument("--run-dir", type=Path, default=None, help="output folder (default runs/ALGO-TASK-seedS)")
@@ -286,7 +288,7 @@ def _train(args: argparse.Namespace) -> int:
     from agents.storage import CheckpointError
     from agents.tsac import TsacConfig, TsacForm
     from envs.tasks import Task
-    from league.train import Algo, Trainer, TrainConfig, resume_config, summary_line
+    from league.train import Trainer, TrainConfig, resume_config, summary_line
 
     try:
         if args.resume is not None:
@@ -304,14 +306,14 @@ def _train(args: argparse.Namespace) -> int:
                 overrides["form"] = TsacForm(args.form)
             learner = replace(learner, **overrides)
             run_dir = args.run_dir or Path("runs") / f"{args.algo}-{args.task}-seed{args.seed}"
-            config = TrainConfig(run_dir=run_dir, task=Task(args.task), opponent=args.opponent, algo=Algo(args.algo),
+            config = TrainConfig(run_dir=run_dir, task=Task(args.task), opponent=args.opponent, algo=args.algo,
                                  steps=args.steps or 100_000, seed=args.seed, epoch_steps=args.epoch_steps,
                                  learner=learner, torch_threads=args.threads)
         trainer = Trainer(config, resume=args.resume is not None)
     except (ValueError, FileExistsError, CheckpointError) as error:
         print(f"league train: error: {error}", file=sys.stderr)
         return 2
-    print(f"run {config.run_dir}: {config.algo.value} on {config.task.value} vs {config.opponent}, "
+    print(f"run {config.run_dir}: {config.algo} on {config.task.value} vs {config.opponent}, "
           f"{config.steps} steps, seed {config.seed}" + (f", resumed at {trainer.env_steps}" if args.resume else ""))
     try:
         row = trainer.run(progress=not args.no_progress)

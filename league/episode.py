@@ -89,14 +89,14 @@ class EpisodeTally:
         return float(centre[0]), float(centre[1]), float(np.sqrt(((held - centre) ** 2).sum(axis=1).mean()))
 
 
-def play_episode(env, agent, seed: int, options: dict | None = None, policy=None,
+def play_episode(env, agent, seed: int, options: dict | None = None,
                  on_transition: Callable | None = None, before_act: Callable | None = None) -> EpisodeTally:
     """Play one episode of a task env (`envs.tasks.AirHockeyTaskEnv`, the opponent inside it).
 
-    The env is reset with `seed` and `options`, the agent with `seed + 7`. `policy`: the
-    agent's option policy (its `last` choice is tallied and passed on); `before_act()` runs
-    before every action, `on_transition(obs, choice, reward, next_obs, terminated)` after
-    every step."""
+    The env is reset with `seed` and `options`, the agent with `seed + 7`. A learned agent
+    (one with `act_and_choose`) returns its option choice with each command; it is tallied
+    and passed on. `before_act()` runs before every action,
+    `on_transition(obs, choice, reward, next_obs, terminated)` after every step."""
     obs, _ = env.reset(seed=seed, options=options)
     agent.reset(seed=seed + 7)
     tally = EpisodeTally(env.config.side, float(obs[0]))
@@ -104,8 +104,10 @@ def play_episode(env, agent, seed: int, options: dict | None = None, policy=None
     while not done:
         if before_act is not None:
             before_act()
-        action = agent.act(obs)
-        choice = policy.last if policy is not None else None
+        if hasattr(agent, "act_and_choose"):
+            action, choice = agent.act_and_choose(obs)
+        else:
+            action, choice = agent.act(obs), None
         next_obs, reward, terminated, truncated, info = env.step(action)
         if on_transition is not None:
             on_transition(obs, choice, reward, next_obs, terminated)

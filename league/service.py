@@ -43,8 +43,9 @@ from agents.storage import (
     latest_checkpoint,
     read_json,
 )
-from agents.tsac import TsacConfig, TsacLearner
-from agents.tsac.learner import LEGACY_FIELDS, config_to_json
+from agents.algorithms import algorithm
+from agents.tsac import TsacConfig
+from agents.tsac.learner import LEGACY_FIELDS
 from agents.tsac.policy import EVAL_MODE, ActingMode, save_policy
 from league.csv_log import CsvLog
 from league.curriculum import Curriculum, CurriculumConfig, CurriculumKind
@@ -97,7 +98,10 @@ class LeagueConfig:
     eval_mode: ActingMode = EVAL_MODE
     """How the learner acts in those (`ActingMode`; default: termination sampled, mean option)."""
     horizon: int = 600
+    algo: str = "tsac"
+    """The learner's algorithm (`agents.algorithms`)."""
     learner: TsacConfig = field(default_factory=TsacConfig)
+    """The learner settings; the algorithm makes its config from them."""
     curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
     """Its `kind` is set by the preset."""
     seed: int = 0
@@ -121,6 +125,7 @@ class LeagueConfig:
             raise ValueError("pretrain-epochs and eval-episodes must be >= 0")
         if not 0.0 < self.win_rate_decay <= 1.0:
             raise ValueError(f"win_rate_decay must be in (0, 1], got {self.win_rate_decay}")
+        algorithm(self.algo)  # an unknown algorithm is a ValueError here
 
     @property
     def self_learning(self) -> bool:
@@ -156,6 +161,7 @@ class League:
         from agents.rl.runtime import configure_torch
 
         self.config = config
+        self.algorithm = algorithm(config.algo)
         self.log = log or logging.getLogger(__name__).info  # the CLI passes print
         self.run_dir = Path(config.run_dir)
         self.checkpoints = self.run_dir / "checkpoints"
@@ -168,7 +174,7 @@ class League:
             self.run_dir.mkdir(parents=True, exist_ok=True)
             atomic_write_json(self.run_dir / "league.json", config.to_json())
             self.pool = OpponentPool.create(self.run_dir / "pool", config.pool_size)
-            self.learner = TsacLearner(config.learner, seed=config.seed)
+            self.learner = self.algorithm.new_learner(self.algorithm.make_config(config.learner), config.seed)
             self.rng = np.random.default_rng(config.seed)
             self.curriculum = Curriculum(config.curriculum_config())
             self.epoch = 0
@@ -192,7 +198,7 @@ class League:
             raise LeagueError(f"{self.run_dir} has no checkpoint to resume from ({self.checkpoints / LATEST} is missing)")
         try:
             state = read_json(folder / "league.json")
-            self.learner = TsacLearner.load(folder)
+            self.learner = self.algorithm.load_learner(folder)
             pool_state = PoolState.from_json(state["pool"], str(folder / "league.json"))
             self.rng = np.random.default_rng()
             self.rng.bit_generator.state = state["rng"]
@@ -230,12 +236,12 @@ class League:
     # ------------------------------------------------------------------ workers
     def _start_workers(self) -> None:
         cfg = self.config
-        learner_json = config_to_json(self.learner.config)
+        learner_json = self.algorithm.config_to_json(self.learner.config)
         if cfg.local:
-            self.executor = LocalExecutor(cfg.workers, learner_json, cfg.horizon)
+            self.executor = LocalExecutor(cfg.workers, learner_json, cfg.horizon, kind=cfg.algo)
         else:
             self.executor = RayExecutor(cfg.workers, learner_json, cfg.horizon, run_name=self.run_dir.name,
-                                        cpus=cfg.worker_cpus)
+                                        cpus=cfg.worker_cpus, kind=cfg.algo)
         self.worker_version = [-1] * cfg.workers
         self._publish()
 
@@ -346,7 +352,7 @@ class League:
         self.epoch += 1
         learner = self.learner
         new_pool, evicted = self.pool.with_snapshot(
-            self.epoch, lambda folder: save_policy(folder, learner.config, learner.policy_tensors()))
+            self.epoch, lambda folder: save_policy(folder, learner.config, learner.policy_tensors(), learner.kind))
         row = self.totals.row(self.epoch, learner, self.version, evaluation,
                               opponents=";".join(e.id for e in new_pool.entries), curriculum=self.curriculum.describe(),
                               eval_mode=self.config.eval_mode.value)

@@ -68,23 +68,17 @@ class WorkerResult(NamedTuple):
 
 
 class MatchWorker:
-    def __init__(self, index: int, learner_config: dict, horizon: int = 600) -> None:
-        from agents.hierarchical import HierarchicalAgent
-        from agents.rl.networks import SquashedGaussianActor, TerminationNet
-        from agents.tsac import TsacOptionPolicy
-        from agents.tsac.learner import config_from_json
-        from controllers.atacom import AtacomController
+    def __init__(self, index: int, learner_config: dict, horizon: int = 600, kind: str = "tsac") -> None:
+        from agents.algorithms import algorithm
         from envs.parallel_env import EnvConfig
         from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
 
         torch.set_num_threads(1)
         self.index = index
-        cfg = config_from_json(learner_config)
-        self.config = cfg
-        self.actor = SquashedGaussianActor(cfg.obs_dim, cfg.option_low, cfg.option_high, cfg.hidden)
-        self.termination = TerminationNet(cfg.obs_dim, cfg.option_dim, cfg.hidden, cfg.termination_bias_init)
-        self.policy = TsacOptionPolicy(cfg, self.actor, self.termination)
-        self.agent = HierarchicalAgent(self.policy, AtacomController(), name="learner")
+        algo = algorithm(kind)  # the learner's algorithm builds the acting agent
+        self.config = algo.config_from_json(learner_config)
+        self._acting = algo.acting(self.config, name="learner")
+        self.policy, self.agent = self._acting.policy, self._acting.agent
         self.env = AirHockeyTaskEnv(TaskConfig(task=Task.GAME, env=EnvConfig(horizon=horizon)), opponent=None)
         self.version = -1
         self._opponents: dict[str, object] = {}
@@ -98,9 +92,7 @@ class MatchWorker:
         return ray.get_runtime_context().get_node_id()
 
     def set_weights(self, version: int, tensors: dict[str, torch.Tensor]) -> None:
-        from agents.tsac.policy import load_policy_tensors
-
-        load_policy_tensors(Path("<published weights>"), tensors, self.actor, self.termination)
+        self._acting.load(tensors)
         self.version = version
 
     def _opponent(self, spec: OpponentSpec):
@@ -134,7 +126,7 @@ class MatchWorker:
         for spec, seed in plan:
             self.env.opponent = self._opponent(spec)
             t = play_episode(self.env, self.agent, seed, {"server": "home" if seed % 2 == 0 else "away"},
-                             self.policy, collect if learn else None)
+                             collect if learn else None)
             stats.append(EpisodeStats(opponent=spec.id, steps=t.steps, reward=t.reward, goals=t.goals,
                                       concedes=t.concedes, faults=t.faults, opponent_faults=t.opponent_faults,
                                       hits=t.hits, violations=t.violations, crossed=t.line_crossed,
@@ -148,8 +140,8 @@ class MatchWorker:
 class LocalExecutor:
     """Workers in this process, called one at a time (deterministic, easy to debug)."""
 
-    def __init__(self, n_workers: int, learner_config: dict, horizon: int) -> None:
-        self.workers = [MatchWorker(i, learner_config, horizon) for i in range(n_workers)]
+    def __init__(self, n_workers: int, learner_config: dict, horizon: int, kind: str = "tsac") -> None:
+        self.workers = [MatchWorker(i, learner_config, horizon, kind) for i in range(n_workers)]
         self._pending: list[tuple[int, dict]] = []
         self.failures = 0
 
@@ -175,13 +167,13 @@ class RayExecutor:
     max_restarts, takes the next call) and is counted in `failures`."""
 
     def __init__(self, n_workers: int, learner_config: dict, horizon: int, run_name: str, cpus: float,
-                 max_restarts: int = 3) -> None:
+                 max_restarts: int = 3, kind: str = "tsac") -> None:
         import ray
 
         remote = ray.remote(MatchWorker)
         self.actors = [
             remote.options(name=f"league-{run_name}-worker-{i}", num_cpus=cpus, max_restarts=max_restarts,
-                           max_task_retries=0).remote(i, learner_config, horizon)
+                           max_task_retries=0).remote(i, learner_config, horizon, kind)
             for i in range(n_workers)
         ]
         ray.get([a.ping.remote() for a in self.actors])

@@ -3,6 +3,7 @@ uninterrupted one, bad checkpoints fail clearly, and trained agents play matches
 
 from __future__ import annotations
 
+import json
 import pickle
 import shutil
 from dataclasses import replace
@@ -20,13 +21,13 @@ from agents.tsac import ActingMode, TsacConfig, TsacLearner, load_policy
 from envs.tasks import Task
 from league.cli import main
 from league.match import MatchConfig, play_match
-from league.train import Algo, Trainer, TrainConfig, resume_config
+from league.train import Trainer, TrainConfig, resume_config
 
 SMALL = TsacConfig(hidden=(32, 32), batch_size=32, buffer_size=5_000, critic_warmup=150, actor_warmup=150,
                    termination_warmup=150, mc_samples=8)
 
 
-def small_run(tmp_path: Path, name: str, steps: int, algo: Algo = Algo.TSAC, **kw) -> TrainConfig:
+def small_run(tmp_path: Path, name: str, steps: int, algo: str = "tsac", **kw) -> TrainConfig:
     return TrainConfig(run_dir=tmp_path / name, task=Task.HIT, opponent="hold", algo=algo, steps=steps,
                        epoch_steps=300, learner=SMALL, torch_threads=1, seed=4, **kw)
 
@@ -143,16 +144,18 @@ def test_resume_drops_rows_written_after_the_checkpoint(tmp_path):
 
 
 def test_trained_agents_play_matches_safely_and_load_by_path(tmp_path):
-    for algo in (Algo.TSAC, Algo.SAC):
-        trainer = Trainer(small_run(tmp_path, algo.value, 400, algo=algo))
+    for algo in ("tsac", "sac"):
+        trainer = Trainer(small_run(tmp_path, algo, 400, algo=algo))
         trainer.run(progress=False)
-        agent = make_agent(str(tmp_path / algo.value))
+        agent = make_agent(str(tmp_path / algo))
         assert len(agent.weights_sha256) == 64
         result = play_match(agent, make_agent("baseline"), MatchConfig(steps=300, seed=1))
         assert result.players["home"].violation_steps == 0
-        latest = (tmp_path / algo.value / "checkpoints" / "latest").read_text().strip()
-        direct = load_learned_agent(tmp_path / algo.value / "checkpoints" / latest)
+        latest = (tmp_path / algo / "checkpoints" / "latest").read_text().strip()
+        direct = load_learned_agent(tmp_path / algo / "checkpoints" / latest)
         assert direct.weights_sha256 == agent.weights_sha256
+        learner_json = json.loads((tmp_path / algo / "checkpoints" / latest / "learner.json").read_text())
+        assert learner_json["kind"] == algo  # the registry's kind, which the loaders go by
 
 
 def test_training_metrics_are_consistent(tmp_path):

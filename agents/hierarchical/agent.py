@@ -38,6 +38,11 @@ class HierarchicalAgent:
         self.last_option = None
 
     def act(self, obs: np.ndarray) -> np.ndarray:
+        return self.act_and_choose(obs)[0]
+
+    def act_and_choose(self, obs: np.ndarray):
+        """The joint command and what the high level chose: its `choose(obs)` record (TSAC's
+        `OptionChoice`), or None for a policy that only has `option(obs)`."""
         obs = np.asarray(obs)
         if obs.ndim != 1 or obs.shape[0] < OBS_SIZE:
             raise ValueError(f"{self.name}: observation must have at least {OBS_SIZE} floats, got shape {obs.shape}")
@@ -45,6 +50,8 @@ class HierarchicalAgent:
         if self._fresh:  # the controller starts from the arm's state at the episode's start
             self.controller.reset(obs[6 : 6 + C.N_JOINTS].astype(float))
             self._fresh = False
-        option = np.asarray(self.policy.option(obs), dtype=float)
+        choose = getattr(self.policy, "choose", None)
+        choice = choose(obs) if choose is not None else None
+        option = np.asarray(choice.option if choice is not None else self.policy.option(obs), dtype=float)
         self.last_option = option
-        return self.controller.command(obs, option)
+        return self.controller.command(obs, option), choice

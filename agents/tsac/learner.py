@@ -22,6 +22,7 @@ from typing import NamedTuple
 import numpy as np
 import torch
 
+from agents.algorithms import checkpoint_kind
 from agents.config_json import from_json, to_json
 from agents.rl.networks import SquashedGaussianActor, TerminationNet, TwinCritic, twin_forward
 from agents.rl.optim import adam, load_optimizer_state, optimizer_state, polyak
@@ -64,8 +65,10 @@ class TsacLearner:
     """Networks, optimisers, temperature, replay buffer and the update. `seed` makes it
     reproducible: initial weights, replay sampling and the update's noise."""
 
-    def __init__(self, config: TsacConfig | None = None, seed: int = 0) -> None:
+    def __init__(self, config: TsacConfig | None = None, seed: int = 0, kind: str = "tsac") -> None:
         self.config = cfg = config or TsacConfig()
+        self.kind = kind
+        """The checkpoint kind ('tsac', or 'sac' for flat SAC through the same update)."""
         torch.manual_seed(seed)  # the initial weights
         self.actor = SquashedGaussianActor(cfg.obs_dim, cfg.option_low, cfg.option_high, cfg.hidden)
         self.critic = TwinCritic(cfg.obs_dim, cfg.option_dim, cfg.hidden)
@@ -239,25 +242,16 @@ class TsacLearner:
         alpha = self.log_alpha.exp()
         s2, w = batch.next_obs, batch.option
         n = s2.shape[0]
-        # With beta = 1 (flat SAC) nothing is kept and Q(s', w) has weight 1 - beta = 0.
-        always_fresh = cfg.fixed_beta == 1.0
         if keep is None:
-            keep = (torch.zeros((n, cfg.mc_samples), dtype=torch.bool) if always_fresh
-                    else torch.rand((n, cfg.mc_samples), generator=self.generator) >= beta_next.unsqueeze(1))
+            keep = torch.rand((n, cfg.mc_samples), generator=self.generator) >= beta_next.unsqueeze(1)
         mean2, log_std2 = self.actor.distribution(s2)
-        if always_fresh and cfg.mc_samples == 1:  # every row fresh once: no gather needed
-            rows, s2_fresh = None, s2
-        else:
-            rows = (~keep).nonzero(as_tuple=True)[0]
-            mean2, log_std2, s2_fresh = mean2[rows], log_std2[rows], s2[rows]
+        rows = (~keep).nonzero(as_tuple=True)[0]
+        mean2, log_std2, s2_fresh = mean2[rows], log_std2[rows], s2[rows]
         if noise is None:
             noise = torch.randn((s2_fresh.shape[0], cfg.option_dim), generator=self.generator)
         w_fresh, log_prob_fresh = self.actor.squash(mean2, log_std2, noise)
-        fresh = torch.cat([s2_fresh, w_fresh], dim=1)
-        x = fresh if always_fresh else torch.cat([torch.cat([s2, w], dim=1), fresh])
+        x = torch.cat([torch.cat([s2, w], dim=1), torch.cat([s2_fresh, w_fresh], dim=1)])
         q_target = twin_forward(x, self.critic_target.params(), 2).min(dim=0).values
-        if always_fresh:
-            q_target = torch.cat([torch.zeros(n), q_target])
         entropy_alpha = alpha if cfg.entropy_bonus is EntropyBonus.NEXT else 0.0
         v_next = losses.mc_value(q_target[:n], keep, q_target[n:], log_prob_fresh, entropy_alpha)
         u_next = losses.value_on_arrival(beta_next, q_target[:n], v_next)
@@ -303,7 +297,7 @@ class TsacLearner:
             tensors.update(t)
             optim_meta[name] = meta
         state = {
-            "kind": "tsac",
+            "kind": self.kind,
             "config": config_to_json(self.config),
             "steps_seen": self.steps_seen,
             "updates": self.updates,
@@ -321,9 +315,10 @@ class TsacLearner:
     def load(cls, folder: Path) -> TsacLearner:
         folder = Path(folder)
         state = read_json(folder / "learner.json")
-        if state.get("kind") != "tsac":
-            raise CheckpointError(f"{folder / 'learner.json'} is not a TSAC learner checkpoint (kind {state.get('kind')!r})")
-        learner = cls(config_from_json(state["config"]))
+        kind = checkpoint_kind(state)
+        if kind not in ("tsac", "sac"):
+            raise CheckpointError(f"{folder / 'learner.json'} is not a TSAC or flat-SAC learner checkpoint (kind {kind!r})")
+        learner = cls(config_from_json(state["config"]), kind=kind)
         path = folder / state["weights"]["file"]
         tensors = load_tensors(path, state["weights"]["sha256"])
         for name, module in learner._modules().items():

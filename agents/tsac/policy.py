@@ -70,7 +70,6 @@ class TsacOptionPolicy:
         self._low = torch.tensor(config.option_low)
         self._high = torch.tensor(config.option_high)
         self._option: torch.Tensor | None = None
-        self.last: OptionChoice | None = None
         self.switches = 0
         """Held options ended by the termination so far (an episode's first option not
         counted; never reset): the switching rate that evaluation is checked against."""
@@ -79,9 +78,12 @@ class TsacOptionPolicy:
         if seed is not None:
             self.generator.manual_seed(seed)
         self._option = None
-        self.last = None
 
     def option(self, obs: np.ndarray) -> np.ndarray:
+        return self.choose(obs).option
+
+    def choose(self, obs: np.ndarray) -> OptionChoice:
+        """Keep or end the held option at `obs` and return what was chosen."""
         obs = np.asarray(obs, dtype=np.float32)
         if obs.shape != (self.config.obs_dim,):
             raise ValueError(f"TSAC policy needs an observation of shape ({self.config.obs_dim},), got {obs.shape}")
@@ -105,8 +107,7 @@ class TsacOptionPolicy:
                 self._option = self._new_option(s)
             option = self._option.numpy().astype(np.float64)
         prev = option if previous is None else previous.numpy().astype(np.float64)
-        self.last = OptionChoice(option, prev, terminate, beta)
-        return option
+        return OptionChoice(option, prev, terminate, beta)
 
     def _new_option(self, s: torch.Tensor) -> torch.Tensor:
         if self.random_options:
@@ -120,36 +121,48 @@ class TsacOptionPolicy:
 POLICY_JSON = "policy.json"
 
 
-def save_policy(folder: Path, config: TsacConfig, tensors: dict[str, torch.Tensor]) -> str:
-    """Write an acting-only snapshot (a pool entry): `policy.safetensors` + `policy.json`;
-    returns the weights' sha256."""
+def save_policy(folder: Path, config: TsacConfig, tensors: dict[str, torch.Tensor], kind: str = "tsac") -> str:
+    """Write an acting-only snapshot (a pool entry): `policy.safetensors` + `policy.json`
+    naming the algorithm `kind`; returns the weights' sha256."""
     from agents.storage import atomic_write_json, save_tensors
     from agents.tsac.learner import config_to_json
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     sha = save_tensors(folder / "policy.safetensors", tensors)
-    atomic_write_json(folder / POLICY_JSON, {"kind": "tsac", "config": config_to_json(config),
+    atomic_write_json(folder / POLICY_JSON, {"kind": kind, "config": config_to_json(config),
                                              "policy": {"file": "policy.safetensors", "sha256": sha}})
     return sha
 
 
+def policy_meta(folder: Path) -> tuple[Path, dict]:
+    """The JSON of a checkpoint folder (`learner.json`) or a pool snapshot (`policy.json`)."""
+    folder = Path(folder)
+    meta = folder / POLICY_JSON if (folder / POLICY_JSON).is_file() else folder / "learner.json"
+    return meta, read_json(meta)
+
+
+def new_policy(config: TsacConfig, mode: ActingMode = ActingMode.SAMPLE, seed: int | None = None) -> TsacOptionPolicy:
+    """A policy over freshly initialised actor and termination networks of `config`."""
+    actor = SquashedGaussianActor(config.obs_dim, config.option_low, config.option_high, config.hidden)
+    termination = TerminationNet(config.obs_dim, config.option_dim, config.hidden, config.termination_bias_init)
+    return TsacOptionPolicy(config, actor, termination, mode=mode, seed=seed)
+
+
 def load_policy(folder: Path, mode: ActingMode = EVAL_MODE, seed: int | None = None) -> TsacOptionPolicy:
     """A policy from a checkpoint folder (`learner.json` + `policy.safetensors`) or a pool
-    snapshot (`policy.json` + `policy.safetensors`)."""
+    snapshot (`policy.json` + `policy.safetensors`), of TSAC or flat SAC."""
+    from agents.algorithms import checkpoint_kind
     from agents.tsac.learner import config_from_json
 
     folder = Path(folder)
-    meta = folder / POLICY_JSON if (folder / POLICY_JSON).is_file() else folder / "learner.json"
-    state = read_json(meta)
-    if state.get("kind") != "tsac":
-        raise CheckpointError(f"{meta} is not a TSAC checkpoint (kind {state.get('kind')!r})")
-    config = config_from_json(state["config"])
-    actor = SquashedGaussianActor(config.obs_dim, config.option_low, config.option_high, config.hidden)
-    termination = TerminationNet(config.obs_dim, config.option_dim, config.hidden, config.termination_bias_init)
+    meta, state = policy_meta(folder)
+    if checkpoint_kind(state) not in ("tsac", "sac"):
+        raise CheckpointError(f"{meta} is not a TSAC or flat-SAC checkpoint (kind {state.get('kind')!r})")
+    policy = new_policy(config_from_json(state["config"]), mode=mode, seed=seed)
     path = folder / state["policy"]["file"]
-    load_policy_tensors(path, load_tensors(path, state["policy"]["sha256"]), actor, termination)
-    return TsacOptionPolicy(config, actor, termination, mode=mode, seed=seed)
+    load_policy_tensors(path, load_tensors(path, state["policy"]["sha256"]), policy.actor, policy.termination)
+    return policy
 
 
 def load_policy_tensors(path: Path, tensors: dict[str, torch.Tensor], actor: torch.nn.Module, termination: torch.nn.Module) -> None:

@@ -5,12 +5,11 @@ from league.train.plot import plot_run
 from league.train.trainer import (
     EPISODE_FIELDS,
     EPOCH_FIELDS,
-    Algo,
     Trainer,
     TrainConfig,
     resume_config,
     summary_line,
 )
 
-__all__ = ["EPISODE_FIELDS", "EPOCH_FIELDS", "Algo", "TrainConfig", "Trainer", "plot_run", "resume_config",
+__all__ = ["EPISODE_FIELDS", "EPOCH_FIELDS", "TrainConfig", "Trainer", "plot_run", "resume_config",
            "summary_line"]

@@ -27,15 +27,15 @@ kept in the replay buffer) and the next run starts a new episode.
 
 from __future__ import annotations
 
-import enum
 import math
 import time
 from collections import deque
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
+from agents.algorithms import algorithm
 from agents.config_json import from_json, to_json
 from agents.registry import make_agent
 from agents.storage import (
@@ -46,19 +46,12 @@ from agents.storage import (
     latest_checkpoint,
     read_json,
 )
-from agents.tsac import TsacConfig, TsacLearner, TsacOptionPolicy
+from agents.tsac import TsacConfig
 from agents.tsac.learner import LEGACY_FIELDS
 from envs.rewards import REWARD_TERMS
 from league.csv_log import CsvLog, fmt
 from league.episode import EpisodeTally, play_episode
 from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
-
-
-class Algo(enum.Enum):
-    TSAC = "tsac"
-    """The hierarchical agent: TSAC options over ATACOM."""
-    SAC = "sac"
-    """Flat SAC over 7-D joint-velocity directions through ATACOM (thesis Fig. 4.5)."""
 
 
 @dataclass(frozen=True)
@@ -67,14 +60,17 @@ class TrainConfig:
     task: Task = Task.HIT
     opponent: str = "baseline"
     """A registered agent name (`agents.registry`)."""
-    algo: Algo = Algo.TSAC
+    algo: str = "tsac"
+    """A registered algorithm (`agents.algorithms`): 'tsac' (TSAC options over ATACOM) or
+    'sac' (flat SAC over joint-velocity directions through ATACOM, thesis Fig. 4.5)."""
     steps: int = 100_000
     """Env steps to train; the episode in progress at that count is finished."""
     seed: int = 0
     epoch_steps: int = 20_000
     """Env steps per epoch: one epochs.csv row and one checkpoint each (thesis: 20,000)."""
     learner: TsacConfig = field(default_factory=TsacConfig)
-    """The learner; for `Algo.SAC` the flat-SAC settings are applied on top."""
+    """The learner settings; the algorithm makes its config from them (flat SAC applies its
+    own on top)."""
     torch_threads: int = 2
     success_window: int = 50
     """Episodes in the running success rate of the progress bar."""
@@ -86,16 +82,13 @@ class TrainConfig:
             raise ValueError(f"epoch_steps must be > 0, got {self.epoch_steps}")
         if self.torch_threads <= 0:
             raise ValueError(f"torch_threads must be > 0, got {self.torch_threads}")
+        self.algorithm()  # an unknown algorithm is a ValueError here
 
-    def learner_config(self) -> TsacConfig:
-        if self.algo is Algo.TSAC:
-            return self.learner
-        from agents.flat_sac import flat_sac_config
+    def algorithm(self):
+        return algorithm(self.algo)
 
-        # Everything but what flat SAC fixes or sizes to its 7-D action (asdict keeps the enums).
-        keep = {k: v for k, v in asdict(self.learner).items()
-                if k not in ("fixed_beta", "mc_samples", "option_low", "option_high", "target_entropy")}
-        return flat_sac_config(**keep)
+    def learner_config(self):
+        return self.algorithm().make_config(self.learner)
 
     def to_json(self) -> dict:
         return to_json(self)
@@ -206,7 +199,7 @@ class Trainer:
                 raise FileExistsError(f"{run_dir} already holds a run; use --resume or another --run-dir")
             run_dir.mkdir(parents=True, exist_ok=True)
             atomic_write_json(run_dir / "run.json", config.to_json())
-            self.learner = TsacLearner(config.learner_config(), seed=config.seed)
+            self.learner = config.algorithm().new_learner(config.learner_config(), config.seed)
             self.rng = np.random.default_rng(config.seed)
             self.env_steps = self.episodes = self.epoch = 0
             self.next_server = "home"
@@ -222,22 +215,15 @@ class Trainer:
 
     # ------------------------------------------------------------------ setup
     def _make_agent(self):
-        lc = self.learner.config
-        self.policy = TsacOptionPolicy(lc, self.learner.actor, self.learner.termination)
-        if self.config.algo is Algo.TSAC:
-            from agents.hierarchical import HierarchicalAgent
-            from controllers.atacom import AtacomController
-
-            return HierarchicalAgent(self.policy, AtacomController(), name="tsac")
-        from agents.flat_sac import flat_sac_agent
-
-        return flat_sac_agent(self.policy)
+        acting = self.config.algorithm().acting(self.learner.config, learner=self.learner, name=self.config.algo)
+        self.policy = acting.policy
+        return acting.agent
 
     def _restore(self, run_dir: Path) -> None:
         folder = latest_checkpoint(self.checkpoints)
         if folder is None:
             raise CheckpointError(f"{run_dir} has no checkpoint to resume from ({self.checkpoints / LATEST} is missing)")
-        self.learner = TsacLearner.load(folder)
+        self.learner = self.config.algorithm().load_learner(folder)
         state = read_json(folder / "trainer.json")
         try:
             self.rng = np.random.default_rng()
@@ -256,7 +242,7 @@ class Trainer:
 
         cfg = self.config
         bar = tqdm(total=cfg.steps, initial=min(self.env_steps, cfg.steps), unit="step", disable=not progress,
-                   dynamic_ncols=True, mininterval=1.0, desc=f"{cfg.algo.value} {cfg.task.value}")
+                   dynamic_ncols=True, mininterval=1.0, desc=f"{cfg.algo} {cfg.task.value}")
         try:
             while self.env_steps < cfg.steps:
                 row = self._episode(bar)
@@ -297,7 +283,7 @@ class Trainer:
                 bar.update(1)
 
         start = time.perf_counter()
-        tally = play_episode(self.env, self.agent, seed, options, self.policy, learn, before_act)
+        tally = play_episode(self.env, self.agent, seed, options, learn, before_act)
         self.next_server = self.env.env.next_server
         self.episodes += 1
         row = episode_row(tally, self.episodes, self.env_steps)
