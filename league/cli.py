@@ -73,8 +73,8 @@ def _ratio(text: str) -> float:
 
 def build_parser() -> argparse.ArgumentParser:
     from agents.algorithms import algorithm_names
-
     from agents.registry import agent_names
+    from league.pool import Sampling
 
     parser = argparse.ArgumentParser(prog="league", description="Self-play league for robotic air hockey.")
     commands = parser.add_subparsers(dest="command", required=True)
@@ -146,7 +146,7 @@ def build_parser() -> argparse.ArgumentParser:
     start.add_argument("--pretrain-epochs", type=_non_negative_int, default=None,
                        help="SL presets: epochs against the baseline only before the pool joins "
                             "(default: the thesis's 100, or half of --epochs when that is less)")
-    start.add_argument("--sampling", choices=("uniform", "pfsp-hard", "pfsp-var"), default="uniform",
+    start.add_argument("--sampling", choices=tuple(s.value for s in Sampling), default="uniform",
                        help="opponent sampling (default uniform, thesis)")
     start.add_argument("--warmup", type=_non_negative_int, default=None, help="learner warm-ups in env steps (default 20000)")
     start.add_argument("--hidden", default=None, help="hidden layer widths, e.g. 256,256,256 (default, thesis)")

@@ -19,6 +19,7 @@ met yet counts as P = 0.5). A draw counts half a win.
 from __future__ import annotations
 
 import enum
+from collections.abc import Callable
 import shutil
 import time
 from dataclasses import asdict, dataclass, field, replace
@@ -66,14 +67,17 @@ class WinRate:
         return self.wins / self.games if self.games > 0 else 0.5
 
 
+#: The weight of an opponent the learner beats with probability x, per sampling rule
+#: (AlphaStar's PFSP weightings besides uniform). A new rule: a `Sampling` member and a line here.
+SAMPLING_WEIGHTS: dict[Sampling, Callable[[float], float]] = {
+    Sampling.UNIFORM: lambda x: 1.0,
+    Sampling.PFSP_HARD: lambda x: (1.0 - x) ** 2,
+    Sampling.PFSP_VAR: lambda x: x * (1.0 - x),
+}
+
+
 def pfsp_weight(win_rate: float, sampling: Sampling) -> float:
-    """AlphaStar's PFSP weightings of an opponent the learner beats with probability x."""
-    x = float(win_rate)
-    if sampling is Sampling.PFSP_HARD:
-        return (1.0 - x) ** 2
-    if sampling is Sampling.PFSP_VAR:
-        return x * (1.0 - x)
-    return 1.0
+    return SAMPLING_WEIGHTS[sampling](float(win_rate))
 
 
 def sampling_probabilities(rates: list[float], sampling: Sampling) -> np.ndarray:
