@@ -2,12 +2,14 @@
 squashed-Gaussian option actor, a termination network and a tuned temperature.
 
 One `update()` is one gradient step of Algorithm 1 — critics, actor, alpha, termination,
-targets — on a minibatch from the replay buffer; the math is `agents.tsac.losses`. What
-makes it fast on this CPU (DESIGN.md: overhead, not arithmetic, dominates):
+targets — on a minibatch from the replay buffer, in the config's `TsacForm` (the thesis
+code's, or the literal equations); the math is `agents.tsac.losses`. What makes it fast on
+this CPU (DESIGN.md: overhead, not arithmetic, dominates):
   * the twin critics are one stacked module (one batched matmul per layer for both);
-  * the Monte Carlo V(s') evaluates only the fresh options: a kept option's value is
-    Q(s', w), computed once per row (`losses.mc_value`); the fresh ones of the whole batch
-    go through the target and online critics in one forward pass each;
+  * every critic row a target needs goes through the target critics in one forward pass:
+    the code form's (s', w), (s', w') and the termination's B x M fresh options; in the
+    literal form only the fresh options of the Monte Carlo V(s') (a kept option's value is
+    Q(s', w), computed once per row, `losses.mc_value`);
   * targets, V and the advantage are computed under `no_grad`, the actor's loss runs
     through detached critic weights (no graph into the critics), fused Adam, one foreach
     lerp for the Polyak update.

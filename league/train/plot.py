@@ -67,7 +67,7 @@ def plot_run(run_dir: Path, out: Path | None = None, window: int = 20) -> Path:
     for col in ("hits", "crossings"):
         if col in episodes:
             ax.plot(x, roll(col), label=f"{col} / episode")
-    ax.set_title(f"hits and crossings into the opponent's half (mean of {window})")
+    ax.set_title(f"hits, crossings to the other half (mean of {window})")
     ax.legend()
     ax = axes[2, 1]
     if "option_x_mean" in episodes:
@@ -78,7 +78,7 @@ def plot_run(run_dir: Path, out: Path | None = None, window: int = 20) -> Path:
     ax.set_title("options held (robot frame, m)")
     ax = axes[2, 2]
     if not epochs.empty:
-        for col in [c for c in epochs.columns if c.startswith("reward_")]:
+        for col in [c for c in epochs.columns if c.startswith("reward_") and c != "reward_mean"]:
             if epochs[col].abs().sum() > 0:
                 ax.plot(epochs["env_steps"], epochs[col], "o-", label=col.removeprefix("reward_"))
         ax.legend(fontsize=8)
