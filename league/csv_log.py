@@ -1,7 +1,9 @@
 """Append-only CSV logs (episodes.csv, epochs.csv, a tournament's games.csv): one fsynced
 row at a time; a torn last line (a kill mid-write) is cut off on opening, so the next row
 starts on a line of its own; `truncate(n)` drops rows logged after the checkpoint a run
-resumes from. A file whose header names other columns is an error, never appended to."""
+resumes from. A file written with fewer columns (an older version's) is rewritten with the
+new ones, left empty in its rows; one whose header names columns this log does not have is
+an error, never appended to."""
 
 from __future__ import annotations
 
@@ -29,8 +31,13 @@ class CsvLog:
         data = self.path.read_bytes()
         header = next(csv.reader(io.StringIO(data.decode(errors="replace"))), [])
         if tuple(header) != self.fields:
-            raise ValueError(f"{self.path} holds the columns {header}, not {list(self.fields)}; "
-                             f"it was written by another version: move it aside")
+            if not set(header) <= set(self.fields):
+                raise ValueError(f"{self.path} holds the columns {header}, not {list(self.fields)}; "
+                                 f"it was written by another version: move it aside")
+            with open(self.path, newline="") as f:
+                old = [r for r in csv.DictReader(f) if None not in r.values() and None not in r]
+            self._write([{k: r.get(k, "") for k in self.fields} for r in old])
+            return
         if not data.endswith(b"\n"):  # torn by a kill mid-write: that row is lost, not merged
             with open(self.path, "r+b") as f:
                 f.truncate(data.rfind(b"\n") + 1)

@@ -10,6 +10,7 @@ collects it). `league.match.play_match`, the trainer and the match workers all c
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -116,3 +117,87 @@ def play_episode(env, agent, seed: int, options: dict | None = None,
         done = terminated or truncated
     tally.finish(info)
     return tally
+
+
+EPISODE_FIELDS = (
+    "episode", "env_steps", "length", "reward", *(f"reward_{t}" for t in REWARD_TERMS), "success", "outcome",
+    "goals", "concedes", "faults", "hits", "crossings", "violations", "terminations", "beta_mean",
+    "option_x_mean", "option_y_mean", "option_spread",
+)
+"""An episode's row (episodes.csv). crossings: the puck entering the opponent's half from the
+learner's; option_*: mean of the option held at each step (robot frame, m; first two
+dimensions) and `option_spread`, the rms distance of those options from their mean (m)."""
+UPDATE_FIELDS = ("critic_loss", "actor_loss", "alpha_loss", "termination_loss", "alpha", "entropy", "q_mean",
+                 "advantage_mean")
+"""The learner's update metrics averaged per epoch (`TsacMetrics` fields)."""
+_EPISODE_SUMS = ("success", "goals", "concedes", "faults", "hits", "crossings", "violations", "terminations")
+_STEP_MEANS = ("option_x_mean", "option_y_mean", "option_spread")
+
+
+def episode_row(tally: EpisodeTally, episode: int = 0, env_steps: int = 0) -> dict:
+    """An `EPISODE_FIELDS` row from an episode's tally (plus `beta_sum`, which the epoch
+    totals add up exactly)."""
+    x, y, spread = tally.option_stats()
+    return {"episode": episode, "env_steps": env_steps, "length": tally.steps, "reward": tally.reward,
+            **{f"reward_{t}": tally.reward_terms[t] for t in REWARD_TERMS}, "success": tally.success,
+            "outcome": tally.outcome or ("success" if tally.success else ""), "goals": tally.goals,
+            "concedes": tally.concedes, "faults": tally.faults, "hits": tally.hits, "crossings": tally.crossings,
+            "violations": tally.violations, "terminations": tally.terminations, "beta_mean": tally.beta_mean,
+            "beta_sum": tally.beta_sum, "option_x_mean": x, "option_y_mean": y, "option_spread": spread}
+
+
+class EpochTotals:
+    """Running sums of one epoch, of episodes (their rows) and of the learner's updates; a
+    plain dict `s` that checkpoints carry, so a resumed epoch's summary is exact. The trainer
+    and the league service each write their columns of `summary()`."""
+
+    def __init__(self, state: dict | None = None) -> None:
+        fresh = {"episodes": 0, "reward": 0.0, **dict.fromkeys(_EPISODE_SUMS, 0), "beta_sum": 0.0, "beta_n": 0,
+                 "updates": 0, "wall_s": 0.0, "env_steps": 0, "lost_calls": 0,
+                 **{f"reward_{t}": 0.0 for t in REWARD_TERMS},
+                 **{f"sum_{k}": 0.0 for k in (*UPDATE_FIELDS, *_STEP_MEANS)},
+                 **{f"n_{k}": 0 for k in UPDATE_FIELDS}}
+        # A checkpoint from before a field existed resumes with that field at zero.
+        self.s = fresh | dict(state) if state else fresh
+
+    def add_update(self, metrics) -> None:
+        self.s["updates"] += 1
+        for key in UPDATE_FIELDS:
+            value = getattr(metrics, key)
+            if math.isfinite(value):
+                self.s[f"sum_{key}"] += value
+                self.s[f"n_{key}"] += 1
+
+    def add_episode(self, row: dict) -> None:
+        s = self.s
+        s["episodes"] += 1
+        s["env_steps"] += row["length"]
+        s["reward"] += row["reward"]
+        for t in REWARD_TERMS:
+            s[f"reward_{t}"] += row[f"reward_{t}"]
+        for key in _EPISODE_SUMS:
+            s[key] += int(row[key])
+        s["beta_sum"] += row["beta_sum"]
+        s["beta_n"] += max(row["length"] - 1, 0)
+        for key in _STEP_MEANS:  # weighted by the episode's length: a mean per step
+            if math.isfinite(row[key]):
+                s[f"sum_{key}"] += row[key] * row["length"]
+
+    def summary(self) -> dict:
+        s = self.s
+        n = max(s["episodes"], 1)
+        wall = max(s["wall_s"], 1e-9)
+        out = {
+            "episodes": s["episodes"], "reward_mean": s["reward"] / n,
+            **{f"reward_{t}": s[f"reward_{t}"] / n for t in REWARD_TERMS},
+            "success_rate": s["success"] / n, "goals": s["goals"], "concedes": s["concedes"], "faults": s["faults"],
+            "hits": s["hits"], "crossings": s["crossings"], "violations": s["violations"],
+            "terminations_per_episode": s["terminations"] / n,
+            **{k: s[f"sum_{k}"] / max(s["env_steps"], 1) for k in _STEP_MEANS},
+            "beta_mean": s["beta_sum"] / s["beta_n"] if s["beta_n"] else float("nan"), "updates": s["updates"],
+            "steps_per_s": s["env_steps"] / wall, "updates_per_s": s["updates"] / wall, "wall_s": s["wall_s"],
+            "lost_calls": s["lost_calls"],
+        }
+        for key in UPDATE_FIELDS:
+            out[key] = s[f"sum_{key}"] / s[f"n_{key}"] if s[f"n_{key}"] else float("nan")
+        return out

@@ -49,8 +49,9 @@ from agents.tsac.learner import LEGACY_FIELDS
 from agents.tsac.policy import EVAL_MODE, ActingMode, save_policy
 from league.csv_log import CsvLog
 from league.curriculum import Curriculum, CurriculumConfig, CurriculumKind
-from league.ray_runtime import RayAddressError, init_ray
+from league.episode import EpochTotals
 from league.pool import BASELINE_ID, OpponentPool, PoolError, PoolState, Sampling
+from league.ray_runtime import RayAddressError, init_ray
 from league.workers import EpisodeStats, LocalExecutor, OpponentSpec, RayExecutor
 
 #: The thesis's six agent recipes: (self-learning, curriculum).
@@ -67,7 +68,12 @@ EPOCH_FIELDS = (
     "epoch", "env_steps", "episodes", "goals", "concedes", "faults", "hits", "violations", "eval_goals",
     "eval_concedes", "eval_faults", "eval_episodes", "eval_mode", "updates", "weight_version", "steps_per_s", "updates_per_s",
     "lost_calls", "opponents", "curriculum", "critic_loss", "alpha", "entropy", "beta_mean", "wall_s",
+    "crossings", "terminations_per_episode", "reward_mean", "option_x_mean", "option_y_mean", "option_spread",
+    "q_mean", "advantage_mean", "termination_loss", "actor_loss",
 )
+"""Per epoch: the learner's episodes (sums; beta_mean is the beta it acted with, per step),
+the end-of-epoch evaluation, the pool, and the update metrics (means per update). The
+columns after wall_s came later: an older run's epochs.csv gains them, empty, on resume."""
 
 
 class LeagueError(RuntimeError):
@@ -180,7 +186,7 @@ class League:
             self.epoch = 0
             self.epoch_steps = 0
             self.version = 0
-            self.totals = _Totals()
+            self.totals = EpochTotals()
         self.epoch_log = CsvLog(self.run_dir / "epochs.csv", EPOCH_FIELDS)
         if resume:
             self.epoch_log.truncate(self.epoch)  # rows logged after the checkpoint
@@ -205,7 +211,7 @@ class League:
             self.curriculum = Curriculum(self.config.curriculum_config(), state["curriculum"])
             self.epoch, self.epoch_steps = int(state["epoch"]), int(state["epoch_steps"])
             self.version = int(state["version"])
-            self.totals = _Totals(state["totals"])
+            self.totals = EpochTotals(state["totals"])
         except (CheckpointError, KeyError, TypeError, ValueError) as exc:
             raise LeagueError(f"cannot resume from {folder}: {exc}") from None
         # The pool as the checkpoint recorded it (a later, unrecorded snapshot is dropped).
@@ -326,14 +332,13 @@ class League:
             n = result.batch.obs.shape[0]
             self.learner.add_batch(result.batch)
             self.epoch_steps += n
-            self.totals.s["env_steps"] += n
             for _ in range(self.learner.due_updates()):
                 self.totals.add_update(self.learner.update())
                 if self.learner.updates % cfg.publish_every == 0:
                     self.version += 1
                     self._publish()
         for ep in result.episodes:
-            self.totals.add_episode(ep)
+            self.totals.add_episode(ep.row)
             self.pool.record(ep.opponent, ep.score, cfg.win_rate_decay)
             self.curriculum.record(ep.crossed)
 
@@ -353,12 +358,12 @@ class League:
         learner = self.learner
         new_pool, evicted = self.pool.with_snapshot(
             self.epoch, lambda folder: save_policy(folder, learner.config, learner.policy_tensors(), learner.kind))
-        row = self.totals.row(self.epoch, learner, self.version, evaluation,
-                              opponents=";".join(e.id for e in new_pool.entries), curriculum=self.curriculum.describe(),
-                              eval_mode=self.config.eval_mode.value)
+        row = epoch_row(self.totals, self.epoch, learner, self.version, evaluation,
+                        opponents=";".join(e.id for e in new_pool.entries), curriculum=self.curriculum.describe(),
+                        eval_mode=self.config.eval_mode.value)
         self.epoch_log.append(row)
         self.epoch_steps = 0
-        self.totals = _Totals()
+        self.totals = EpochTotals()
         self.save_checkpoint(new_pool)
         self.log(f"epoch {row['epoch']}: {row['episodes']} episodes, goals {row['goals']}:{row['concedes']}, "
                  f"vs baseline (eval, {row['eval_mode']}) {row['eval_goals']}:{row['eval_concedes']}, {row['steps_per_s']} steps/s, "
@@ -366,49 +371,16 @@ class League:
                  + (f", evicted {', '.join(e.id for e in evicted)}" if evicted else ""))
 
 
-class _Totals:
-    """Running sums of one epoch (kept in checkpoints, so a resumed epoch's row is whole)."""
-
-    _KEYS = ("episodes", "goals", "concedes", "faults", "hits", "violations", "updates", "lost_calls", "env_steps")
-
-    def __init__(self, state: dict | None = None) -> None:
-        self.s = dict(state) if state else {**dict.fromkeys(self._KEYS, 0), "wall_s": 0.0, "critic_loss": 0.0,
-                                            "alpha": 0.0, "entropy": 0.0, "beta_mean": 0.0, "n_entropy": 0}
-
-    def add_update(self, m) -> None:
-        self.s["updates"] += 1
-        self.s["critic_loss"] += m.critic_loss
-        self.s["alpha"] = m.alpha
-        self.s["beta_mean"] += m.beta_mean
-        if np.isfinite(m.entropy):
-            self.s["entropy"] += m.entropy
-            self.s["n_entropy"] += 1
-
-    def add_episode(self, ep: EpisodeStats) -> None:
-        s = self.s
-        s["episodes"] += 1
-        s["goals"] += ep.goals
-        s["concedes"] += ep.concedes
-        s["faults"] += ep.faults
-        s["hits"] += ep.hits
-        s["violations"] += ep.violations
-
-    def row(self, epoch: int, learner, version: int, evaluation: list[EpisodeStats], opponents: str,
-            curriculum: str, eval_mode: str) -> dict:
-        s = self.s
-        wall = max(s["wall_s"], 1e-9)
-        n_up = max(s["updates"], 1)
-        return {
-            "epoch": epoch, "env_steps": learner.steps_seen, "episodes": s["episodes"], "goals": s["goals"],
-            "concedes": s["concedes"], "faults": s["faults"], "hits": s["hits"], "violations": s["violations"],
-            "eval_goals": sum(e.goals for e in evaluation), "eval_concedes": sum(e.concedes for e in evaluation),
-            "eval_faults": sum(e.faults for e in evaluation), "eval_episodes": len(evaluation), "eval_mode": eval_mode,
-            "updates": s["updates"], "weight_version": version, "steps_per_s": round(s["env_steps"] / wall, 1),
-            "updates_per_s": round(s["updates"] / wall, 1), "lost_calls": s["lost_calls"], "opponents": opponents,
-            "curriculum": curriculum, "critic_loss": round(s["critic_loss"] / n_up, 6), "alpha": round(s["alpha"], 6),
-            "entropy": round(s["entropy"] / s["n_entropy"], 6) if s["n_entropy"] else "nan",
-            "beta_mean": round(s["beta_mean"] / n_up, 6), "wall_s": round(s["wall_s"], 2),
-        }
+def epoch_row(totals: EpochTotals, epoch: int, learner, version: int, evaluation: list[EpisodeStats],
+              opponents: str, curriculum: str, eval_mode: str) -> dict:
+    """The league's `EPOCH_FIELDS` row: the epoch's totals, its evaluation and the pool."""
+    summary = totals.summary()
+    return {
+        **{k: summary[k] for k in EPOCH_FIELDS if k in summary}, "epoch": epoch, "env_steps": learner.steps_seen,
+        "eval_goals": sum(e.goals for e in evaluation), "eval_concedes": sum(e.concedes for e in evaluation),
+        "eval_faults": sum(e.faults for e in evaluation), "eval_episodes": len(evaluation), "eval_mode": eval_mode,
+        "weight_version": version, "opponents": opponents, "curriculum": curriculum,
+    }
 
 
 def resume_league_config(run_dir: Path, epochs: int | None = None, address: str | None = None,

@@ -20,7 +20,7 @@ import torch
 
 from agents.rl.replay import Batch
 from agents.tsac.policy import EVAL_MODE, ActingMode
-from league.episode import play_episode
+from league.episode import episode_row, play_episode
 from envs.rewards import RewardConfig
 
 
@@ -46,6 +46,8 @@ class EpisodeStats:
     crossed: bool
     """The curriculum's success signal: the learner's puck crossed the line this episode."""
     outcome: str
+    row: dict
+    """The episode's full row (`league.episode.episode_row`), which the epoch totals add up."""
 
     @property
     def score(self) -> float:
@@ -130,7 +132,7 @@ class MatchWorker:
             stats.append(EpisodeStats(opponent=spec.id, steps=t.steps, reward=t.reward, goals=t.goals,
                                       concedes=t.concedes, faults=t.faults, opponent_faults=t.opponent_faults,
                                       hits=t.hits, violations=t.violations, crossed=t.line_crossed,
-                                      outcome=t.outcome))
+                                      outcome=t.outcome, row=episode_row(t)))
         batch = None
         if learn and rows["obs"]:
             batch = Batch(*(torch.as_tensor(np.asarray(rows[name], dtype=np.float32)) for name in Batch._fields))

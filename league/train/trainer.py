@@ -27,7 +27,6 @@ kept in the replay buffer) and the next run starts a new episode.
 
 from __future__ import annotations
 
-import math
 import time
 from collections import deque
 from dataclasses import dataclass, field, replace
@@ -50,7 +49,7 @@ from agents.tsac import TsacConfig
 from agents.tsac.learner import LEGACY_FIELDS
 from envs.rewards import REWARD_TERMS
 from league.csv_log import CsvLog, fmt
-from league.episode import EpisodeTally, play_episode
+from league.episode import EPISODE_FIELDS, UPDATE_FIELDS, EpochTotals, episode_row, play_episode
 from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
 
 
@@ -101,86 +100,14 @@ class TrainConfig:
             raise CheckpointError(f"run.json holds an invalid training config ({exc})") from None
 
 
-EPISODE_FIELDS = (
-    "episode", "env_steps", "length", "reward", *(f"reward_{t}" for t in REWARD_TERMS), "success", "outcome",
-    "goals", "concedes", "faults", "hits", "crossings", "violations", "terminations", "beta_mean",
-    "option_x_mean", "option_y_mean", "option_spread",
-)
-"""Per episode. crossings: the puck entering the opponent's half from the learner's;
-option_*: mean of the option held at each step (robot frame, m; first two dimensions) and
-`option_spread`, the root-mean-square distance of those options from their mean (m)."""
-_EPISODE_SUMS = ("success", "goals", "concedes", "faults", "hits", "crossings", "violations", "terminations")
-_UPDATE_FIELDS = ("critic_loss", "actor_loss", "alpha_loss", "termination_loss", "alpha", "entropy", "q_mean",
-                  "advantage_mean")
 EPOCH_FIELDS = (
     "epoch", "env_steps", "episodes", "reward_mean", *(f"reward_{t}" for t in REWARD_TERMS), "success_rate",
     "goals", "concedes", "faults", "hits", "crossings", "violations", "terminations_per_episode", "beta_mean",
-    "option_x_mean", "option_y_mean", "option_spread", "updates", *_UPDATE_FIELDS, "steps_per_s",
+    "option_x_mean", "option_y_mean", "option_spread", "updates", *UPDATE_FIELDS, "steps_per_s",
     "updates_per_s", "wall_s",
 )
-"""Per epoch: sums of the episode counts, means of the rest (reward terms per episode, options
-per step, update metrics per update)."""
-_STEP_MEANS = ("option_x_mean", "option_y_mean", "option_spread")
-
-
-def episode_row(tally: EpisodeTally, episode: int, env_steps: int) -> dict:
-    """An `EPISODE_FIELDS` row of episodes.csv from an episode's tally."""
-    x, y, spread = tally.option_stats()
-    return {"episode": episode, "env_steps": env_steps, "length": tally.steps, "reward": tally.reward,
-            **{f"reward_{t}": tally.reward_terms[t] for t in REWARD_TERMS}, "success": tally.success,
-            "outcome": tally.outcome or ("success" if tally.success else ""), "goals": tally.goals, "concedes": tally.concedes, "faults": tally.faults,
-            "hits": tally.hits, "crossings": tally.crossings, "violations": tally.violations,
-            "terminations": tally.terminations, "beta_mean": tally.beta_mean, "option_x_mean": x,
-            "option_y_mean": y, "option_spread": spread}
-
-
-class _EpochTotals:
-    """Running sums of one epoch (kept in checkpoints, so a resumed epoch row is exact)."""
-
-    def __init__(self, state: dict | None = None) -> None:
-        fresh = {"episodes": 0, "reward": 0.0, **dict.fromkeys(_EPISODE_SUMS, 0), "beta_sum": 0.0, "beta_n": 0,
-                 "updates": 0, "wall_s": 0.0, "env_steps": 0, **{f"reward_{t}": 0.0 for t in REWARD_TERMS},
-                 **{f"sum_{k}": 0.0 for k in (*_UPDATE_FIELDS, *_STEP_MEANS)},
-                 **{f"n_{k}": 0 for k in _UPDATE_FIELDS}}
-        # A checkpoint from before a field existed resumes with that field at zero.
-        self.s = fresh | dict(state) if state else fresh
-
-    def add_update(self, metrics) -> None:
-        self.s["updates"] += 1
-        for key in _UPDATE_FIELDS:
-            value = getattr(metrics, key)
-            if math.isfinite(value):
-                self.s[f"sum_{key}"] += value
-                self.s[f"n_{key}"] += 1
-
-    def add_episode(self, row: dict) -> None:
-        s = self.s
-        s["episodes"] += 1
-        s["reward"] += row["reward"]
-        for t in REWARD_TERMS:
-            s[f"reward_{t}"] += row[f"reward_{t}"]
-        for key in _EPISODE_SUMS:
-            s[key] += int(row[key])
-        for key in _STEP_MEANS:  # weighted by the episode's length: a mean per step
-            s[f"sum_{key}"] += row[key] * row["length"]
-
-    def row(self, epoch: int, env_steps: int) -> dict:
-        s = self.s
-        n = max(s["episodes"], 1)
-        wall = max(s["wall_s"], 1e-9)
-        out = {
-            "epoch": epoch, "env_steps": env_steps, "episodes": s["episodes"], "reward_mean": s["reward"] / n,
-            **{f"reward_{t}": s[f"reward_{t}"] / n for t in REWARD_TERMS},
-            "success_rate": s["success"] / n, "goals": s["goals"], "concedes": s["concedes"], "faults": s["faults"],
-            "hits": s["hits"], "crossings": s["crossings"], "violations": s["violations"],
-            "terminations_per_episode": s["terminations"] / n,
-            **{k: s[f"sum_{k}"] / max(s["env_steps"], 1) for k in _STEP_MEANS},
-            "beta_mean": s["beta_sum"] / s["beta_n"] if s["beta_n"] else float("nan"), "updates": s["updates"],
-            "steps_per_s": s["env_steps"] / wall, "updates_per_s": s["updates"] / wall, "wall_s": s["wall_s"],
-        }
-        for key in _UPDATE_FIELDS:
-            out[key] = s[f"sum_{key}"] / s[f"n_{key}"] if s[f"n_{key}"] else float("nan")
-        return out
+"""Per epoch (`EpochTotals.summary`): sums of the episode counts, means of the rest (reward
+terms per episode, options per step, update metrics per update)."""
 
 
 class Trainer:
@@ -203,7 +130,7 @@ class Trainer:
             self.rng = np.random.default_rng(config.seed)
             self.env_steps = self.episodes = self.epoch = 0
             self.next_server = "home"
-            self.totals = _EpochTotals()
+            self.totals = EpochTotals()
         self.episode_log = CsvLog(run_dir / "episodes.csv", EPISODE_FIELDS)
         self.epoch_log = CsvLog(run_dir / "epochs.csv", EPOCH_FIELDS)
         if resume:
@@ -230,7 +157,7 @@ class Trainer:
             self.rng.bit_generator.state = state["rng"]
             self.env_steps, self.episodes, self.epoch = int(state["env_steps"]), int(state["episodes"]), int(state["epoch"])
             self.next_server = state["next_server"]
-            self.totals = _EpochTotals(state["epoch_totals"])
+            self.totals = EpochTotals(state["epoch_totals"])
         except (KeyError, TypeError, ValueError) as exc:
             raise CheckpointError(f"{folder / 'trainer.json'} is invalid ({exc})") from None
 
@@ -252,9 +179,9 @@ class Trainer:
                                     reward=f"{row['reward']:.1f}", upd=self.learner.updates, refresh=False)
                 epoch_end = self.env_steps >= (self.epoch + 1) * cfg.epoch_steps
                 if epoch_end:
-                    self.epoch_log.append(self.totals.row(self.epoch + 1, self.env_steps))
+                    self.epoch_log.append(self.epoch_row(self.epoch + 1))
                     self.epoch += 1
-                    self.totals = _EpochTotals()
+                    self.totals = EpochTotals()
                 if epoch_end or self.env_steps >= cfg.steps:
                     self.save_checkpoint()
         except KeyboardInterrupt:
@@ -263,7 +190,11 @@ class Trainer:
         finally:
             bar.close()
         rows = self.epoch_log.rows()
-        return rows[-1] if rows else self.totals.row(self.epoch, self.env_steps)
+        return rows[-1] if rows else self.epoch_row(self.epoch)
+
+    def epoch_row(self, epoch: int) -> dict:
+        summary = self.totals.summary()
+        return {**{k: summary[k] for k in EPOCH_FIELDS if k in summary}, "epoch": epoch, "env_steps": self.env_steps}
 
     def _episode(self, bar) -> dict:
         cfg = self.config
@@ -288,10 +219,7 @@ class Trainer:
         self.episodes += 1
         row = episode_row(tally, self.episodes, self.env_steps)
         self.totals.add_episode(row)
-        self.totals.s["beta_sum"] += tally.beta_sum
-        self.totals.s["beta_n"] += max(tally.steps - 1, 0)
         self.totals.s["wall_s"] += time.perf_counter() - start
-        self.totals.s["env_steps"] += tally.steps
         self.episode_log.append(row)
         return row
 
