@@ -219,7 +219,7 @@ def test_beta_is_a_probability_even_for_extreme_inputs():
     assert bool(((beta >= 0) & (beta <= 1)).all())
     # The sigmoid head starts at bias -3: beta near sigmoid(-3) = 0.047 on ordinary inputs.
     assert float(net.net.biases[-1].detach()) == -3.0
-    assert 0.02 < float(net(torch.randn(200, 20), torch.randn(200, 2)).mean()) < 0.1
+    assert 0.02 < float(net(torch.randn(200, 20), torch.randn(200, 2)).mean().detach()) < 0.1
 
 
 @pytest.mark.parametrize("sign", [+1.0, -1.0])
