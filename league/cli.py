@@ -315,6 +315,7 @@ def _train(args: argparse.Namespace) -> int:
         return 2
     print(f"run {config.run_dir}: {config.algo} on {config.task.value} vs {config.opponent}, "
           f"{config.steps} steps, seed {config.seed}" + (f", resumed at {trainer.env_steps}" if args.resume else ""))
+    _stop_cleanly_on_sigterm()
     try:
         row = trainer.run(progress=not args.no_progress)
     except KeyboardInterrupt:
@@ -423,8 +424,9 @@ def _start(args: argparse.Namespace) -> int:
 
 
 def _stop_cleanly_on_sigterm() -> None:
-    """`docker stop` and `kill` send SIGTERM: stop like Ctrl-C, after saving a checkpoint.
-    (Installed after ray.init, which sets a SIGTERM handler of its own in the driver.)"""
+    """`docker stop` and `kill` send SIGTERM: stop like Ctrl-C, after saving a checkpoint
+    (`league start` and `league train`; installed after ray.init, which sets a SIGTERM
+    handler of its own in the driver)."""
     import signal
 
     def interrupt(signum, frame):

@@ -224,3 +224,27 @@ def test_checkpoint_that_fails_to_load_is_a_clear_agent_error(tmp_path):
     shutil.rmtree(tmp_path / "r" / "checkpoints")
     with pytest.raises(ValueError, match="does not load"):
         make_agent(str(tmp_path / "r"))
+
+
+def test_sigterm_stops_league_train_after_saving_a_checkpoint(tmp_path):
+    """`kill` (or `docker stop`) saves where the run stands and exits 130, like Ctrl-C."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    run = tmp_path / "term"
+    proc = subprocess.Popen([sys.executable, "-m", "league.cli", "train", "--task", "hit", "--opponent", "hold",
+                             "--steps", "100000", "--warmup", "100000", "--epoch-steps", "100000", "--threads", "1",
+                             "--run-dir", str(run), "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:  # until an episode has been logged
+        episodes = run / "episodes.csv"
+        if episodes.exists() and len(episodes.read_text().splitlines()) > 1:
+            break
+        time.sleep(0.5)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err.decode()[-500:]
+    assert (run / "checkpoints" / "latest").is_file()
+    assert "league train --resume" in err.decode()
