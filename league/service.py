@@ -34,24 +34,17 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.config_json import from_json, to_json
-from agents.storage import (
-    LATEST,
-    CheckpointError,
-    atomic_write_json,
-    commit_checkpoint,
-    latest_checkpoint,
-    read_json,
-)
 from agents.algorithms import algorithm
+from agents.config_json import from_json, to_json
+from agents.storage import CheckpointError, atomic_write_json, read_json
 from agents.tsac import TsacConfig
 from agents.tsac.learner import LEGACY_FIELDS
 from agents.tsac.policy import EVAL_MODE, ActingMode, save_policy
-from league.csv_log import CsvLog
 from league.curriculum import Curriculum, CurriculumConfig, CurriculumKind
 from league.episode import EpochTotals
 from league.pool import BASELINE_ID, OpponentPool, PoolError, PoolState, Sampling
 from league.ray_runtime import RayAddressError, init_ray
+from league.run_dir import RunDir
 from league.workers import EpisodeStats, LocalExecutor, OpponentSpec, RayExecutor
 
 #: The thesis's six agent recipes: (self-learning, curriculum).
@@ -170,15 +163,16 @@ class League:
         self.algorithm = algorithm(config.algo)
         self.log = log or logging.getLogger(__name__).info  # the CLI passes print
         self.run_dir = Path(config.run_dir)
-        self.checkpoints = self.run_dir / "checkpoints"
+        self.run_folder = RunDir(self.run_dir, "league.json", what="league run")
+        self.checkpoints = self.run_folder.checkpoints
         configure_torch(config.torch_threads)
         if resume:
             self._restore()
         else:
-            if (self.run_dir / "league.json").exists():
-                raise LeagueError(f"{self.run_dir} already holds a league run; use --resume or another --run-dir")
-            self.run_dir.mkdir(parents=True, exist_ok=True)
-            atomic_write_json(self.run_dir / "league.json", config.to_json())
+            try:
+                self.run_folder.create(config.to_json())
+            except FileExistsError as exc:
+                raise LeagueError(str(exc)) from None
             self.pool = OpponentPool.create(self.run_dir / "pool", config.pool_size)
             self.learner = self.algorithm.new_learner(self.algorithm.make_config(config.learner), config.seed)
             self.rng = np.random.default_rng(config.seed)
@@ -187,9 +181,7 @@ class League:
             self.epoch_steps = 0
             self.version = 0
             self.totals = EpochTotals()
-        self.epoch_log = CsvLog(self.run_dir / "epochs.csv", EPOCH_FIELDS)
-        if resume:
-            self.epoch_log.truncate(self.epoch)  # rows logged after the checkpoint
+        self.epoch_log = self.run_folder.log("epochs.csv", EPOCH_FIELDS, keep_rows=self.epoch if resume else None)
         self.executor = None
         self.worker_version: list[int] = []
         self.last_worker: int | None = None
@@ -197,11 +189,10 @@ class League:
 
     # ------------------------------------------------------------------ state
     def _restore(self) -> None:
-        if not (self.run_dir / "league.json").is_file():
-            raise LeagueError(f"{self.run_dir} holds no league run (no league.json)")
-        folder = latest_checkpoint(self.checkpoints)
-        if folder is None:
-            raise LeagueError(f"{self.run_dir} has no checkpoint to resume from ({self.checkpoints / LATEST} is missing)")
+        try:
+            folder = self.run_folder.latest()
+        except CheckpointError as exc:
+            raise LeagueError(str(exc)) from None
         try:
             state = read_json(folder / "league.json")
             self.learner = self.algorithm.load_learner(folder)
@@ -235,7 +226,7 @@ class League:
                 "pool": pool_state.to_json(), "totals": self.totals.s,
             })
 
-        final = commit_checkpoint(self.checkpoints, f"ckpt-e{self.epoch:04d}{mid}", fill)
+        final = self.run_folder.checkpoint(f"ckpt-e{self.epoch:04d}{mid}", fill)
         self.pool.commit(pool_state)
         return final
 

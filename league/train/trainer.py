@@ -37,20 +37,14 @@ import numpy as np
 from agents.algorithms import algorithm
 from agents.config_json import from_json, to_json
 from agents.registry import make_agent
-from agents.storage import (
-    LATEST,
-    CheckpointError,
-    atomic_write_json,
-    commit_checkpoint,
-    latest_checkpoint,
-    read_json,
-)
+from agents.storage import CheckpointError, atomic_write_json, read_json
 from agents.tsac import TsacConfig
 from agents.tsac.learner import LEGACY_FIELDS
 from envs.rewards import REWARD_TERMS
-from league.csv_log import CsvLog, fmt
-from league.episode import EPISODE_FIELDS, UPDATE_FIELDS, EpochTotals, episode_row, play_episode
 from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
+from league.csv_log import fmt
+from league.episode import EPISODE_FIELDS, UPDATE_FIELDS, EpochTotals, episode_row, play_episode
+from league.run_dir import RunDir
 
 
 @dataclass(frozen=True)
@@ -117,25 +111,20 @@ class Trainer:
         self.config = config
         configure_torch(config.torch_threads)
         run_dir = Path(config.run_dir)
-        self.checkpoints = run_dir / "checkpoints"
+        self.run_folder = RunDir(run_dir, "run.json")
+        self.checkpoints = self.run_folder.checkpoints
         self.opponent = make_agent(config.opponent)  # an unknown name fails here, before anything is written
         if resume:
             self._restore(run_dir)
         else:
-            if (run_dir / "run.json").exists():
-                raise FileExistsError(f"{run_dir} already holds a run; use --resume or another --run-dir")
-            run_dir.mkdir(parents=True, exist_ok=True)
-            atomic_write_json(run_dir / "run.json", config.to_json())
+            self.run_folder.create(config.to_json())
             self.learner = config.algorithm().new_learner(config.learner_config(), config.seed)
             self.rng = np.random.default_rng(config.seed)
             self.env_steps = self.episodes = self.epoch = 0
             self.next_server = "home"
             self.totals = EpochTotals()
-        self.episode_log = CsvLog(run_dir / "episodes.csv", EPISODE_FIELDS)
-        self.epoch_log = CsvLog(run_dir / "epochs.csv", EPOCH_FIELDS)
-        if resume:
-            self.episode_log.truncate(self.episodes)
-            self.epoch_log.truncate(self.epoch)
+        self.episode_log = self.run_folder.log("episodes.csv", EPISODE_FIELDS, keep_rows=self.episodes if resume else None)
+        self.epoch_log = self.run_folder.log("epochs.csv", EPOCH_FIELDS, keep_rows=self.epoch if resume else None)
         self.env = AirHockeyTaskEnv(TaskConfig(task=config.task), self.opponent)
         self.agent = self._make_agent()
         self.recent_success: deque[bool] = deque(maxlen=config.success_window)
@@ -147,9 +136,7 @@ class Trainer:
         return acting.agent
 
     def _restore(self, run_dir: Path) -> None:
-        folder = latest_checkpoint(self.checkpoints)
-        if folder is None:
-            raise CheckpointError(f"{run_dir} has no checkpoint to resume from ({self.checkpoints / LATEST} is missing)")
+        folder = self.run_folder.latest()
         self.learner = self.config.algorithm().load_learner(folder)
         state = read_json(folder / "trainer.json")
         try:
@@ -232,7 +219,7 @@ class Trainer:
                 "rng": self.rng.bit_generator.state, "next_server": self.next_server, "epoch_totals": self.totals.s,
             })
 
-        return commit_checkpoint(self.checkpoints, f"ckpt-{self.env_steps:09d}", fill)
+        return self.run_folder.checkpoint(f"ckpt-{self.env_steps:09d}", fill)
 
 
 def resume_config(run_dir: Path, steps: int | None = None) -> TrainConfig:
