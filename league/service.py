@@ -357,8 +357,9 @@ class League:
         self.totals = EpochTotals()
         self.save_checkpoint(new_pool)
         self.log(f"epoch {row['epoch']}: {row['episodes']} episodes, goals {row['goals']}:{row['concedes']}, "
-                 f"vs baseline (eval, {row['eval_mode']}) {row['eval_goals']}:{row['eval_concedes']}, {row['steps_per_s']} steps/s, "
-                 f"{row['updates_per_s']} updates/s, pool {row['opponents']}"
+                 f"vs baseline (eval, {row['eval_mode']}) {row['eval_goals']}:{row['eval_concedes']}, "
+                 f"{row['steps_per_s']:.1f} steps/s, {row['updates_per_s']:.1f} updates/s, β {row['beta_mean']:.3g}, "
+                 f"pool {row['opponents']}"
                  + (f", evicted {', '.join(e.id for e in evicted)}" if evicted else ""))
 
 
