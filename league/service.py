@@ -62,10 +62,11 @@ EPOCH_FIELDS = (
     "eval_concedes", "eval_faults", "eval_episodes", "eval_mode", "updates", "weight_version", "steps_per_s", "updates_per_s",
     "lost_calls", "opponents", "curriculum", "critic_loss", "alpha", "entropy", "beta_mean", "wall_s",
     "crossings", "terminations_per_episode", "reward_mean", "option_x_mean", "option_y_mean", "option_spread",
-    "q_mean", "advantage_mean", "termination_loss", "actor_loss",
+    "q_mean", "advantage_mean", "termination_loss", "actor_loss", "per_opponent",
 )
 """Per epoch: the learner's episodes (sums; beta_mean is the beta it acted with, per step),
-the end-of-epoch evaluation, the pool, and the update metrics (means per update). The
+the end-of-epoch evaluation, the pool, the update metrics (means per update) and, per
+opponent, `id episodes goals:concedes faults` separated by semicolons. The
 columns after wall_s came later: an older run's epochs.csv gains them, empty, on resume."""
 
 
@@ -330,6 +331,10 @@ class League:
                     self._publish()
         for ep in result.episodes:
             self.totals.add_episode(ep.row)
+            # goals, concedes, faults per opponent: who the learner beats, epoch by epoch
+            counts = self.totals.s.setdefault("per_opponent", {}).setdefault(ep.opponent, [0, 0, 0, 0])
+            for i, value in enumerate((1, ep.goals, ep.concedes, ep.faults)):
+                counts[i] += value
             self.pool.record(ep.opponent, ep.score, cfg.win_rate_decay)
             self.curriculum.record(ep.crossed)
 
@@ -372,6 +377,8 @@ def epoch_row(totals: EpochTotals, epoch: int, learner, version: int, evaluation
         "eval_goals": sum(e.goals for e in evaluation), "eval_concedes": sum(e.concedes for e in evaluation),
         "eval_faults": sum(e.faults for e in evaluation), "eval_episodes": len(evaluation), "eval_mode": eval_mode,
         "weight_version": version, "opponents": opponents, "curriculum": curriculum,
+        "per_opponent": ";".join(f"{who} {n} {g}:{c} {f}f" for who, (n, g, c, f)
+                                 in sorted(totals.s.get("per_opponent", {}).items())),
     }
 
 

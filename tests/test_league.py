@@ -143,6 +143,12 @@ def test_two_epoch_league_on_ray_fills_the_pool_and_learns(ray_cluster, tmp_path
     after = league.learner.policy_tensors()
     assert any(not torch.equal(before[k], after[k]) for k in before)
     assert int(rows[-1]["updates"]) > 0 and all(int(r["violations"]) == 0 for r in rows)
+    for r in rows:  # the per-opponent counts add up to the epoch's
+        parts = [p.split() for p in r["per_opponent"].split(";")]
+        assert sum(int(n) for _, n, _, _ in parts) == int(r["episodes"])
+        assert sum(int(gc.split(":")[0]) for _, _, gc, _ in parts) == int(r["goals"])
+        assert sum(int(gc.split(":")[1]) for _, _, gc, _ in parts) == int(r["concedes"])
+        assert sum(int(f.rstrip("f")) for _, _, _, f in parts) == int(r["faults"])
 
 
 def test_workers_are_placed_on_both_nodes(ray_cluster):
