@@ -17,7 +17,7 @@ from agents.learned import load_learned_agent
 from agents.registry import make_agent
 from agents.rl.replay import Batch
 from agents.storage import CheckpointError
-from agents.tsac import ActingMode, TsacConfig, TsacLearner, load_policy
+from agents.tsac import ActingMode, TsacConfig, TsacLearner
 from envs.tasks import Task
 from league.cli import main
 from league.match import MatchConfig, play_match
@@ -50,7 +50,7 @@ def test_checkpoint_round_trip_gives_identical_actions_and_next_update(tmp_path)
     assert loaded.steps_seen == learner.steps_seen and loaded.updates == learner.updates
     assert loaded.alpha == learner.alpha
     obs = np.random.default_rng(0).normal(size=20).astype(np.float32)
-    a, b = load_policy(tmp_path / "ckpt", mode=ActingMode.SAMPLE, seed=5), load_policy(tmp_path / "ckpt", mode=ActingMode.SAMPLE, seed=5)
+    a, b = (load_learned_agent(tmp_path / "ckpt", mode=ActingMode.SAMPLE, seed=5).policy for _ in range(2))
     assert [a.option(obs).tolist() for _ in range(5)] == [b.option(obs).tolist() for _ in range(5)]
     with torch.no_grad():
         assert torch.equal(learner.actor.mode(torch.from_numpy(obs)[None]), loaded.actor.mode(torch.from_numpy(obs)[None]))
@@ -102,7 +102,7 @@ def test_loading_never_unpickles(tmp_path):
     with pytest.raises(CheckpointError, match="not a valid safetensors"):
         TsacLearner.load(tmp_path / "ckpt")
     with pytest.raises(CheckpointError, match="not a valid safetensors"):
-        load_policy(tmp_path / "ckpt")
+        load_learned_agent(tmp_path / "ckpt")
     assert not (tmp_path / "pwned").exists()
 
 

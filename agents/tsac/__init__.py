@@ -2,6 +2,6 @@
 
 from agents.tsac.config import EntropyBonus, TsacConfig, TsacForm
 from agents.tsac.learner import TsacLearner, TsacMetrics
-from agents.tsac.policy import EVAL_MODE, ActingMode, OptionChoice, TsacOptionPolicy, load_policy
+from agents.tsac.policy import EVAL_MODE, ActingMode, OptionChoice, TsacOptionPolicy
 
-__all__ = ["EVAL_MODE", "ActingMode", "EntropyBonus", "OptionChoice", "TsacConfig", "TsacForm", "TsacLearner", "TsacMetrics", "TsacOptionPolicy", "load_policy"]
+__all__ = ["EVAL_MODE", "ActingMode", "EntropyBonus", "OptionChoice", "TsacConfig", "TsacForm", "TsacLearner", "TsacMetrics", "TsacOptionPolicy"]

@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from agents.rl.networks import SquashedGaussianActor, TerminationNet
-from agents.storage import CheckpointError, expect_tensors, load_tensors, read_json
+from agents.storage import expect_tensors, read_json
 from agents.tsac.config import TsacConfig
 
 
@@ -147,22 +147,6 @@ def new_policy(config: TsacConfig, mode: ActingMode = ActingMode.SAMPLE, seed: i
     actor = SquashedGaussianActor(config.obs_dim, config.option_low, config.option_high, config.hidden)
     termination = TerminationNet(config.obs_dim, config.option_dim, config.hidden, config.termination_bias_init)
     return TsacOptionPolicy(config, actor, termination, mode=mode, seed=seed)
-
-
-def load_policy(folder: Path, mode: ActingMode = EVAL_MODE, seed: int | None = None) -> TsacOptionPolicy:
-    """A policy from a checkpoint folder (`learner.json` + `policy.safetensors`) or a pool
-    snapshot (`policy.json` + `policy.safetensors`), of TSAC or flat SAC."""
-    from agents.algorithms import checkpoint_kind
-    from agents.tsac.learner import config_from_json
-
-    folder = Path(folder)
-    meta, state = policy_meta(folder)
-    if checkpoint_kind(state) not in ("tsac", "sac"):
-        raise CheckpointError(f"{meta} is not a TSAC or flat-SAC checkpoint (kind {state.get('kind')!r})")
-    policy = new_policy(config_from_json(state["config"]), mode=mode, seed=seed)
-    path = folder / state["policy"]["file"]
-    load_policy_tensors(path, load_tensors(path, state["policy"]["sha256"]), policy.actor, policy.termination)
-    return policy
 
 
 def load_policy_tensors(path: Path, tensors: dict[str, torch.Tensor], actor: torch.nn.Module, termination: torch.nn.Module) -> None:
