@@ -74,7 +74,11 @@ def _ratio(text: str) -> float:
 def build_parser() -> argparse.ArgumentParser:
     from agents.algorithms import algorithm_names
     from agents.registry import agent_names
+    from agents.tsac import ActingMode, TsacForm
     from league.pool import Sampling
+
+    acting_choices = tuple(m.value for m in ActingMode)
+    form_choices = tuple(f.value for f in TsacForm)
 
     parser = argparse.ArgumentParser(prog="league", description="Self-play league for robotic air hockey.")
     commands = parser.add_subparsers(dest="command", required=True)
@@ -88,7 +92,7 @@ def build_parser() -> argparse.ArgumentParser:
     play.add_argument("--seed", type=int, default=0, help="seed of the env and agents (default 0)")
     play.add_argument("--video", type=_video_path, default=None, help="write an .mp4 or .gif of the match")
     play.add_argument("--json", action="store_true", help="print the result as JSON")
-    play.add_argument("--acting", choices=ACTING_CHOICES, default=None,
+    play.add_argument("--acting", choices=acting_choices, default=None,
                       help="how learned agents act: 'mean' (default: termination sampled from beta, mean option), "
                            "'sample' (as in training) or 'threshold' (beta > 0.5 ends an option)")
 
@@ -103,7 +107,7 @@ def build_parser() -> argparse.ArgumentParser:
     tour.add_argument("--workers", type=_positive_int, default=2, help="games in parallel (default 2)")
     tour.add_argument("--out", type=Path, default=Path("tournament"), help="output folder (default ./tournament)")
     tour.add_argument("--local", action="store_true", help="play in-process instead of on Ray")
-    tour.add_argument("--acting", choices=ACTING_CHOICES, default=None,
+    tour.add_argument("--acting", choices=acting_choices, default=None,
                       help="how learned agents act (default mean; see league play --help)")
 
     train = commands.add_parser("train", help="train a learned agent on a task against a fixed opponent")
@@ -120,7 +124,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="critic, actor and termination warm-up in env steps (default 20000, thesis)")
     train.add_argument("--utd", type=_ratio, default=None, help="updates per env step (default 1)")
     train.add_argument("--mc-samples", type=_positive_int, default=None, help="Monte Carlo samples of V (default 50)")
-    train.add_argument("--form", choices=("code", "literal"), default=None,
+    train.add_argument("--form", choices=form_choices, default=None,
                        help="TSAC's value estimates: the thesis code's (default) or its literal equations")
     train.add_argument("--threads", type=_positive_int, default=2, help="torch threads (default 2)")
     train.add_argument("--resume", type=Path, default=None, metavar="RUN_DIR",
@@ -154,10 +158,10 @@ def build_parser() -> argparse.ArgumentParser:
     start.add_argument("--utd", type=_ratio, default=None, help="learner updates per env step (default 1)")
     start.add_argument("--mc-samples", type=_positive_int, default=None,
                        help="Monte Carlo samples of the termination's V (default 50)")
-    start.add_argument("--form", choices=("code", "literal"), default=None,
+    start.add_argument("--form", choices=form_choices, default=None,
                        help="TSAC's value estimates: the thesis code's (default) or its literal equations")
     start.add_argument("--eval-episodes", type=_non_negative_int, default=4, help="evaluation episodes per epoch (default 4)")
-    start.add_argument("--eval-mode", choices=ACTING_CHOICES, default=None,
+    start.add_argument("--eval-mode", choices=acting_choices, default=None,
                        help="how the learner acts in the evaluation (default mean; see league play --help)")
     start.add_argument("--seed", type=int, default=0)
 
@@ -205,9 +209,6 @@ def _play(args: argparse.Namespace) -> int:
             print(f"video  {args.video}")
     return 0
 
-
-ACTING_CHOICES = ("mean", "sample", "threshold")
-"""`agents.tsac.ActingMode` values, for --acting."""
 
 #: The built-in agents `--agents all` includes (not `random` unless asked for).
 DEFAULT_TOURNAMENT_AGENTS = ("baseline", "baseline-weak", "hold")
