@@ -153,7 +153,7 @@ class EpochTotals:
 
     def __init__(self, state: dict | None = None) -> None:
         fresh = {"episodes": 0, "reward": 0.0, **dict.fromkeys(_EPISODE_SUMS, 0), "beta_sum": 0.0, "beta_n": 0,
-                 "updates": 0, "wall_s": 0.0, "env_steps": 0, "lost_calls": 0,
+                 "updates": 0, "wall_s": 0.0, "env_steps": 0, "lost_calls": 0, "per_opponent": {},
                  **{f"reward_{t}": 0.0 for t in REWARD_TERMS},
                  **{f"sum_{k}": 0.0 for k in (*UPDATE_FIELDS, *_STEP_MEANS)},
                  **{f"n_{k}": 0 for k in UPDATE_FIELDS}}
@@ -168,8 +168,15 @@ class EpochTotals:
                 self.s[f"sum_{key}"] += value
                 self.s[f"n_{key}"] += 1
 
-    def add_episode(self, row: dict) -> None:
+    def add_episode(self, row: dict, opponent: str | None = None) -> None:
+        """An episode's row; with `opponent`, also its episodes, goals, concedes and faults
+        against that opponent (who the learner beats, epoch by epoch)."""
         s = self.s
+        if opponent is not None:
+            counts = s["per_opponent"].setdefault(opponent, [0, 0, 0, 0])
+            for i, key in enumerate(("goals", "concedes", "faults"), start=1):
+                counts[i] += int(row[key])
+            counts[0] += 1
         s["episodes"] += 1
         s["env_steps"] += row["length"]
         s["reward"] += row["reward"]
@@ -197,6 +204,7 @@ class EpochTotals:
             "beta_mean": s["beta_sum"] / s["beta_n"] if s["beta_n"] else float("nan"), "updates": s["updates"],
             "steps_per_s": s["env_steps"] / wall, "updates_per_s": s["updates"] / wall, "wall_s": s["wall_s"],
             "lost_calls": s["lost_calls"],
+            "per_opponent": ";".join(f"{who} {n} {g}:{c} {f}f" for who, (n, g, c, f) in sorted(s["per_opponent"].items())),
         }
         for key in UPDATE_FIELDS:
             out[key] = s[f"sum_{key}"] / s[f"n_{key}"] if s[f"n_{key}"] else float("nan")

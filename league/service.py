@@ -330,11 +330,7 @@ class League:
                     self.version += 1
                     self._publish()
         for ep in result.episodes:
-            self.totals.add_episode(ep.row)
-            # goals, concedes, faults per opponent: who the learner beats, epoch by epoch
-            counts = self.totals.s.setdefault("per_opponent", {}).setdefault(ep.opponent, [0, 0, 0, 0])
-            for i, value in enumerate((1, ep.goals, ep.concedes, ep.faults)):
-                counts[i] += value
+            self.totals.add_episode(ep.row, opponent=ep.opponent)
             self.pool.record(ep.opponent, ep.score, cfg.win_rate_decay)
             self.curriculum.record(ep.crossed)
 
@@ -377,8 +373,6 @@ def epoch_row(totals: EpochTotals, epoch: int, learner, version: int, evaluation
         "eval_goals": sum(e.goals for e in evaluation), "eval_concedes": sum(e.concedes for e in evaluation),
         "eval_faults": sum(e.faults for e in evaluation), "eval_episodes": len(evaluation), "eval_mode": eval_mode,
         "weight_version": version, "opponents": opponents, "curriculum": curriculum,
-        "per_opponent": ";".join(f"{who} {n} {g}:{c} {f}f" for who, (n, g, c, f)
-                                 in sorted(totals.s.get("per_opponent", {}).items())),
     }
 
 

@@ -34,20 +34,27 @@ class OpponentSpec:
 
 @dataclass(frozen=True)
 class EpisodeStats:
+    """One of the learner's episodes as a worker reports it: its row plus what the row does
+    not hold."""
+
     opponent: str
-    steps: int
-    reward: float
-    goals: int
-    concedes: int
-    faults: int
+    row: dict
+    """The episode's row (`league.episode.episode_row`), which the epoch totals add up."""
     opponent_faults: int
-    hits: int
-    violations: int
     crossed: bool
     """The curriculum's success signal: the learner's puck crossed the line this episode."""
-    outcome: str
-    row: dict
-    """The episode's full row (`league.episode.episode_row`), which the epoch totals add up."""
+
+    @property
+    def goals(self) -> int:
+        return self.row["goals"]
+
+    @property
+    def concedes(self) -> int:
+        return self.row["concedes"]
+
+    @property
+    def faults(self) -> int:
+        return self.row["faults"]
 
     @property
     def score(self) -> float:
@@ -129,10 +136,8 @@ class MatchWorker:
             self.env.opponent = self._opponent(spec)
             t = play_episode(self.env, self.agent, seed, {"server": "home" if seed % 2 == 0 else "away"},
                              collect if learn else None)
-            stats.append(EpisodeStats(opponent=spec.id, steps=t.steps, reward=t.reward, goals=t.goals,
-                                      concedes=t.concedes, faults=t.faults, opponent_faults=t.opponent_faults,
-                                      hits=t.hits, violations=t.violations, crossed=t.line_crossed,
-                                      outcome=t.outcome, row=episode_row(t)))
+            stats.append(EpisodeStats(opponent=spec.id, row=episode_row(t), opponent_faults=t.opponent_faults,
+                                      crossed=t.line_crossed))
         batch = None
         if learn and rows["obs"]:
             batch = Batch(*(torch.as_tensor(np.asarray(rows[name], dtype=np.float32)) for name in Batch._fields))
