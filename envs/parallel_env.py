@@ -36,6 +36,8 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from envs import constants as C
+from envs.observation import PUCK_PART, PuckNoise, PuckObserver
+from envs.physics import PROFILES, PhysicsProfile, RandomizeConfig, randomized
 from envs.rewards import REWARD_TERMS, RewardConfig, RewardEvents, reward_terms, total_reward
 from envs.rules import Outcome, next_server
 from envs.serve import ServeConfig, sample_serve
@@ -59,12 +61,36 @@ class EnvConfig:
     """Control steps (50 Hz) before an episode is truncated; thesis: 600 (12 s)."""
     opponent_ee_in_obs: bool = False
     """Append the opponent's end-effector position (3 floats) to each observation."""
+    physics: PhysicsProfile = PhysicsProfile.CHALLENGE
+    """Contacts, friction and damping (`envs.physics`): the 2023 challenge simulator's or the
+    identified real table's."""
+    randomize: RandomizeConfig | None = None
+    """Per-episode domain randomisation around the profile (seeded by the episode seed,
+    reported in `infos[agent]["physics"]` at reset); None for none."""
+    obs_noise: PuckNoise | None = None
+    """Motion-capture noise on the observed puck pose, velocities then finite differences of
+    the noisy poses (`envs.observation`); None for the true state."""
+    obs_delay_steps: int = 0
+    """The puck part of the observation arrives this many control steps late."""
+    obs_sides: tuple[str, ...] = C.ROBOTS
+    """The sides whose observation `obs_noise` and `obs_delay_steps` apply to."""
     render_width: int = 320
     render_height: int = 240
 
     def __post_init__(self) -> None:
         if self.horizon <= 0:
             raise ValueError(f"EnvConfig.horizon must be > 0, got {self.horizon}")
+        if not isinstance(self.physics, PhysicsProfile):
+            raise ValueError(f"EnvConfig.physics must be a PhysicsProfile, got {self.physics!r}")
+        if self.obs_delay_steps < 0:
+            raise ValueError(f"EnvConfig.obs_delay_steps must be >= 0, got {self.obs_delay_steps}")
+        unknown = [s for s in self.obs_sides if s not in C.ROBOTS]
+        if unknown:
+            raise ValueError(f"EnvConfig.obs_sides must be among {C.ROBOTS}, got {unknown}")
+
+    @property
+    def observes_true_puck(self) -> bool:
+        return self.obs_noise is None and self.obs_delay_steps == 0
 
 
 def _observation_space(config: EnvConfig) -> spaces.Box:
@@ -119,7 +145,7 @@ class AirHockeyParallelEnv(ParallelEnv):
         self.render_mode = render_mode
         self.possible_agents = list(C.ROBOTS)
         self.agents: list[str] = []
-        self.sim = AirHockeySim(self.config.sim)
+        self.sim = AirHockeySim(self.config.sim, physics=PROFILES[self.config.physics])
         self._obs_space = _observation_space(self.config)
         self._act_space = action_space()
         self._reward_config = {agent: self.config.reward for agent in C.ROBOTS}
@@ -128,6 +154,8 @@ class AirHockeyParallelEnv(ParallelEnv):
         self._commands = np.zeros((2, 2, C.N_JOINTS))
         self._renderer = None
         self.np_random = np.random.default_rng()
+        self._physics_rng = np.random.default_rng()
+        self._observers = self._make_observers(np.random.SeedSequence())
         self._next_server = self.config.sim.rules.first_server
         self._steps = 0
         self._has_hit = {agent: False for agent in C.ROBOTS}
@@ -161,17 +189,26 @@ class AirHockeyParallelEnv(ParallelEnv):
             self.np_random = np.random.default_rng(seed)
             self.sim.seed(int(self.np_random.integers(2**63)))
             self._next_server = self.config.sim.rules.first_server
+            # Streams of their own, so switching randomisation or noise on leaves the serves as they were.
+            physics_seed, obs_seed = np.random.SeedSequence(seed, spawn_key=(1,)).spawn(2)
+            self._physics_rng = np.random.default_rng(physics_seed)
+            self._observers = self._make_observers(obs_seed)
         server = (options or {}).get("server", self._next_server)
         if server not in C.ROBOTS:
             raise ValueError(f"options['server'] must be one of {C.ROBOTS}, got {server!r}")
+        if self.config.randomize is not None:
+            self.sim.set_physics(randomized(PROFILES[self.config.physics], self.config.randomize, self._physics_rng))
         self.sim.reset(sample_serve(self.config.serve, server, self.np_random))
         self.agents = list(self.possible_agents)
         self._steps = 0
         self._has_hit = {agent: False for agent in C.ROBOTS}
         self._last_toucher = None
         self._update_puck_x_robot()
-        observations = self._observations()
+        observations = self._observations(reset=True)
         infos = {agent: {"server": server} for agent in self.agents}
+        if self.config.randomize is not None:
+            for agent in self.agents:
+                infos[agent]["physics"] = self.sim.physics.to_info()
         return observations, infos
 
     def step(self, actions: dict):
@@ -256,8 +293,17 @@ class AirHockeyParallelEnv(ParallelEnv):
             self._renderer = None
 
     # ------------------------------------------------------------------ internals
-    def _observations(self) -> dict[str, np.ndarray]:
+    def _make_observers(self, seed: np.random.SeedSequence) -> dict[str, PuckObserver]:
+        if self.config.observes_true_puck:
+            return {}
+        return {side: PuckObserver(self.config.obs_noise, self.config.obs_delay_steps, np.random.default_rng(s))
+                for side, s in zip(C.ROBOTS, seed.spawn(2)) if side in self.config.obs_sides}
+
+    def _observations(self, reset: bool = False) -> dict[str, np.ndarray]:
         obs = self.sim.observations()
+        for side, observer in self._observers.items():
+            row = obs[C.ROBOTS.index(side)]
+            row[PUCK_PART] = observer.reset(row[PUCK_PART]) if reset else observer.step(row[PUCK_PART])
         if self.config.opponent_ee_in_obs:
             obs = np.concatenate([obs, self.sim.opponent_ee_pos().astype(np.float32)], axis=1)
         return {"home": obs[0], "away": obs[1]}

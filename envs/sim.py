@@ -30,6 +30,7 @@ from mujoco import rollout
 from envs import constants as C
 from envs.constraints import STATE_SIZE, constraint_values_from_state
 from envs.interpolation import HermiteBasis
+from envs.physics import PROFILES, PhysicsParams, PhysicsProfile, PhysicsWriter
 from envs.rules import Referee, RulesConfig, StepEvents
 from envs.scene import build_scene_model
 from envs.serve import Serve
@@ -65,10 +66,13 @@ class StepResult(NamedTuple):
 class AirHockeySim:
     """The MuJoCo scene of two iiwa14 arms and a puck, stepped at 50 Hz."""
 
-    def __init__(self, config: SimConfig | None = None) -> None:
+    def __init__(self, config: SimConfig | None = None, physics: PhysicsParams | None = None) -> None:
         self.config = config or SimConfig()
         self.model = build_scene_model()
         self.data = mujoco.MjData(self.model)
+        self._physics_writer = PhysicsWriter(self.model)
+        self.physics = physics or PROFILES[PhysicsProfile.CHALLENGE]
+        self._physics_writer.write(self.physics, self.data)
         m = self.model
         assert abs(m.opt.timestep - C.PHYSICS_DT_S) < 1e-12
 
@@ -177,6 +181,12 @@ class AirHockeySim:
         """Seed the sim's own randomness (the reset noise of the arms)."""
         self._rng = np.random.default_rng(seed)
 
+    def set_physics(self, params: PhysicsParams) -> None:
+        """Contact, friction, damping and puck mass from now on (before a `reset`: writing
+        them recomputes the model's constants, which uses the data as scratch)."""
+        self.physics = params
+        self._physics_writer.write(params, self.data)
+
     def reset(self, serve: Serve, arm_q: np.ndarray | None = None) -> None:
         """Arms to the home pose (or `arm_q`, (2, 7)), puck as `serve` says; counters to zero."""
         m, d = self.model, self.data
@@ -223,6 +233,18 @@ class AirHockeySim:
     def last_controls(self) -> np.ndarray:
         """(20, nu) the control sequence MuJoCo ran in the last step (a copy)."""
         return self._ctrl[0].copy()
+
+    def substep_puck_states(self) -> np.ndarray:
+        """(20, 6) the puck's x, y, yaw and their rates (world frame) at each 1 ms substep of
+        the last step (a copy): what physics probes read contacts from."""
+        q0, v0 = self._state_qpos0, self._state_qvel.start
+        rows = self._states[0]
+        return np.concatenate([rows[:, q0 : q0 + 3], rows[:, v0 : v0 + 3]], axis=1)
+
+    def substep_states(self) -> np.ndarray:
+        """(20, nstate) the full physics state (`mjSTATE_FULLPHYSICS`) after each substep of
+        the last step (a copy)."""
+        return self._states[0].copy()
 
     @property
     def puck_pos_world(self) -> np.ndarray:

@@ -76,13 +76,15 @@ def test_goal_and_hit_rewards_go_to_the_right_players():
     env = AirHockeyParallelEnv()
     env.reset(seed=0)
     hold = {side: HoldAgent().act(None) for side in C.ROBOTS}
-    # A puck rolling into home's mallet: home hits first, then (out of reach of away's
-    # mallet) it travels into away's goal.
+    # A puck rolling into home's held mallet: home hits it, away never does.
     ee = env.sim.data.site_xpos[env.sim.model.site(C.ee_site("home")).id]
     env.sim.set_puck(np.array([ee[0] + 0.15, ee[1] + 0.02]), np.array([-1.0, 0.0]))
     totals = {side: dict.fromkeys(REWARD_TERMS, 0.0) for side in C.ROBOTS}
-    for _ in range(200):
+    vel_at_hit = None
+    for _ in range(100):
         _, _, terminations, _, infos = env.step(hold)
+        if "home" in infos["home"]["events"].hits and vel_at_hit is None:
+            vel_at_hit = env.sim.puck_vel_world  # home's frame is the world's, moved
         for side in C.ROBOTS:
             for name, value in infos[side]["reward_terms"].items():
                 totals[side][name] += value
@@ -90,7 +92,11 @@ def test_goal_and_hit_rewards_go_to_the_right_players():
             break
     assert totals["home"]["hit"] == 10.0
     assert totals["away"]["hit"] == 0.0
-    assert totals["home"]["hit_velocity"] > 0.0  # it left toward the opponent
+    config = RewardConfig()
+    # Paid once, on the puck's velocity at the end of the step the touch began in.
+    assert totals["home"]["hit_velocity"] == pytest.approx(
+        config.hit_velocity_x * vel_at_hit[0] + config.hit_velocity_y * abs(vel_at_hit[1]))
+    assert env.sim.puck_vel_world[0] > 0.0  # it left toward the opponent
 
 
 def test_mirrored_state_gives_identical_observations():

@@ -1,4 +1,5 @@
-"""Physics sanity of the scene (damping, rims, energy) and a Menagerie-style noise test."""
+"""Physics sanity of the scene (damping, energy) and a Menagerie-style noise test; the
+profiles' calibrated figures are in test_physics_profiles.py."""
 
 import mujoco
 import numpy as np
@@ -16,22 +17,6 @@ def test_sliding_puck_slows_down_as_its_damping_says(sim):
     # Linear damping b on mass m: v(t) = v0 exp(-b t / m) = exp(-0.005 / 0.01).
     assert sim.puck_vel_world[0] == pytest.approx(np.exp(-0.5), rel=0.01)
     assert sim.puck_vel_world[1] == pytest.approx(0.0, abs=1e-9)
-
-
-@pytest.mark.parametrize("speed", [1.0, 2.0, 4.0])
-def test_rim_bounce_keeps_speed_in_a_plausible_band(sim, speed):
-    sim.reset(rest_serve(0.3, 0.0, 0.0, speed))
-    vy = []
-    for _ in range(40):
-        sim.step(hold_commands())
-        vy.append(sim.puck_vel_world[1])
-    vy = np.array(vy)
-    bounce = int(np.argmax(vy < 0))
-    assert bounce > 0, "the puck never came back from the rim"
-    restitution = -vy[bounce] / vy[bounce - 1]
-    assert 0.75 <= restitution <= 1.0, restitution
-    # The puck stayed on the table.
-    assert abs(sim.puck_pos_world[1]) < C.TABLE_HALF_WIDTH
 
 
 def test_puck_kinetic_energy_never_grows_without_a_hit(sim):

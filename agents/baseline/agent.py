@@ -94,9 +94,10 @@ class BaselineConfig:
     """Within this distance (m) along the shot of the line-up point the hit starts ..."""
     line_up_lateral_tolerance: float = 0.01
     """... and within this distance (m) across it: a mallet off the line curves into the hit."""
-    bank_launch_bias_deg: float = 1.3
-    """A bank shot's puck leaves this much steeper than the mallet moves (1.3 +- 0.7 degrees over
-    60 seeded serves, `tests/test_baseline.py`); the mallet aims that much shallower."""
+    bank_launch_bias_deg: float = 1.2
+    """A bank shot's puck leaves this much steeper than the mallet moves (1.2 +- 0.7 degrees over
+    60 seeded serves on the `challenge` profile, `tests/test_baseline.py`); the mallet aims that
+    much shallower."""
     move_speed_scale: float = 0.85
     """Joint speed box of every move but a hit, as a fraction of the QP's."""
     hit_joint_speed_fraction: float = 0.8

@@ -22,12 +22,14 @@ from envs.constants import CONTROL_DT_S, PUCK_RADIUS, TABLE_HALF_WIDTH
 class TrackerConfig:
     damping_rate: float = 0.5
     """c (1/s): the puck's velocity decays as exp(-c t)."""
-    restitution: float = 0.88
-    """Rim restitution of the normal velocity (0.85-0.89 measured on this table)."""
-    rim_friction: float = 0.05
+    restitution: float = 0.73
+    """Rim restitution of the normal velocity (0.70-0.79, median 0.73, measured on the
+    `challenge` profile by `envs.physics_probe` at 0.5-3 m/s and 10-90 degrees)."""
+    rim_friction: float = 1.0
     """Coulomb friction of the rims: a bounce takes up to mu (1 + e) |v_y| off |v_x| ..."""
-    rim_tangential_loss_max: float = 0.06
-    """... but never more than this fraction of it (the puck starts to spin instead; measured)."""
+    rim_tangential_loss_max: float = 0.16
+    """... but never more than this fraction of it (the puck starts to spin instead): on the
+    `challenge` profile every bounce keeps 0.83-0.85 of its tangential speed."""
     position_noise: float = 0.002
     """Std (m) of the observation noise assumed by the filter."""
     process_noise: float = 0.5

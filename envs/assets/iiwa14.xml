@@ -26,7 +26,7 @@
       <!-- Only the mallet collides, and only with the puck (bit 4 of the contact mask). -->
       <default class="mallet_collision">
         <geom type="cylinder" contype="4" conaffinity="1" group="3" density="0" priority="1"
-              condim="3" friction="0.1 0.005 0.0001" solref="-250000 -100" solimp="0.9 0.95 0.001" rgba="0.8 0.1 0.1 1"/>
+              condim="1" solref="0.02 0.25" solimp="0.99 0.999 0.001 0.5 2" rgba="0.8 0.1 0.1 1"/>
       </default>
       <default class="universal">
         <joint type="hinge" range="-1.5707963 1.5707963" damping="0" frictionloss="0"

@@ -6,7 +6,7 @@
 <mujoco model="air_hockey_scene">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.001" integrator="implicitfast" cone="elliptic" iterations="20"
-          ls_iterations="8">
+          ls_iterations="50">
     <flag warmstart="enable"/>
   </option>
   <size memory="2M"/>

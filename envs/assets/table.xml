@@ -13,9 +13,10 @@
       <geom type="box" contype="0" conaffinity="0" group="2"/>
     </default>
     <default class="rim">
-      <!-- Stiff, nearly elastic rims: short time constant, low damping ratio. -->
+      <!-- The `challenge` physics profile (envs/physics.py, which writes the chosen profile
+           over these): a bounce keeps ~0.72 of the normal and ~0.84 of the tangential speed. -->
       <geom type="box" contype="2" conaffinity="1" group="3" condim="3" priority="1"
-            friction="0.05 0.005 0.0001" solref="-250000 -33.5" solimp="0.9 0.95 0.001"
+            friction="1 0.005 0.0001" solref="0.02 0.104" solimp="0.99 0.999 0.001 0.5 2"
             rgba="0.2 0.2 0.6 1"/>
     </default>
   </default>
