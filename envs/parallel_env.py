@@ -24,7 +24,8 @@ The next `reset()` serves per `envs.rules` (who conceded, who did not fault, ...
 
 Rendering: `render_mode="rgb_array"` uses MuJoCo's offscreen renderer (`envs.rendering`).
 
-Version history: v0 — first release.
+Version history: v0 — first release; v1 — the table calibrated to the 2023 challenge
+simulator (`envs.physics` profiles), joint targets limited to one step's reach.
 """
 
 from __future__ import annotations
@@ -132,7 +133,7 @@ def validate_action(agent: str, action: object, check_finite: bool = True) -> np
 
 class AirHockeyParallelEnv(ParallelEnv):
     metadata = {
-        "name": "air_hockey_v0",
+        "name": "air_hockey_v1",
         "render_modes": ["rgb_array"],
         "render_fps": round(1.0 / C.CONTROL_DT_S),
         "is_parallelizable": True,

@@ -12,8 +12,11 @@ Per step it gathers the raw facts — which mallets started touching the puck, t
 path over the 20 substeps, its velocity, a numerical blow-up — and its `envs.rules.Referee`
 turns them into `StepEvents` (hits, goal, fault, stuck, off-table, blow-up); it reports the
 constraint values of both robots and counts constraint violations per episode.
-Commands outside the hard joint limits are clipped to them; a clipped command counts as a
-violation of that step.
+Commands outside the hard joint limits are clipped to them, and, like a real robot's
+controller, a joint target further from the previous one than the joint's velocity limit
+covers in one control step is moved to that reach (without it, random in-range targets asked
+for 100 rad/s of a wrist joint within 20 ms, and the torque limits alone did not stop it);
+a clipped command counts as a violation of that step.
 """
 
 from __future__ import annotations
@@ -58,7 +61,8 @@ class StepResult(NamedTuple):
     constraint_max: np.ndarray
     """(2,) the largest constraint value per robot (> 0 is a violation)."""
     command_clipped: np.ndarray
-    """(2,) whether each robot's command was outside the hard limits and clipped."""
+    """(2,) whether each robot's command was outside the hard limits or the one-step reach
+    and clipped."""
     violated: np.ndarray
     """(2,) whether each robot violated a constraint (or had its command clipped) this step."""
 
@@ -170,6 +174,7 @@ class AirHockeySim:
         self._knots = np.zeros((4, 2, C.N_JOINTS))  # q0, q_dot0 (previous command), q1, q_dot1
         self._command_high = np.stack([self._q_lim, self._q_dot_lim])  # like knots[2:]
         self._command_low = -self._command_high
+        self._q_step_max = self._q_dot_lim * C.CONTROL_DT_S  # (2, 7) reach of one control step
         self._robot_state = np.zeros((2, STATE_SIZE))  # see envs.constraints
         self._touching = np.zeros((C.SUBSTEPS + 1, 2), dtype=bool)  # row 0: previous step's last
         self.referee = Referee(self.config.rules)
@@ -306,6 +311,7 @@ class AirHockeySim:
         knots = self._knots
         wanted = commands.transpose(1, 0, 2)  # [q_des, q_dot_des][robot], like knots[2:]
         np.minimum(np.maximum(wanted, self._command_low), self._command_high, out=knots[2:])
+        np.minimum(np.maximum(knots[2], knots[0] - self._q_step_max), knots[0] + self._q_step_max, out=knots[2])
         clipped = (knots[2:] != wanted).any(axis=(0, 2))
 
         n = C.SUBSTEPS

@@ -21,7 +21,9 @@ from agents.tsac import TsacConfig
 from agents.tsac.learner import config_from_json
 from controllers.atacom import AtacomConfig
 from controllers.kinematics import IKConfig
+from envs.observation import PuckNoise
 from envs.parallel_env import EnvConfig
+from envs.physics import RandomizeConfig
 from envs.rewards import RewardConfig
 from envs.rules import RulesConfig
 from envs.serve import ServeConfig
@@ -36,7 +38,7 @@ from league.train import TrainConfig
 
 CONFIGS = [TsacConfig, TrainConfig, LeagueConfig, CurriculumConfig, RewardConfig, RulesConfig, ServeConfig, SimConfig,
            EnvConfig, TaskConfig, AtacomConfig, IKConfig, BaselineConfig, BaselineSkill, TrackerConfig, JointQPConfig,
-           RandomWalkConfig, MatchConfig, RatingsConfig, TournamentConfig]
+           RandomWalkConfig, MatchConfig, RatingsConfig, TournamentConfig, RandomizeConfig, PuckNoise]
 
 #: Strings that must stay valid names: another valid value for each.
 OTHER_STRING = {"home": "away", "away": "home", "sl-origin": "cl-line", "ray": "local", "mean": "sample",
@@ -49,6 +51,8 @@ def other_value(hint, value, name: str):
     origin, args = typing.get_origin(hint), typing.get_args(hint)
     if origin in (typing.Union, types.UnionType):
         inner = next(a for a in args if a is not type(None))
+        if value is None and dataclasses.is_dataclass(inner):
+            return perturbed(inner, inner())
         if value is None:
             return {float: 0.3, int: 5, str: "10.0.0.1:6379", Path: Path("out/video.mp4")}[inner]
         return other_value(inner, value, name)
