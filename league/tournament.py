@@ -20,7 +20,13 @@ from envs.parallel_env import AirHockeyParallelEnv, EnvConfig
 from league.csv_log import CsvLog
 from league.ray_runtime import init_ray
 
-ENV_VERSION = AirHockeyParallelEnv.metadata["name"]
+def env_version(config: EnvConfig) -> str:
+    """The env's version and the physics it ran ("air_hockey_v1/challenge", "+randomized",
+    "+obs-noise", "+delay2"): games of different tables are not one tournament."""
+    parts = [f"{AirHockeyParallelEnv.metadata['name']}/{config.physics.value}"]
+    parts += ["randomized"] * (config.randomize is not None) + ["obs-noise"] * (config.obs_noise is not None)
+    parts += [f"delay{config.obs_delay_steps}"] * (config.obs_delay_steps > 0)
+    return "+".join(parts)
 
 
 @dataclass(frozen=True)
@@ -105,10 +111,14 @@ def check_agents(names: tuple[str, ...]) -> None:
         make_agent(name)
 
 
-def games_of_other_modes(rows: list[dict], acting: str) -> int:
-    """Finished games played in another acting mode than `acting` (a resumed tournament must
-    not mix them)."""
-    return sum(row["acting"] != acting for row in rows)
+def check_resumable(path: Path, rows: list[dict], acting: str, version: str) -> None:
+    """A resumed tournament must not mix games played in another acting mode or on another
+    table (env version and physics)."""
+    for column, wanted, flag in (("acting", acting, "--acting"), ("env_version", version, "env settings")):
+        other = sorted({row[column] for row in rows} - {wanted})
+        if other:
+            raise ValueError(f"{path} holds games with {column} {', '.join(other)}, not {wanted!r}; "
+                             f"use another --out or the same {flag}")
 
 
 def weights_id(agent, name: str) -> str:
@@ -133,7 +143,7 @@ def play_game(spec: GameSpec, steps: int, env_config: EnvConfig, acting: str = E
         act_mean_ms_home=round(float(times["home"].mean()), 4), act_p99_ms_home=round(float(np.percentile(times["home"], 99)), 4),
         act_mean_ms_away=round(float(times["away"].mean()), 4), act_p99_ms_away=round(float(np.percentile(times["away"], 99)), 4),
         weights_home=weights_id(home.agent, spec.home), weights_away=weights_id(away.agent, spec.away),
-        acting=acting, env_version=ENV_VERSION, wall_s=round(result.wall_s, 2),
+        acting=acting, env_version=env_version(env_config), wall_s=round(result.wall_s, 2),
     )
 
 
@@ -148,9 +158,7 @@ def run_tournament(config: TournamentConfig, progress=None) -> list[dict]:
     config.out.mkdir(parents=True, exist_ok=True)
     games = CsvLog(config.out / "games.csv", COLUMNS)
     finished = games.rows()
-    if games_of_other_modes(finished, config.acting):
-        raise ValueError(f"{games.path} holds games played in another acting mode than {config.acting!r}; "
-                         f"use another --out or the same --acting")
+    check_resumable(games.path, finished, config.acting, env_version(config.env))
     done = {row["game_id"] for row in finished}
     todo = [spec for spec in schedule(config) if spec.game_id not in done]
     if progress is not None:

@@ -76,6 +76,22 @@ def test_resume_plays_only_the_missing_games(tmp_path):
     assert {r["game_id"]: r["wall_s"] for r in rows if r["game_id"] in kept} == kept
 
 
+def test_a_resumed_tournament_refuses_games_of_another_acting_mode_or_table(tmp_path):
+    from dataclasses import replace
+
+    from envs import EnvConfig
+    from envs.physics import PhysicsProfile
+
+    config = TournamentConfig(agents=("hold", "random"), steps=50, seeds=1, out=tmp_path, executor="local")
+    rows = run_tournament(config)
+    assert {r["env_version"] for r in rows} == {"air_hockey_v1/challenge"}
+    with pytest.raises(ValueError, match="acting"):
+        run_tournament(replace(config, acting="sample"))
+    with pytest.raises(ValueError, match="real-table"):
+        run_tournament(replace(config, env=EnvConfig(physics=PhysicsProfile.REAL_TABLE)))
+    assert len(run_tournament(config)) == 2  # the same settings resume
+
+
 @pytest.mark.parametrize("args, message", [
     (["--agents", "baseline,nobody"], "unknown agent 'nobody'"),
     (["--agents", "baseline,hold", "--steps", "0"], "positive integer"),
