@@ -75,10 +75,12 @@ def build_parser() -> argparse.ArgumentParser:
     from agents.algorithms import algorithm_names
     from agents.registry import agent_names
     from agents.tsac import ActingMode, TsacForm
+    from envs.physics import PhysicsProfile
     from league.pool import Sampling
 
     acting_choices = tuple(m.value for m in ActingMode)
     form_choices = tuple(f.value for f in TsacForm)
+    physics_choices = tuple(p.value for p in PhysicsProfile)
 
     parser = argparse.ArgumentParser(prog="league", description="Self-play league for robotic air hockey.")
     commands = parser.add_subparsers(dest="command", required=True)
@@ -92,6 +94,8 @@ def build_parser() -> argparse.ArgumentParser:
     play.add_argument("--seed", type=int, default=0, help="seed of the env and agents (default 0)")
     play.add_argument("--video", type=_video_path, default=None, help="write an .mp4 or .gif of the match")
     play.add_argument("--json", action="store_true", help="print the result as JSON")
+    play.add_argument("--physics", choices=physics_choices, default=PhysicsProfile.CHALLENGE.value,
+                      help="the table's physics profile (default challenge: the 2023 challenge simulator's)")
     play.add_argument("--acting", choices=acting_choices, default=None,
                       help="how learned agents act: 'mean' (default: termination sampled from beta, mean option), "
                            "'sample' (as in training) or 'threshold' (beta > 0.5 ends an option)")
@@ -107,6 +111,8 @@ def build_parser() -> argparse.ArgumentParser:
     tour.add_argument("--workers", type=_positive_int, default=2, help="games in parallel (default 2)")
     tour.add_argument("--out", type=Path, default=Path("tournament"), help="output folder (default ./tournament)")
     tour.add_argument("--local", action="store_true", help="play in-process instead of on Ray")
+    tour.add_argument("--physics", choices=physics_choices, default=PhysicsProfile.CHALLENGE.value,
+                      help="the table's physics profile (default challenge)")
     tour.add_argument("--acting", choices=acting_choices, default=None,
                       help="how learned agents act (default mean; see league play --help)")
 
@@ -182,7 +188,9 @@ def build_parser() -> argparse.ArgumentParser:
 def _play(args: argparse.Namespace) -> int:
     from agents.registry import make_agent
     from agents.tsac import EVAL_MODE, ActingMode
+    from envs import EnvConfig
     from envs.constants import CONTROL_DT_S
+    from envs.physics import PhysicsProfile
     from league.match import MatchConfig, play_match
 
     acting = ActingMode(args.acting) if args.acting else EVAL_MODE
@@ -191,12 +199,13 @@ def _play(args: argparse.Namespace) -> int:
     except ValueError as error:
         print(f"league play: error: {error}", file=sys.stderr)
         return 2
-    result = play_match(home, away, MatchConfig(steps=args.steps, seed=args.seed, video_path=args.video))
+    env = EnvConfig(physics=PhysicsProfile(args.physics))
+    result = play_match(home, away, MatchConfig(steps=args.steps, seed=args.seed, video_path=args.video, env=env))
     # Learned agents: the acting mode and how often their termination switched options.
     switches = {side: agent.policy.switches for side, agent in (("home", home), ("away", away))
                 if hasattr(getattr(agent, "policy", None), "switches")}
     if args.json:
-        extra = {"steps_per_s": result.steps_per_s, "acting": acting.value if switches else None,
+        extra = {"steps_per_s": result.steps_per_s, "physics": args.physics, "acting": acting.value if switches else None,
                  "option_switches": switches}
         print(json.dumps(asdict(result) | extra, indent=2))
     else:
@@ -250,6 +259,8 @@ def run_agents(run_dir: Path) -> list[Path]:
 def _tournament(args: argparse.Namespace) -> int:
     from league.ratings import RatingsConfig
     from league.report import write_report
+    from envs import EnvConfig
+    from envs.physics import PhysicsProfile
     from league.tournament import TournamentConfig, check_agents, run_tournament, schedule
 
     try:
@@ -260,6 +271,7 @@ def _tournament(args: argparse.Namespace) -> int:
         check_agents(names)
         config = TournamentConfig(agents=names, steps=args.steps, seeds=args.seeds, workers=args.workers,
                                   out=args.out, executor="local" if args.local else "ray",
+                                  env=EnvConfig(physics=PhysicsProfile(args.physics)),
                                   **({"acting": args.acting} if args.acting else {}))
     except ValueError as error:
         print(f"league tournament: error: {error}", file=sys.stderr)

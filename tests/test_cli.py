@@ -31,10 +31,23 @@ def test_play_json_is_reproducible(capsys):
     assert results[0]["steps"] == 400 and results[0]["episodes"] >= 1
 
 
+def test_play_passes_the_physics_profile_to_the_match(capsys, monkeypatch):
+    import league.match
+    from envs.physics import PhysicsProfile
+
+    configs = []
+    real_play_match = league.match.play_match
+    monkeypatch.setattr(league.match, "play_match", lambda h, a, config: configs.append(config) or real_play_match(h, a, config))
+    assert main(["play", "baseline", "hold", "--steps", "100", "--json", "--physics", "real-table"]) == 0
+    assert json.loads(capsys.readouterr().out)["physics"] == "real-table"
+    assert configs[0].env.physics is PhysicsProfile.REAL_TABLE
+
+
 @pytest.mark.parametrize(
     "args, message",
     [
         (["play", "nobody", "hold"], "unknown agent 'nobody'"),
+        (["play", "hold", "hold", "--physics", "ice"], "invalid choice: 'ice'"),
         (["play", "hold", "hold", "--steps", "0"], "positive integer"),
         (["play", "hold", "hold", "--steps", "ten"], "positive integer"),
         (["play", "hold", "hold", "--video", "match.avi"], ".mp4 or .gif"),
