@@ -78,7 +78,7 @@ def _bank_shots_conceded(defender, speed: float, shots: int = 20) -> tuple[int, 
 
 @pytest.mark.parametrize("speed", [3.0, 5.0])
 def test_defence_stops_bank_shots_faster_than_any_hit_of_its_own(speed):
-    """At 2-3x the puck speed the baseline's own hits reach (~1.7 m/s), the same shots that beat a
+    """At 2-3x the puck speed the baseline's own hits reach (~1.5 m/s), the same shots that beat a
     mallet held at home get at most one of 20 past the baseline. (Why baseline-vs-baseline goals
     are rare.)"""
     assert _bank_shots_conceded(HoldAgent(), speed)[0] >= 15  # the shots are on target
