@@ -239,6 +239,7 @@ class AirHockeyParallelEnv(ParallelEnv):
 
         x_world = float(self.sim.data.qpos[0])
         vx_world, vy_world = self.sim.data.qvel[0:2].tolist()
+        puck_speed = (vx_world * vx_world + vy_world * vy_world) ** 0.5
         constraint_max = result.constraint_max.tolist()
         violated = result.violated.tolist()
         clipped = result.command_clipped.tolist()
@@ -266,6 +267,8 @@ class AirHockeyParallelEnv(ParallelEnv):
                 "violation": violated[i],
                 "command_clipped": clipped[i],
                 "episode_violations": episode_violations[i],
+                "puck_speed": puck_speed,
+                "last_toucher": self._last_toucher,
             }
         observations = self._observations()
         terminations = {agent: outcome is not None for agent in self.agents}

@@ -74,6 +74,15 @@ class RulesConfig:
         return round(self.stuck_time_s / CONTROL_DT_S)
 
 
+class Contact(NamedTuple):
+    """A mallet's first touch of the puck, as it came: velocities (world x, y, m/s) at the
+    substep before the touch."""
+
+    robot: str
+    mallet_vel_world: tuple[float, float]
+    puck_vel_world: tuple[float, float]
+
+
 class StepEvents(NamedTuple):
     """What happened during one control step (an immutable record; a NamedTuple because one
     is built every step and it constructs several times faster than a frozen dataclass)."""
@@ -89,6 +98,8 @@ class StepEvents(NamedTuple):
     stuck: bool = False
     off_table: bool = False
     blowup: bool = False
+    contacts: tuple[Contact, ...] = ()
+    """One per robot in `hits`, in the same order."""
 
     @property
     def outcome(self) -> Outcome | None:
@@ -130,10 +141,10 @@ class Referee:
                     and abs(qvel[2]) <= rules.blowup_spin)
 
     def events(self, hits: tuple[str, ...], puck_xy_end: list[float], puck_vel_xy: list[float],
-               puck_path_xy) -> StepEvents:
+               puck_path_xy, contacts: tuple[Contact, ...] = ()) -> StepEvents:
         """The events of one control step from its facts: the robots whose mallet started
-        touching the puck, the puck's world position and velocity at the step's end and its
-        path (substeps, 2) through the step."""
+        touching the puck (and how: `contacts`), the puck's world position and velocity at the
+        step's end and its path (substeps, 2) through the step."""
         rules = self.config
         x_end, y_end = puck_xy_end
         vx, vy = puck_vel_xy
@@ -150,8 +161,8 @@ class Referee:
             first_out = int(out.argmax()) if out.any() else len(out)
             if first_goal <= first_out:
                 scorer = "home" if puck_path_xy[first_goal, 0] > 0 else "away"
-                return StepEvents(hits, speed_after_hit, scorer=scorer)
-            return StepEvents(hits, speed_after_hit, off_table=True)
+                return StepEvents(hits, speed_after_hit, scorer=scorer, contacts=contacts)
+            return StepEvents(hits, speed_after_hit, off_table=True, contacts=contacts)
 
         half = half_of(x_end)
         if half == self.half:
@@ -164,7 +175,7 @@ class Referee:
         resting_in_middle = speed < rules.stuck_speed and abs(x_end) < rules.stuck_half_width
         self._steps_stuck = self._steps_stuck + 1 if resting_in_middle else 0
         stuck = self._steps_stuck >= rules.stuck_steps
-        return StepEvents(hits, speed_after_hit, faulter=faulter, stuck=stuck)
+        return StepEvents(hits, speed_after_hit, faulter=faulter, stuck=stuck, contacts=contacts)
 
 
 def half_of(puck_x_world: float) -> str:

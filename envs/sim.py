@@ -34,7 +34,7 @@ from envs import constants as C
 from envs.constraints import STATE_SIZE, constraint_values_from_state
 from envs.interpolation import HermiteBasis
 from envs.physics import PROFILES, PhysicsParams, PhysicsProfile, PhysicsWriter
-from envs.rules import Referee, RulesConfig, StepEvents
+from envs.rules import Contact, Referee, RulesConfig, StepEvents
 from envs.scene import build_scene_model
 from envs.serve import Serve
 
@@ -177,6 +177,9 @@ class AirHockeySim:
         self._q_step_max = self._q_dot_lim * C.CONTROL_DT_S  # (2, 7) reach of one control step
         self._robot_state = np.zeros((2, STATE_SIZE))  # see envs.constraints
         self._touching = np.zeros((C.SUBSTEPS + 1, 2), dtype=bool)  # row 0: previous step's last
+        self._scratch = mujoco.MjData(m)  # kinematics of a past substep, at a touch
+        self._mallet_geom = {r: m.geom(C.mallet_geom(r)).id for r in C.ROBOTS}
+        self._object_vel = np.zeros(6)
         self.referee = Referee(self.config.rules)
         self.violation_steps = np.zeros(2, dtype=np.int64)
         self.steps = 0
@@ -405,10 +408,26 @@ class AirHockeySim:
         if touch.any():
             touching[0] = touching[-1]
             np.greater(touch, 0.0, out=touching[1:])
-            hit_home, hit_away = (touching[1:] > touching[:-1]).any(axis=0).tolist()  # rising edges
+            rising = touching[1:] > touching[:-1]  # (20, 2) rising edges
+            hit_home, hit_away = rising.any(axis=0).tolist()
             hits = ("home",) * hit_home + ("away",) * hit_away
+            contacts = tuple(self._contact(robot, int(rising[:, C.ROBOTS.index(robot)].argmax())) for robot in hits)
         else:  # the common case: no mallet touched the puck during this step
             touching[-1] = False
-            hits = ()
+            hits, contacts = (), ()
         puck_path = self._states[0][:, self._state_qpos0 : self._state_qpos0 + 2]  # (20, 2) world
-        return self.referee.events(hits, self._qpos[0:2].tolist(), self._qvel[0:2].tolist(), puck_path)
+        return self.referee.events(hits, self._qpos[0:2].tolist(), self._qvel[0:2].tolist(), puck_path, contacts)
+
+    def _contact(self, robot: str, substep: int) -> Contact:
+        """The mallet's and the puck's velocities (world x, y) just before `robot`'s mallet
+        touched the puck at `substep` of this step: read from the state before that substep
+        (only on steps with a touch, so the kinematics it needs costs nothing on the others)."""
+        row = self._states[0, substep - 1] if substep > 0 else self._state0[0]
+        m, scratch = self.model, self._scratch
+        mujoco.mj_setState(m, scratch, row, _STATE_SPEC)
+        mujoco.mj_kinematics(m, scratch)
+        mujoco.mj_comPos(m, scratch)
+        mujoco.mj_comVel(m, scratch)
+        mujoco.mj_objectVelocity(m, scratch, mujoco.mjtObj.mjOBJ_GEOM, self._mallet_geom[robot], self._object_vel, 0)
+        qvel = row[self._state_qvel]
+        return Contact(robot, (float(self._object_vel[3]), float(self._object_vel[4])), (float(qvel[0]), float(qvel[1])))

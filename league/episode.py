@@ -90,6 +90,67 @@ class EpisodeTally:
         return float(centre[0]), float(centre[1]), float(np.sqrt(((held - centre) ** 2).sum(axis=1).mean()))
 
 
+BLOCK_INCOMING_SPEED = 0.5
+"""A touch of a puck coming at the player's own end faster than this (m/s) is a block; any
+other touch is a strike."""
+AFTER_TOUCH_STEPS = 5
+"""The puck's speed after a touch is read this many control steps (0.1 s) later, when it has
+left the mallet (a contact lasts up to ~20 ms)."""
+
+
+ATTACK_FIGURES = ("strikes", "strike_speed_median", "strike_speed_p90", "mallet_speed_median", "blocks",
+                  "block_return_median", "stuck_after_touch")
+
+
+class AttackTally:
+    """One side's attack figures over a match, from the step infos: strikes and the puck's
+    speed 0.1 s after them, the mallet's speed at contact, blocks and the speed they return
+    the puck at, and stuck pucks that the side touched last."""
+
+    def __init__(self, side: str) -> None:
+        self.side = side
+        self._toward_own_end = -C.BASE_XY_SIGN[side]  # world x sign of the side's own end
+        self.strike_mallet_speeds: list[float] = []
+        self.strike_out_speeds: list[float] = []
+        self.block_return_speeds: list[float] = []
+        self.stuck_after_touch = 0
+        self._pending: list[list] = []  # [steps left, mallet speed of a strike or None for a block]
+
+    def add_step(self, info: dict) -> None:
+        events = info["events"]
+        for contact in events.contacts:
+            if contact.robot == self.side:
+                incoming = self._toward_own_end * contact.puck_vel_world[0]
+                mallet_speed = None if incoming > BLOCK_INCOMING_SPEED else math.hypot(*contact.mallet_vel_world)
+                self._pending.append([AFTER_TOUCH_STEPS + 1, mallet_speed])
+        ended = info["outcome"] is not None
+        for pending in self._pending:
+            pending[0] -= 1
+        # Read 0.1 s after the touch, or at the episode's end if that comes first (a goal off it).
+        while self._pending and (self._pending[0][0] <= 0 or ended):
+            _, mallet_speed = self._pending.pop(0)
+            if mallet_speed is None:
+                self.block_return_speeds.append(info["puck_speed"])
+            else:
+                self.strike_mallet_speeds.append(mallet_speed)
+                self.strike_out_speeds.append(info["puck_speed"])
+        if info["outcome"] == "stuck" and info["last_toucher"] == self.side:
+            self.stuck_after_touch += 1
+
+    def figures(self) -> dict[str, float | int | None]:
+        """Counts and medians (None where there was nothing to measure)."""
+        def stat(values, q=50.0):
+            return round(float(np.percentile(values, q)), 4) if values else None
+
+        return {
+            "strikes": len(self.strike_out_speeds), "strike_speed_median": stat(self.strike_out_speeds),
+            "strike_speed_p90": stat(self.strike_out_speeds, 90.0),
+            "mallet_speed_median": stat(self.strike_mallet_speeds),
+            "blocks": len(self.block_return_speeds), "block_return_median": stat(self.block_return_speeds),
+            "stuck_after_touch": self.stuck_after_touch,
+        }
+
+
 def play_episode(env, agent, seed: int, options: dict | None = None,
                  on_transition: Callable | None = None, before_act: Callable | None = None) -> EpisodeTally:
     """Play one episode of a task env (`envs.tasks.AirHockeyTaskEnv`, the opponent inside it).

@@ -16,7 +16,7 @@ import numpy as np
 from agents.base import Agent
 from envs import constants as C
 from envs.parallel_env import AirHockeyParallelEnv, EnvConfig
-from league.episode import EpisodeTally
+from league.episode import AttackTally, EpisodeTally
 
 
 @dataclass(frozen=True)
@@ -46,6 +46,19 @@ class PlayerStats:
     faults: int
     hits: int
     violation_steps: int
+    strikes: int = 0
+    """Touches of a puck not coming at the player's end (`league.episode.AttackTally`) ..."""
+    strike_speed_median: float | None = None
+    """... the puck's speed (m/s) 0.1 s after them, median and 90th percentile ..."""
+    strike_speed_p90: float | None = None
+    mallet_speed_median: float | None = None
+    """... and the mallet's at contact."""
+    blocks: int = 0
+    """Touches of a puck coming at the player's end faster than 0.5 m/s ..."""
+    block_return_median: float | None = None
+    """... and the puck's speed 0.1 s after them."""
+    stuck_after_touch: int = 0
+    """Stuck-puck resets that followed this player's touch."""
 
 
 @dataclass(frozen=True)
@@ -77,10 +90,22 @@ class MatchResult:
                     f"{side:8s}{p.goals:8d}{p.faults:8d}{p.hits:8d}{p.violation_steps:12d}"
                     for side, p in self.players.items()
                 ),
+                f"{'attack':8s}{'strikes':>8s}{'out m/s':>9s}{'p90':>6s}{'mallet':>8s}{'blocks':>8s}{'return':>8s}"
+                f"{'stuck':>7s}",
+                *(
+                    f"{side:8s}{p.strikes:8d}{_speed(p.strike_speed_median, 9)}{_speed(p.strike_speed_p90, 6)}"
+                    f"{_speed(p.mallet_speed_median, 8)}{p.blocks:8d}{_speed(p.block_return_median, 8)}"
+                    f"{p.stuck_after_touch:7d}"
+                    for side, p in self.players.items()
+                ),
                 f"ended  {outcome_text}",
                 f"speed  {self.steps_per_s:.0f} steps/s ({self.wall_s:.1f} s wall)",
             ]
         )
+
+
+def _speed(value: float | None, width: int) -> str:
+    return f"{'-':>{width}s}" if value is None else f"{value:{width}.2f}"
 
 
 class TimedAgent:
@@ -105,6 +130,7 @@ def play_match(home: Agent, away: Agent, config: MatchConfig) -> MatchResult:
     frames: list[np.ndarray] = []
     frame_every = round((1.0 / C.CONTROL_DT_S) / config.video_fps)
     tallies = {side: EpisodeTally(side) for side in C.ROBOTS}  # the whole match's counts per side
+    attacks = {side: AttackTally(side) for side in C.ROBOTS}
     outcomes: Counter = Counter()
     episodes = 0
     start = time.perf_counter()
@@ -120,6 +146,7 @@ def play_match(home: Agent, away: Agent, config: MatchConfig) -> MatchResult:
             observations, _, terminations, truncations, infos = env.step(actions)
             for side in C.ROBOTS:
                 tallies[side].add_step(infos[side])
+                attacks[side].add_step(infos[side])
             if terminations["home"] or truncations["home"]:
                 outcomes[infos["home"]["outcome"]] += 1
                 if step + 1 < config.steps:
@@ -138,7 +165,8 @@ def play_match(home: Agent, away: Agent, config: MatchConfig) -> MatchResult:
         episodes=episodes,
         outcomes=dict(outcomes),
         players={
-            side: PlayerStats(t.goals, t.faults, t.hits, t.violations) for side, t in tallies.items()
+            side: PlayerStats(t.goals, t.faults, t.hits, t.violations, **attacks[side].figures())
+            for side, t in tallies.items()
         },
         wall_s=wall_s,
     )

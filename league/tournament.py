@@ -18,6 +18,7 @@ from agents.registry import make_agent
 from agents.tsac.policy import EVAL_MODE, ActingMode
 from envs.parallel_env import AirHockeyParallelEnv, EnvConfig
 from league.csv_log import CsvLog
+from league.episode import ATTACK_FIGURES
 from league.ray_runtime import init_ray
 
 def env_version(config: EnvConfig) -> str:
@@ -94,7 +95,8 @@ class GameRow:
     wall_s: float
 
 
-COLUMNS = [f.name for f in fields(GameRow)]
+COLUMNS = [f.name for f in fields(GameRow)] + [f"{name}_{side}" for name in ATTACK_FIGURES for side in ("home", "away")]
+"""games.csv: the game's row, then each side's attack figures (`league.match.PlayerStats`)."""
 
 
 def schedule(config: TournamentConfig) -> list[GameSpec]:
@@ -127,7 +129,8 @@ def weights_id(agent, name: str) -> str:
     return f"sha256:{sha}" if sha else f"builtin:{name}"
 
 
-def play_game(spec: GameSpec, steps: int, env_config: EnvConfig, acting: str = EVAL_MODE.value) -> GameRow:
+def play_game(spec: GameSpec, steps: int, env_config: EnvConfig, acting: str = EVAL_MODE.value) -> dict:
+    """One game, as its games.csv row."""
     from league.match import MatchConfig, TimedAgent, play_match
 
     mode = ActingMode(acting)
@@ -135,7 +138,7 @@ def play_game(spec: GameSpec, steps: int, env_config: EnvConfig, acting: str = E
     result = play_match(home, away, MatchConfig(steps=steps, seed=spec.seed, env=env_config))
     h, a = result.players["home"], result.players["away"]
     times = {side: np.array(t.times) * 1e3 for side, t in (("home", home), ("away", away))}
-    return GameRow(
+    row = GameRow(
         game_id=spec.game_id, home=spec.home, away=spec.away, seed=spec.seed, steps=steps,
         goals_home=h.goals, goals_away=a.goals, episodes=result.episodes,
         faults_home=h.faults, faults_away=a.faults, hits_home=h.hits, hits_away=a.hits,
@@ -145,6 +148,8 @@ def play_game(spec: GameSpec, steps: int, env_config: EnvConfig, acting: str = E
         weights_home=weights_id(home.agent, spec.home), weights_away=weights_id(away.agent, spec.away),
         acting=acting, env_version=env_version(env_config), wall_s=round(result.wall_s, 2),
     )
+    attack = {f"{name}_{side}": getattr(p, name) for name in ATTACK_FIGURES for side, p in (("home", h), ("away", a))}
+    return asdict(row) | attack
 
 
 def read_games(path: Path) -> list[dict]:
@@ -165,7 +170,7 @@ def run_tournament(config: TournamentConfig, progress=None) -> list[dict]:
         progress(len(done), len(done) + len(todo))
     if config.executor == "local":
         for spec in todo:
-            games.append(asdict(play_game(spec, config.steps, config.env, config.acting)))
+            games.append(play_game(spec, config.steps, config.env, config.acting))
             if progress is not None:
                 progress(1, None)
     else:
@@ -184,7 +189,7 @@ def _run_on_ray(config: TournamentConfig, todo: list[GameSpec], games: CsvLog, p
         pending = [remote.remote(spec, config.steps, config.env, config.acting) for spec in todo]
         while pending:
             finished, pending = ray.wait(pending, num_returns=1)
-            games.append(asdict(ray.get(finished[0])))
+            games.append(ray.get(finished[0]))
             if progress is not None:
                 progress(1, None)
     finally:
