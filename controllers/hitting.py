@@ -69,8 +69,19 @@ def max_hitting_velocity(
         verbose=False, polishing=True, eps_abs=1e-9, eps_rel=1e-9, max_iter=20000,
     )
     result = solver.solve(raise_error=False)
-    if result.info.status_val != osqp.SolverStatus.OSQP_SOLVED:
-        raise HittingLPError(f"the hitting LP has no bounded solution: osqp status {result.info.status}")
-    speed = float(result.x[0])
-    q_dot = a[:n] @ result.x
+    if result.info.status_val == osqp.SolverStatus.OSQP_SOLVED:
+        x = result.x
+    else:
+        # osqp (first-order) sometimes runs out of iterations on this LP near a singular
+        # pose; HiGHS' simplex (2x slower here, ~4 ms) then settles it exactly.
+        from scipy.optimize import linprog
+
+        exact = linprog(cost, A_ub=np.vstack([a[:n], -a[:n]]), b_ub=np.concatenate([q_dot_upper, -q_dot_lower]),
+                        bounds=[(0.0, None)] + [(None, None)] * k, method="highs")
+        if exact.status != 0:
+            raise HittingLPError(f"the hitting LP has no bounded solution: osqp status {result.info.status}, "
+                                 f"HiGHS: {exact.message}")
+        x = exact.x
+    speed = float(x[0])
+    q_dot = a[:n] @ x
     return HittingVelocity(speed=speed, q_dot=q_dot)

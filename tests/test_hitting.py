@@ -43,3 +43,35 @@ def test_infeasibility_is_an_error_not_a_number():
         max_hitting_velocity([[1.0, 1.0]], [1.0], [1.0, 2.0], [0.0, 3.0])  # lower > upper
     with pytest.raises(ValueError):
         max_hitting_velocity([[1.0, 1.0]], [0.0], [-1.0, -1.0], [1.0, 1.0])  # no direction
+
+
+def test_lp_matches_an_exact_simplex_solve_on_random_table_poses():
+    """osqp's answer (or, where it runs out of iterations near a singular pose, the HiGHS
+    fallback's) is the LP's optimum: checked against scipy's simplex on 30 seeded poses."""
+    import scipy.linalg
+    from scipy.optimize import linprog
+
+    from controllers.hitting import max_hitting_velocity
+    from controllers.kinematics import ArmKinematics, IKError
+    from envs import constants as C
+
+    kinematics, rng, checked = ArmKinematics(), np.random.default_rng(7), 0
+    limit = 0.8 * C.Q_DOT_MAX
+    for _ in range(30):
+        try:
+            q = kinematics.ik_table_point(np.array([rng.uniform(0.7, 1.25), rng.uniform(-0.4, 0.4)]),
+                                          q_init=C.Q_HOME + rng.normal(0, 0.4, C.N_JOINTS))
+        except IKError:
+            continue
+        _, jac = kinematics.jacobians(q)
+        angle = rng.uniform(-1.2, 1.2)
+        direction = np.array([np.cos(angle), np.sin(angle), 0.0])
+        result = max_hitting_velocity(jac.ee, direction, -limit, limit)
+        a = np.hstack([(np.linalg.pinv(jac.ee) @ direction)[:, None], scipy.linalg.null_space(jac.ee)])
+        exact = linprog(np.r_[-1.0, np.zeros(a.shape[1] - 1)], A_ub=np.vstack([a, -a]), b_ub=np.r_[limit, limit],
+                        bounds=[(0, None)] + [(None, None)] * (a.shape[1] - 1), method="highs")
+        assert result.speed == pytest.approx(exact.x[0], rel=1e-4)
+        assert np.all(np.abs(result.q_dot) <= limit + 1e-6)
+        np.testing.assert_allclose(jac.ee @ result.q_dot, result.speed * direction, atol=1e-6)
+        checked += 1
+    assert checked >= 20
