@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from agents.baseline.hit_postures import HitPostureTable
 from agents.baseline.joint_qp import JointQPConfig, JointVelocityQP
 from agents.baseline.planner import Path, Strike, clip_to_workspace, plan_strike
 from agents.baseline.tracker import PuckTracker, TrackerConfig, predict_position
@@ -112,6 +113,17 @@ class BaselineConfig:
     """Mean speed scale (m/s) of repositioning paths."""
 
 
+_POSTURES: HitPostureTable | None = None
+
+
+def _posture_table() -> HitPostureTable:
+    """The shipped table of fast hitting postures, loaded once per process."""
+    global _POSTURES
+    if _POSTURES is None:
+        _POSTURES = HitPostureTable.load()
+    return _POSTURES
+
+
 class BaselineAgent:
     """The league's permanent scripted opponent, with the agent interface."""
 
@@ -122,6 +134,7 @@ class BaselineAgent:
         self.kinematics = kinematics or ArmKinematics()
         self.tracker = PuckTracker(self.config.tracker)
         self.qp = JointVelocityQP(self.kinematics, self.config.qp)
+        self.postures = _posture_table()
         self._rng = np.random.default_rng()
         self.reset()
 
@@ -273,6 +286,9 @@ class BaselineAgent:
                 self._arrival_step = self._step + round(duration / C.CONTROL_DT_S)
                 self._hit_velocity_scale = speed
             else:
+                # On the way to the line-up point, the arm turns (in the task's null space) to the
+                # posture from which this hit is fastest.
+                self._q_rest = self._hit_posture(hit, direction)
                 self._new_path(ee_pos, ee_vel, pre, np.zeros(2), self._travel_time(ee_pos, pre, cfg.travel_speed))
                 return
         # Re-aim at the latest estimate, keeping the committed arrival time.
@@ -283,10 +299,24 @@ class BaselineAgent:
         self._new_path(ee_pos, ee_vel, hit, direction * self._hit_velocity_scale, remaining, settle_s=0.15,
                        coast_s=0.06)
 
+    def _hit_posture(self, hit: np.ndarray, direction: np.ndarray) -> np.ndarray:
+        """The table's fastest posture for this hit, put exactly on the hitting point by IK
+        (the home pose where the table has none or the IK fails)."""
+        seed = self.postures.posture_for(hit, direction)
+        if seed is None:
+            return C.Q_HOME.copy()
+        try:
+            return self.kinematics.ik_table_point(hit, q_init=seed)
+        except IKError:
+            return C.Q_HOME.copy()
+
     def _hit_speed(self, hit: np.ndarray, direction: np.ndarray, cap: float) -> float:
         skill = self.config.skill
         try:
-            q_hit = self.kinematics.ik_table_point(hit, q_init=self._q_rest)
+            # From the posture the arm has reached (the null-space pull toward the table's may
+            # not have got all the way): the hit is planned for the arm as it is.
+            q_now = self.qp.reference[0]
+            q_hit = self.kinematics.ik_table_point(hit, q_init=self._q_rest if q_now is None else q_now)
             _, jac = self.kinematics.jacobians(q_hit)
             # The LP over the full 3-D Jacobian with no vertical speed: the mallet must stay at
             # the table's height (over x-y alone it promises 2-3x what the arm can do here).
