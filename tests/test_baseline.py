@@ -188,3 +188,31 @@ def test_bad_observation_is_a_value_error():
         agent.act(np.full(20, np.nan))
     with pytest.raises(ValueError):
         agent.act(np.zeros(5))
+
+
+def test_a_puck_resting_in_its_own_corner_is_hit_into_the_corner_and_gets_out():
+    """10 seeded resting pucks in its corners (behind the planner's near edge, by a long rim),
+    where no smash is reachable: a hit into the corner sends the puck back out off the end and
+    long rims. 6 of 10 reach the opponent's half within 5 s (4 before; the attack issue's
+    target is 9: the hit toward the corner is slow, ~0.5 m/s, where the arm is)."""
+    g = C.GEOMETRY
+    env, agent, hold = AirHockeyParallelEnv(), BaselineAgent(), HoldAgent()
+    cleared, kinds = 0, set()
+    for seed in range(10):
+        rng = np.random.default_rng(seed)
+        x_robot = rng.uniform(g.own_end_x_robot + g.puck_radius + 0.005, 0.63)
+        y = rng.choice([-1, 1]) * rng.uniform(0.33, g.half_width - g.puck_radius - 0.005)
+        env.reset(seed=seed, options={"server": "home"})
+        agent.reset(seed=seed)
+        env.sim.set_puck(np.array([C.BASE_POS_WORLD["home"][0] + x_robot, y]), np.zeros(2))
+        observations = dict(zip(C.ROBOTS, env.sim.observations()))
+        for _ in range(250):
+            observations, _, _, _, infos = env.step({"home": agent.act(observations["home"]),
+                                                     "away": hold.act(observations["away"])})
+            assert not infos["home"]["violation"]
+            kinds.add(agent.strike.kind if agent.strike else None)
+            if env.sim.puck_pos_world[0] > 0 or not env.agents:
+                break
+        cleared += bool(env.sim.puck_pos_world[0] > 0)
+    assert "corner" in kinds
+    assert cleared >= 6, cleared

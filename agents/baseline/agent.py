@@ -104,6 +104,9 @@ class BaselineConfig:
     hit_joint_speed_fraction: float = 0.8
     """Hits are planned within this fraction of the joint speed limits: the arm overshoots
     the QP's 0.9 when it brakes after a hit, and the constraint is at 0.95."""
+    corner_clear_speed: float = 1.2
+    """Mallet speed (m/s) of a hit that clears a puck out of our own corner (`planner.CORNER_*`):
+    after the end rim and the long rim it leaves at ~0.5 of the puck's speed."""
     hit_acceleration: float = 10.0
     """Acceleration (m/s^2) of the run-up from the line-up point to the hit."""
     follow_through_s: float = 0.25
@@ -200,7 +203,8 @@ class BaselineAgent:
             if self.mode in (Mode.SMASH, Mode.PREPARE) and self._lined_up:
                 # Committed to a hit: keep following it through (the mallet may lag the path
                 # and touch the puck after the path's arrival time), then give up on it.
-                if self._step - self._arrival_step > self._follow_through_steps:
+                follow_through = 0 if self.strike is not None and self.strike.kind == "corner" else self._follow_through_steps
+                if self._step - self._arrival_step > follow_through:
                     return Mode.READY, False
                 return self.mode, False
             strike = self._strike(puck, puck_vel, ee_pos)
@@ -268,7 +272,7 @@ class BaselineAgent:
             self._new_path(ee_pos, ee_vel, ee_pos, np.zeros(2), 0.1)
             return
         direction, hit = strike.direction, strike.hit
-        speed_cap = 0.5 if strike.kind == "prepare" else cfg.skill.max_hit_speed
+        speed_cap = {"prepare": 0.5, "corner": cfg.corner_clear_speed}.get(strike.kind, cfg.skill.max_hit_speed)
         if not self._lined_up:
             # Line up behind the puck first; once there, commit to the hit (no going back).
             pre = strike.pre_hit
@@ -296,8 +300,9 @@ class BaselineAgent:
         if remaining < 0.04:
             self._hit_done = True  # contact time: the path's follow-through takes over
             return
-        self._new_path(ee_pos, ee_vel, hit, direction * self._hit_velocity_scale, remaining, settle_s=0.15,
-                       coast_s=0.06)
+        corner = strike.kind == "corner"  # no follow-through into the corner: the puck must get out
+        self._new_path(ee_pos, ee_vel, hit, direction * self._hit_velocity_scale, remaining,
+                       settle_s=0.05 if corner else 0.15, coast_s=0.0 if corner else 0.06)
 
     def _hit_posture(self, hit: np.ndarray, direction: np.ndarray) -> np.ndarray:
         """The table's fastest posture for this hit, put exactly on the hitting point by IK

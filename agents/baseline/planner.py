@@ -30,6 +30,12 @@ CONTACT_DISTANCE = C.PUCK_RADIUS + C.MALLET_RADIUS
 #: aims at the middle of that window.
 BANK_CORNER_Y = 0.05
 WALL_Y = C.TABLE_HALF_WIDTH - C.PUCK_RADIUS
+#: Our own corners (robot frame): a puck this close to the workspace's near edge (m) and this
+#: close to its side edge is cleared by a hit into the corner, at the first of these angles
+#: (from the end line, degrees) whose hitting and line-up points the mallet reaches.
+CORNER_DEPTH = 0.06
+CORNER_WIDTH = 0.1
+CORNER_ANGLES_DEG = (45.0, 35.0, 55.0, 25.0, 65.0)
 
 
 @dataclass(frozen=True)
@@ -208,6 +214,15 @@ def plan_strike(
                 return Strike(kind, direction, hit, pre)
         return None
 
+    if puck[0] < x_range[0] + CORNER_DEPTH and abs(puck[1]) > y_abs_max - CORNER_WIDTH:
+        # In our own corner no smash is reachable (the mallet cannot get behind the puck): hit
+        # it into the corner, from in front and inside, so it comes back off the end rim and
+        # the long rim moving forward and into the table.
+        side = math.copysign(1.0, puck[1])
+        for angle in np.deg2rad(CORNER_ANGLES_DEG):
+            found = strike("corner", np.array([-math.cos(angle), side * math.sin(angle)]))
+            if found is not None:
+                return found
     shots = shot_directions(puck, bank_shots, puck_speed, tracker)
     ordered = [shots[0]] if shots[0][2] >= clearance_needed else []
     # Of the bank shots, the one that crosses the opponent's defend line farthest from its
