@@ -48,9 +48,6 @@ class PhysicsParams:
     """N s/m on the puck's x slide: decay per s = puck_damping_x / puck_mass_kg."""
     puck_damping_y: float
     puck_mass_kg: float = 0.01
-    impratio: float = 1.0
-    """MuJoCo's frictional-to-normal impedance ratio (elliptic cones): above 1 the rim's
-    friction grips harder, so a bounce keeps less tangential speed."""
     rim_solimp: tuple[float, float, float, float, float] = (0.99, 0.999, 0.001, 0.5, 2.0)
     mallet_solimp: tuple[float, float, float, float, float] = (0.99, 0.999, 0.001, 0.5, 2.0)
 
@@ -61,7 +58,7 @@ class PhysicsParams:
         for name in ("rim_dampratio", "mallet_dampratio"):
             if not 0 < getattr(self, name) <= 1:
                 raise ValueError(f"PhysicsParams.{name} must be in (0, 1], got {getattr(self, name)}")
-        for name in ("rim_friction", "puck_damping_x", "puck_damping_y", "impratio"):
+        for name in ("rim_friction", "puck_damping_x", "puck_damping_y"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"PhysicsParams.{name} must be >= 0, got {getattr(self, name)}")
 
@@ -72,8 +69,9 @@ class PhysicsParams:
 
 # The simulator's puck (damping 0.005, 0.01 kg) is taken as it is; its mallet's solref
 # (0.02 0.3) gives a strike ratio of 1.43 here (its arm pushes through a contact differently
-# from this one), so the damping ratio is 0.25 (1.48). Its rims (table.xml: solimp 0.99 0.999 0.001 0.5 2, a sticking friction) keep the
-# damping ratio's restitution, but with the time constant of its other contacts, 0.02 s:
+# from this one), so the damping ratio is 0.25 (1.48). Its rims (solimp 0.99 0.999 0.001 0.5
+# 2, a sticking friction) keep the damping ratio's restitution, with the time constant of
+# its other contacts, 0.02 s:
 # at 0.0075 s a bounce lasts about two 1 ms steps and its restitution depends on where in a
 # step the puck arrives (0.70 to 1.02 over the probe's cases, some bounces gaining energy);
 # at 0.02 s it is resolved (0.70 to 0.80). A gripping rim (friction 1; the simulator's
@@ -162,7 +160,6 @@ class PhysicsWriter:
         m.geom_friction[self.rims, 0] = params.rim_friction
         m.geom_solref[self.mallets] = (params.mallet_timeconst_s, params.mallet_dampratio)
         m.geom_solimp[self.mallets] = params.mallet_solimp
-        m.opt.impratio = params.impratio
         m.dof_damping[self.puck_dof] = (params.puck_damping_x, params.puck_damping_y)
         m.body_mass[self.puck_body] = params.puck_mass_kg
         m.body_inertia[self.puck_body] = self.puck_inertia_per_kg * params.puck_mass_kg
