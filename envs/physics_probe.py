@@ -90,7 +90,8 @@ def rim_bounce(sim: AirHockeySim, speed_m_s: float, incidence_deg: float) -> Rim
 class Strike:
     commanded_m_s: float
     mallet_speed_m_s: float
-    """The home mallet's speed at the substep before it first touched the puck."""
+    """The home mallet's speed at the substep before it first touched the puck (the sim's
+    `Contact`)."""
     puck_speed_m_s: float
     """The puck's speed when it left the mallet (its largest in the 0.1 s after the touch)."""
 
@@ -141,8 +142,6 @@ def mallet_strike(sim: AirHockeySim, speed_m_s: float, accel_rad_s2: float = 10.
     start_angle = contact_angle - run_up_rad - cruise_rad
     arm_q = np.stack([arm + np.eye(C.N_JOINTS)[0] * start_angle, ARMS_ASIDE_Q[1]])
     sim.reset(_serve(puck_world, (0.0, 0.0)), arm_q=arm_q)
-    scratch = mujoco.MjData(sim.model)
-    mallet = sim.model.geom(C.mallet_geom("home")).id
     t_accel = rate / accel_rad_s2
     t_brake = t_accel + (cruise_rad + 0.1) / rate
 
@@ -155,28 +154,19 @@ def mallet_strike(sim: AirHockeySim, speed_m_s: float, accel_rad_s2: float = 10.
         return run_up_rad + rate * (t_brake - t_accel) + rate * tb - 0.5 * accel_rad_s2 * tb * tb, rate - accel_rad_s2 * tb
 
     commands = _hold(arm_q)
-    puck_rows, state_rows = [], []
+    puck_rows, contact = [], None
     for k in range(1, int((t_brake + 0.2) / C.CONTROL_DT_S)):
         angle, angle_rate = joint1(k * C.CONTROL_DT_S)
         commands[0, 0, 0], commands[0, 1, 0] = start_angle + angle, angle_rate
-        sim.step(commands)
+        result = sim.step(commands)
+        if contact is None and result.events.contacts:
+            contact, first = result.events.contacts[0], len(puck_rows) * C.SUBSTEPS
         puck_rows.append(sim.substep_puck_states())
-        state_rows.append(sim.substep_states())
-    puck, states = np.vstack(puck_rows), np.vstack(state_rows)
-    puck_speed = np.hypot(puck[:, 3], puck[:, 4])
-    moving = puck_speed > 1e-3
-    if not moving.any():
+    if contact is None:
         raise RuntimeError(f"the mallet never reached the puck ({speed_m_s} m/s)")
-    first = int(np.argmax(moving))
-
-    def mallet_xy(row: np.ndarray) -> np.ndarray:
-        mujoco.mj_setState(sim.model, scratch, row, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-        mujoco.mj_kinematics(sim.model, scratch)
-        return scratch.geom_xpos[mallet, :2].copy()
-
-    mallet_vel = (mallet_xy(states[first - 1]) - mallet_xy(states[first - 2])) / C.PHYSICS_DT_S
-    out = float(puck_speed[first : first + 100].max())
-    return Strike(speed_m_s, float(np.hypot(*mallet_vel)), out)
+    puck = np.vstack(puck_rows)
+    out = float(np.hypot(puck[first : first + 120, 3], puck[first : first + 120, 4]).max())
+    return Strike(speed_m_s, math.hypot(*contact.mallet_vel_world), out)
 
 
 # --------------------------------------------------------------------------- free flight
