@@ -10,7 +10,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 # if numpy is not imported yet; set OPENBLAS_NUM_THREADS yourself to override.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+from envs.observation import PuckNoise  # noqa: E402
 from envs.parallel_env import AirHockeyParallelEnv, EnvConfig  # noqa: E402
+from envs.physics import PhysicsProfile, RandomizeConfig  # noqa: E402
 from envs.rewards import REWARD_TERMS, RewardConfig  # noqa: E402
 from envs.rules import Outcome, RulesConfig  # noqa: E402
 from envs.serve import Serve, ServeConfig, ServeMode  # noqa: E402
@@ -22,7 +24,10 @@ __all__ = [
     "AirHockeySim",
     "EnvConfig",
     "Outcome",
+    "PhysicsProfile",
+    "PuckNoise",
     "REWARD_TERMS",
+    "RandomizeConfig",
     "RewardConfig",
     "RulesConfig",
     "Serve",
