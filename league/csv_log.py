@@ -16,7 +16,10 @@ from agents.storage import atomic_write_bytes
 
 
 def fmt(value) -> str:
-    """Floats to 6 significant digits, everything else as str."""
+    """Floats to 6 significant digits, None (nothing measured) as an empty cell, everything
+    else as str."""
+    if value is None:
+        return ""
     if isinstance(value, float):
         return f"{value:.6g}"
     return str(value)

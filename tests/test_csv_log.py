@@ -30,3 +30,11 @@ def test_an_older_file_gains_the_new_columns_and_a_foreign_one_is_refused(tmp_pa
     with pytest.raises(ValueError, match="holds the columns"):
         CsvLog(other, ("epoch", "goals"))
     assert other.read_text() == "game_id,score\nx,1\n"  # left as it was
+
+
+def test_nothing_measured_is_an_empty_cell(tmp_path):
+    from league.csv_log import CsvLog
+
+    log = CsvLog(tmp_path / "x.csv", ["a", "b"])
+    log.append({"a": None, "b": 0.5})
+    assert log.rows() == [{"a": "", "b": "0.5"}]
