@@ -216,3 +216,54 @@ def test_a_puck_resting_in_its_own_corner_is_hit_into_the_corner_and_gets_out():
         cleared += bool(env.sim.puck_pos_world[0] > 0)
     assert "corner" in kinds
     assert cleared >= 6, cleared
+
+
+class _HeldAt:
+    """Holds the mallet at (0.65, y) in its own frame, in front of its goal."""
+
+    name = "held"
+
+    def __init__(self, y: float) -> None:
+        from controllers.kinematics import ArmKinematics
+
+        self._command = np.stack([ArmKinematics().ik_table_point(np.array([0.65, y])), np.zeros(C.N_JOINTS)])
+
+    def reset(self, seed=None) -> None:
+        pass
+
+    def act(self, obs):
+        return self._command.copy()
+
+
+def test_with_the_defender_in_view_the_shot_goes_past_it_and_scores():
+    """A defender held at 5 places across its goal, 4 seeded serves each: with the opponent's
+    end-effector in the observation, the chosen shot's predicted crossing of the defender's
+    line passes it (beyond the contact distance) in >= 18 of 20 (where no shot that passes is
+    reachable, the one passing nearest its edge), and scores in >= 16 of 20 (19-20 measured;
+    16 of 20 without the defender in view: the straight shot hits a defender at the centre)."""
+    from agents.baseline.planner import CONTACT_DISTANCE
+    from agents.baseline.tracker import predict_crossing
+    from envs import EnvConfig
+
+    env, agent = AirHockeyParallelEnv(EnvConfig(opponent_ee_in_obs=True)), BaselineAgent()
+    goals = passing = 0
+    for y in (-0.2, -0.1, 0.0, 0.1, 0.2):
+        defender = _HeldAt(y)
+        for seed in range(4):
+            observations, _ = env.reset(seed=seed, options={"server": "home"})
+            agent.reset(seed=seed)
+            checked = False
+            while env.agents:
+                action = agent.act(observations["home"])
+                if agent._lined_up and not checked:
+                    strike, seen = agent.strike, observations["home"][20:22]
+                    np.testing.assert_allclose(seen, [2 * C.BASE_POS_WORLD["away"][0] - 0.65, -y], atol=2e-3)
+                    puck = strike.hit + strike.direction * CONTACT_DISTANCE
+                    crossing = predict_crossing(tuple(puck), tuple(2.25 * strike.direction), float(seen[0]),
+                                                agent.config.tracker, 4.0)
+                    passing += crossing is not None and abs(crossing.y - seen[1]) > CONTACT_DISTANCE
+                    checked = True
+                observations, _, _, _, infos = env.step({"home": action, "away": defender.act(observations["away"])})
+            assert checked
+            goals += infos["home"]["events"].scorer == "home"
+    assert passing >= 18 and goals >= 16, (passing, goals)

@@ -55,3 +55,20 @@ def test_bank_shots_are_aimed_at_the_middle_of_the_scoring_window(puck):
         corner_limit = C.GOAL_HALF_WIDTH - C.PUCK_RADIUS / math.cos(angle)
         mallet_limit = CONTACT_DISTANCE / math.cos(angle) - (OPPONENT_GOAL_X - OPPONENT_HOME[0]) * math.tan(angle)
         assert mallet_limit + 0.01 < BANK_CORNER_Y < corner_limit - 0.01, (angle, mallet_limit, corner_limit)
+
+
+def test_defender_margin_by_hand():
+    from agents.baseline.planner import (CONTACT_DISTANCE, COVERED_MARGIN, DEFENDER_COVER_MARGIN, DEFENDER_SPEED,
+                                         defender_margin)
+    from agents.baseline.tracker import TrackerConfig
+
+    model = TrackerConfig(damping_rate=0.0)
+    puck, direction = np.array([1.5, 0.0]), np.array([1.0, 0.0])
+    # At 1 m/s the puck crosses x = 2.5 at y = 0 after 1 s; a defender 0.3 m aside needs
+    # (0.3 - contact - cover margin) / speed to get there.
+    reach = 0.3 - CONTACT_DISTANCE - DEFENDER_COVER_MARGIN
+    assert defender_margin(puck, direction, 1.0, np.array([2.5, 0.3]), model) == pytest.approx(reach / DEFENDER_SPEED - 1.0)
+    # One standing in the way covers it: below every open shot, the nearer its edge the higher.
+    covered = defender_margin(puck, direction, 1.0, np.array([2.5, 0.05]), model)
+    assert covered == pytest.approx(COVERED_MARGIN + 0.05 - CONTACT_DISTANCE - DEFENDER_COVER_MARGIN)
+    assert covered < defender_margin(puck, direction, 1.0, np.array([2.5, 0.3]), model)

@@ -112,6 +112,9 @@ class BaselineConfig:
     follow_through_s: float = 0.25
     """After a hit's planned contact time the mallet keeps moving along the shot this long
     (unless the puck is hit before) before it gives up on the hit."""
+    shoot_against_defender: bool = True
+    """Where the observation carries the opponent's end-effector (23 floats), shots are chosen
+    by their margin against it (`planner.defender_margin`); else as without."""
     travel_speed: float = 1.2
     """Mean speed scale (m/s) of repositioning paths."""
 
@@ -160,11 +163,16 @@ class BaselineAgent:
         self._q_rest = C.Q_HOME.copy()
         self._delay = deque(maxlen=self.config.skill.reaction_delay_steps + 1)
         self._follow_through_steps = round(self.config.follow_through_s / C.CONTROL_DT_S)
+        self._defender: np.ndarray | None = None
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=float)
-        if obs.ndim != 1 or obs.shape[0] < 6 + 2 * _N or not np.isfinite(obs[: 6 + 2 * _N]).all():
-            raise ValueError(f"baseline needs a finite 20-float observation, got {obs}")
+        if obs.ndim != 1 or obs.shape[0] < 6 + 2 * _N or not np.isfinite(obs).all():
+            raise ValueError(f"baseline needs a finite 20- or 23-float observation, got {obs}")
+        # The opponent's end-effector, where the env provides it (`EnvConfig.opponent_ee_in_obs`).
+        with_defender = self.config.shoot_against_defender and obs.shape[0] >= 6 + 2 * _N + 3
+        if not self._lined_up:  # a committed hit keeps the shot it was lined up for
+            self._defender = obs[6 + 2 * _N : 6 + 2 * _N + 2].copy() if with_defender else None
         skill = self.config.skill
         q = obs[6 : 6 + _N]
         puck_obs = obs[0:2].copy()
@@ -236,7 +244,7 @@ class BaselineAgent:
         # A hit sends the puck off at about 1.5x the mallet's speed (measured on this table).
         return plan_strike(puck, cfg.skill.bank_shots, cfg.workspace_x, cfg.workspace_y_abs, cfg.pre_hit_distance,
                            puck_speed=1.5 * cfg.skill.max_hit_speed, tracker=cfg.tracker,
-                           bank_launch_bias_rad=math.radians(cfg.bank_launch_bias_deg))
+                           bank_launch_bias_rad=math.radians(cfg.bank_launch_bias_deg), defender=self._defender)
 
     def _enter(self, mode: Mode) -> None:
         self.mode = mode

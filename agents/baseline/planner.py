@@ -105,6 +105,31 @@ def _shot_directions(
     return tuple(out)
 
 
+DEFENDER_SPEED = 1.0
+"""Speed (m/s) at which a defending mallet is taken to move across its goal."""
+COVERED_MARGIN = -10.0
+"""Below any uncovered shot's margin (their flights are shorter than 4 s)."""
+DEFENDER_COVER_MARGIN = 0.03
+"""A shot must pass this far (m) beyond the contact distance of where the defender stands:
+the aim's own scatter (~1 degree over ~1.5 m)."""
+
+
+def defender_margin(puck: np.ndarray, direction: np.ndarray, puck_speed: float, defender: np.ndarray,
+                    tracker: TrackerConfig) -> float:
+    """How much later (s) than the puck the defender gets to where the shot crosses its line:
+    the time it needs to cover the lateral distance to the crossing (less the contact
+    distance, at `DEFENDER_SPEED`) minus the puck's time to get there. A shot the defender
+    covers where it stands (a held mallet blocks it whatever the flight time) ranks below
+    every other, the one passing nearest its edge first; one that never gets there, last."""
+    crossing = predict_crossing((puck[0], puck[1]), tuple(puck_speed * direction), float(defender[0]), tracker, 4.0)
+    if crossing is None:
+        return -math.inf
+    reach = abs(crossing.y - float(defender[1])) - CONTACT_DISTANCE - DEFENDER_COVER_MARGIN
+    if reach <= 0.0:
+        return COVERED_MARGIN + reach
+    return reach / DEFENDER_SPEED - crossing.time_s
+
+
 def _aim_bank(
     puck: np.ndarray, mirror_direction: np.ndarray, target_y: float, speed: float, tracker: TrackerConfig
 ) -> np.ndarray:
@@ -188,6 +213,7 @@ def plan_strike(
     puck_speed: float = 1.5,
     tracker: TrackerConfig | None = None,
     bank_launch_bias_rad: float = 0.0,
+    defender: np.ndarray | None = None,
 ) -> Strike | None:
     """A smash whose hitting and line-up points the mallet can reach, else a prepare nudge.
 
@@ -197,7 +223,8 @@ def plan_strike(
     instead in the reachable direction that points most toward our half's middle.
     None if the mallet cannot touch the puck from anywhere. A bank shot leaves the mallet
     `bank_launch_bias_rad` steeper (toward its rim) than the mallet moves, so the mallet aims
-    that much shallower.
+    that much shallower. With the `defender`'s mallet position (x, y, our frame) the shots are
+    tried in the order of their margin against it (`defender_margin`), largest first.
     """
 
     def strike(kind: str, direction: np.ndarray) -> Strike | None:
@@ -234,6 +261,8 @@ def plan_strike(
         return -1.0 if crossing is None else abs(crossing.y)
 
     ordered += sorted(shots[1:], key=lambda s: -defend_distance(s)) + ([] if ordered else [shots[0]])
+    if defender is not None:
+        ordered = sorted(shots, key=lambda s: -defender_margin(puck, s[1], puck_speed, defender, model))
     for kind, direction, _ in ordered:
         found = strike(kind, direction)
         if found is not None:
