@@ -267,3 +267,33 @@ def test_with_the_defender_in_view_the_shot_goes_past_it_and_scores():
             assert checked
             goals += infos["home"]["events"].scorer == "home"
     assert passing >= 18 and goals >= 16, (passing, goals)
+
+
+def test_shots_at_its_goal_are_returned_with_pace():
+    """20 seeded straight shots at its goal at 1.5-3 m/s: returned into the opponent's half in
+    >= 16 (20 measured) at a median >= 0.8 m/s 0.1 s after the block (1.05 measured; a mallet
+    waiting at rest returned them at 0.73: the soft mallet contact keeps ~0.45 of the speed)."""
+    from league.episode import AttackTally
+
+    env, agent, hold = AirHockeyParallelEnv(), BaselineAgent(), HoldAgent()
+    returned, speeds = 0, []
+    for seed in range(20):
+        rng = np.random.default_rng(100 + seed)
+        start = np.array([rng.uniform(1.7, 2.2), rng.uniform(-0.35, 0.35)])  # home's frame, away's half
+        aim = np.array([C.GEOMETRY.own_end_x_robot, rng.uniform(-0.1, 0.1)])
+        env.reset(seed=seed, options={"server": "home"})
+        agent.reset(seed=seed)
+        env.sim.set_puck(start + C.BASE_POS_WORLD["home"][:2], (aim - start) / np.linalg.norm(aim - start) * rng.uniform(1.5, 3.0))
+        observations = dict(zip(C.ROBOTS, env.sim.observations()))
+        tally, touched = AttackTally("home"), False
+        for _ in range(200):
+            observations, _, _, _, infos = env.step({"home": agent.act(observations["home"]),
+                                                     "away": hold.act(observations["away"])})
+            assert not infos["home"]["violation"]
+            tally.add_step(infos["home"])
+            touched |= "home" in infos["home"]["events"].hits
+            if (touched and env.sim.puck_pos_world[0] > 0) or not env.agents:
+                break
+        returned += touched and env.sim.puck_pos_world[0] > 0
+        speeds += tally.block_return_speeds[:1]
+    assert returned >= 16 and np.median(speeds) >= 0.8, (returned, np.median(speeds))

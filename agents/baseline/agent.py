@@ -104,6 +104,8 @@ class BaselineConfig:
     hit_joint_speed_fraction: float = 0.8
     """Hits are planned within this fraction of the joint speed limits: the arm overshoots
     the QP's 0.9 when it brakes after a hit, and the constraint is at 0.95."""
+    defend_meet_speed: float = 0.3
+    """Speed (m/s, toward the opponent) at which the mallet meets a puck at the defend line."""
     corner_clear_speed: float = 1.2
     """Mallet speed (m/s) of a hit that clears a puck out of our own corner (`planner.CORNER_*`):
     after the end rim and the long rim it leaves at ~0.5 of the puck's speed."""
@@ -269,8 +271,17 @@ class BaselineAgent:
             crossing = self.tracker.predict_crossing(cfg.skill.defend_line_x, horizon_s=cfg.prediction_horizon_s)
             y = 0.0 if crossing is None else crossing.y
             target = clip_to_workspace(np.array([cfg.skill.defend_line_x, y]), cfg.workspace_x, 0.3)
-            arrive = 0.15 if crossing is None else max(0.1, crossing.time_s - 0.1)
-            self._new_path(ee_pos, ee_vel, target, np.zeros(2), min(arrive, self._travel_time(ee_pos, target, 1.0)))
+            if crossing is None or cfg.defend_meet_speed <= 0.0:
+                arrive = 0.15 if crossing is None else max(0.1, crossing.time_s - 0.1)
+                self._new_path(ee_pos, ee_vel, target, np.zeros(2), min(arrive, self._travel_time(ee_pos, target, 1.0)))
+                return
+            # Meet the puck moving forward, at the crossing and when it gets there: a block from a
+            # mallet at rest returns it at ~0.45 of its speed on this table's soft mallet contact,
+            # one moving into it adds (1 + e) x the mallet's speed. Late, it hurries as it can.
+            travel = self._travel_time(ee_pos, target, 1.0)
+            arrive = max(0.06, crossing.time_s)
+            self._new_path(ee_pos, ee_vel, target, np.array([cfg.defend_meet_speed, 0.0]),
+                           arrive if travel <= arrive else min(arrive, travel), settle_s=0.15, coast_s=0.04)
             return
         if self._hit_done and self._path is not None:
             return  # follow through, then the mode machine sends us home
