@@ -127,6 +127,9 @@ BASE_YAW = {"home": 0.0, "away": np.pi}
 
 Q_MAX = np.array([2.96706, 2.0944, 2.96706, 2.0944, 2.96706, 2.0944, 3.05433])
 Q_DOT_MAX = np.deg2rad(np.array([85.0, 85.0, 100.0, 75.0, 130.0, 135.0, 135.0]))
+#: The end-effector's largest distance from its base (m): the sum of the chain's link offsets
+#: (DESIGN.md: 0.1575, 0.2025, 0.2045, 0.2155, 0.1845, 0.2155, 0.081) and the rod (0.585).
+ARM_REACH_M = 1.846
 #: The reference setup's initial pose: end-effector at (0.65, 0, 0.1645) in the robot frame.
 Q_HOME = np.array([0.0, -0.1961, 0.0, -1.8436, 0.0, 0.9704, 0.0])
 

@@ -105,8 +105,11 @@ def _observation_space(config: EnvConfig) -> spaces.Box:
     low += list(-(C.Q_MAX + 0.1)) + [-vel] * C.N_JOINTS
     high += list(C.Q_MAX + 0.1) + [vel] * C.N_JOINTS
     if config.opponent_ee_in_obs:
-        low += [-1.0, -3.0, -1.0]
-        high += [4.0, 3.0, 2.0]
+        # The opponent's end-effector (our frame) stays within its arm's reach of its base,
+        # wherever in-range commands take it.
+        far, reach = 2 * C.GEOMETRY.base_x, C.ARM_REACH_M
+        low += [far - reach, -reach, -reach]
+        high += [far + reach, reach, reach]
     return spaces.Box(np.array(low, dtype=np.float32), np.array(high, dtype=np.float32), dtype=np.float32)
 
 

@@ -61,3 +61,26 @@ def test_a_command_within_one_steps_reach_is_followed_as_given(sim):
     commands[:, 0] = C.Q_HOME + 3 * C.Q_DOT_MAX * C.CONTROL_DT_S  # beyond it: clipped and counted
     result = sim.step(commands)
     assert result.command_clipped.all() and result.violated.all()
+
+
+def test_random_actions_keep_every_observation_in_its_space():
+    """With the arms free to go anywhere in range (no blow-up ends the episode), every
+    observation, the opponent's end-effector included, stays inside the observation space."""
+    env = AirHockeyParallelEnv(EnvConfig(horizon=HORIZON, opponent_ee_in_obs=True))
+    space = env.observation_space("home")
+    env.action_space("home").seed(3)
+    env.action_space("away").seed(4)
+    for episode in range(10):
+        observations, _ = env.reset(seed=episode)
+        while env.agents:
+            for side in C.ROBOTS:
+                assert space.contains(observations[side]), (side, observations[side])
+            observations, _, _, _, _ = env.step({side: env.action_space(side).sample() for side in env.agents})
+    # The far end of that reach: the away arm stretched out flat behind its base.
+    env.reset(seed=0)
+    stretched = np.zeros(C.N_JOINTS)
+    stretched[0], stretched[1] = 2.9, 1.5
+    env.sim.set_arms(np.stack([C.Q_HOME, stretched]), np.zeros((2, C.N_JOINTS)))
+    seen = env._observations()["home"]
+    assert seen[20] > 2 * C.GEOMETRY.base_x + 1.0 and space.contains(seen), seen[20:]
+    env.close()
