@@ -146,6 +146,7 @@ WRIST_Z_MIN = 0.25
 PUCK_BODY = "puck"
 PUCK_JOINTS = ("puck_x", "puck_y", "puck_yaw")
 PUCK_GEOM = "puck"
+RIM_GEOMS = ("rim_left", "rim_right", "rim_home_left", "rim_home_right", "rim_away_left", "rim_away_right")
 OVERVIEW_CAMERA = "overview"
 
 

@@ -9,13 +9,13 @@ side, so each side's noise is its own and seeded.
 
 from __future__ import annotations
 
-import math
 from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
 
 from envs import constants as C
+from envs.frames import wrap_angle
 
 PUCK_PART = slice(0, 6)
 
@@ -37,10 +37,6 @@ class PuckNoise:
     @property
     def std(self) -> np.ndarray:
         return np.sqrt([self.x_var_m2, self.y_var_m2, self.yaw_var_rad2])
-
-
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class PuckObserver:
@@ -72,7 +68,7 @@ class PuckObserver:
 
     def _measure(self, pose: np.ndarray) -> np.ndarray:
         measured = pose + self.rng.normal(0.0, 1.0, 3) * self._std
-        measured[2] = _wrap(measured[2])
+        measured[2] = wrap_angle(measured[2])
         return measured
 
     def _observe(self, true_puck: np.ndarray) -> np.ndarray:
@@ -80,6 +76,6 @@ class PuckObserver:
             return np.array(true_puck, dtype=np.float64)
         pose = self._measure(true_puck[0:3])
         rates = (pose - self._previous_pose) / C.CONTROL_DT_S
-        rates[2] = _wrap(pose[2] - self._previous_pose[2]) / C.CONTROL_DT_S
+        rates[2] = wrap_angle(pose[2] - self._previous_pose[2]) / C.CONTROL_DT_S
         self._previous_pose = pose
         return np.concatenate([pose, rates])

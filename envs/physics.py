@@ -139,15 +139,12 @@ def randomized(params: PhysicsParams, config: RandomizeConfig, rng: np.random.Ge
     )
 
 
-RIM_GEOMS = ("rim_left", "rim_right", "rim_home_left", "rim_home_right", "rim_away_left", "rim_away_right")
-
-
 class PhysicsWriter:
     """Writes `PhysicsParams` into a compiled scene model (its ids looked up once)."""
 
     def __init__(self, model: mujoco.MjModel) -> None:
         self.model = model
-        self.rims = np.array([model.geom(n).id for n in RIM_GEOMS])
+        self.rims = np.array([model.geom(n).id for n in C.RIM_GEOMS])
         self.mallets = np.array([model.geom(C.mallet_geom(r)).id for r in C.ROBOTS])
         self.puck_body = model.body(C.PUCK_BODY).id
         self.puck_dof = np.array([model.jnt_dofadr[model.joint(n).id] for n in C.PUCK_JOINTS[:2]])

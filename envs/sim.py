@@ -249,11 +249,6 @@ class AirHockeySim:
         rows = self._states[0]
         return np.concatenate([rows[:, q0 : q0 + 3], rows[:, v0 : v0 + 3]], axis=1)
 
-    def substep_states(self) -> np.ndarray:
-        """(20, nstate) the full physics state (`mjSTATE_FULLPHYSICS`) after each substep of
-        the last step (a copy)."""
-        return self._states[0].copy()
-
     @property
     def puck_pos_world(self) -> np.ndarray:
         return self._qpos[0:2].copy()

@@ -5,6 +5,7 @@ import pytest
 
 import envs  # noqa: F401  (sets MUJOCO_GL before mujoco loads)
 from envs import constants as C
+from envs.physics_probe import ARMS_ASIDE_Q
 from envs.serve import Serve
 from envs.sim import AirHockeySim
 
@@ -17,7 +18,7 @@ def hold_commands(arm_q: np.ndarray | None = None) -> np.ndarray:
 
 
 #: Both arms turned aside (q1 = 0.6 rad) so that a puck along the centre line passes them.
-ARMS_ASIDE = np.tile(C.Q_HOME + np.array([0.6, 0, 0, 0, 0, 0, 0]), (2, 1))
+ARMS_ASIDE = ARMS_ASIDE_Q
 
 
 def rest_serve(x_world: float = -0.5, y_world: float = 0.0, vx: float = 0.0, vy: float = 0.0) -> Serve:

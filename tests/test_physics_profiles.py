@@ -62,11 +62,9 @@ def test_the_scene_files_hold_the_default_profile():
     """The MJCF's own contact values are the `challenge` profile's, so the model opened in a
     viewer plays like the env."""
     from envs.scene import build_scene_model
-    from envs.physics import RIM_GEOMS
-
     model = build_scene_model()
     params = PROFILES[PhysicsProfile.CHALLENGE]
-    rim, mallet = model.geom(RIM_GEOMS[0]).id, model.geom(C.mallet_geom("home")).id
+    rim, mallet = model.geom(C.RIM_GEOMS[0]).id, model.geom(C.mallet_geom("home")).id
     np.testing.assert_allclose(model.geom_solref[rim], (params.rim_timeconst_s, params.rim_dampratio))
     np.testing.assert_allclose(model.geom_solimp[rim], params.rim_solimp)
     assert model.geom_friction[rim, 0] == params.rim_friction

@@ -15,6 +15,7 @@ to arrive, and every plan is redone from the current state every `replan_steps` 
 from __future__ import annotations
 
 import enum
+import functools
 import math
 from collections import deque
 from dataclasses import dataclass, field
@@ -121,15 +122,10 @@ class BaselineConfig:
     """Mean speed scale (m/s) of repositioning paths."""
 
 
-_POSTURES: HitPostureTable | None = None
-
-
+@functools.cache
 def _posture_table() -> HitPostureTable:
     """The shipped table of fast hitting postures, loaded once per process."""
-    global _POSTURES
-    if _POSTURES is None:
-        _POSTURES = HitPostureTable.load()
-    return _POSTURES
+    return HitPostureTable.load()
 
 
 class BaselineAgent:
@@ -278,10 +274,8 @@ class BaselineAgent:
             # Meet the puck moving forward, at the crossing and when it gets there: a block from a
             # mallet at rest returns it at ~0.45 of its speed on this table's soft mallet contact,
             # one moving into it adds (1 + e) x the mallet's speed. Late, it hurries as it can.
-            travel = self._travel_time(ee_pos, target, 1.0)
-            arrive = max(0.06, crossing.time_s)
             self._new_path(ee_pos, ee_vel, target, np.array([cfg.defend_meet_speed, 0.0]),
-                           arrive if travel <= arrive else min(arrive, travel), settle_s=0.15, coast_s=0.04)
+                           max(0.06, crossing.time_s), settle_s=0.15, coast_s=0.04)
             return
         if self._hit_done and self._path is not None:
             return  # follow through, then the mode machine sends us home

@@ -251,18 +251,19 @@ def plan_strike(
             if found is not None:
                 return found
     shots = shot_directions(puck, bank_shots, puck_speed, tracker)
-    ordered = [shots[0]] if shots[0][2] >= clearance_needed else []
-    # Of the bank shots, the one that crosses the opponent's defend line farthest from its
-    # centre first: the mallet waiting there has the longest way to go.
     model = tracker or TrackerConfig()
-
-    def defend_distance(shot) -> float:
-        crossing = predict_crossing((puck[0], puck[1]), tuple(puck_speed * shot[1]), OPPONENT_DEFEND_X, model, 4.0)
-        return -1.0 if crossing is None else abs(crossing.y)
-
-    ordered += sorted(shots[1:], key=lambda s: -defend_distance(s)) + ([] if ordered else [shots[0]])
     if defender is not None:
         ordered = sorted(shots, key=lambda s: -defender_margin(puck, s[1], puck_speed, defender, model))
+    else:
+        # Straight if it clears the opponent's home spot; of the bank shots, the one that crosses
+        # the opponent's defend line farthest from its centre first: the mallet waiting there
+        # has the longest way to go.
+        def defend_distance(shot) -> float:
+            crossing = predict_crossing((puck[0], puck[1]), tuple(puck_speed * shot[1]), OPPONENT_DEFEND_X, model, 4.0)
+            return -1.0 if crossing is None else abs(crossing.y)
+
+        ordered = [shots[0]] if shots[0][2] >= clearance_needed else []
+        ordered += sorted(shots[1:], key=lambda s: -defend_distance(s)) + ([] if ordered else [shots[0]])
     for kind, direction, _ in ordered:
         found = strike(kind, direction)
         if found is not None:
