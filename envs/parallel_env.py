@@ -113,21 +113,33 @@ def _observation_space(config: EnvConfig) -> spaces.Box:
     return spaces.Box(np.array(low, dtype=np.float32), np.array(high, dtype=np.float32), dtype=np.float32)
 
 
+ACTION_SIZE = 2 * C.N_JOINTS
+"""A flat action: [q_desired(7), q_dot_desired(7)] for the end of the control interval."""
+
+
 def action_space() -> spaces.Box:
-    """(2, 7): [q_desired; q_dot_desired] within the hard joint limits."""
-    high = np.stack([C.Q_MAX, C.Q_DOT_MAX]).astype(np.float32)
+    """Box(14,): [q_desired(7), q_dot_desired(7)] within the hard joint limits.
+
+    Flat, as RLlib, Stable-Baselines3 and CleanRL expect. The project's own agents return
+    the same numbers as a (2, 7) array [q_desired; q_dot_desired]; `validate_action` takes
+    either and is the one place where the two meet.
+    """
+    high = np.concatenate([C.Q_MAX, C.Q_DOT_MAX]).astype(np.float32)
     return spaces.Box(-high, high, dtype=np.float32)
 
 
 def validate_action(agent: str, action: object, check_finite: bool = True) -> np.ndarray:
-    """The action as a numeric (2, 7) array, or a `ValueError` that names the agent."""
+    """The action as a numeric (2, 7) array [q_desired; q_dot_desired], or a `ValueError`
+    that names the agent. Takes the flat (14,) form of the action space or the agent API's (2, 7)."""
     array = np.asarray(action)
     if array.dtype.kind not in "fiu":
         raise ValueError(f"action of agent {agent!r} must be numeric, got dtype {array.dtype}")
-    if array.shape != (2, C.N_JOINTS):
+    if array.shape == (ACTION_SIZE,):
+        array = array.reshape(2, C.N_JOINTS)
+    elif array.shape != (2, C.N_JOINTS):
         raise ValueError(
-            f"action of agent {agent!r} must have shape (2, {C.N_JOINTS}) "
-            f"[q_desired; q_dot_desired], got {array.shape}"
+            f"action of agent {agent!r} must have shape ({ACTION_SIZE},) [q_desired(7), q_dot_desired(7)] "
+            f"or (2, {C.N_JOINTS}) [q_desired; q_dot_desired], got {array.shape}"
         )
     if check_finite and not np.isfinite(array).all():
         raise ValueError(f"action of agent {agent!r} contains NaN or inf: {array.tolist()}")

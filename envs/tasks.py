@@ -107,9 +107,10 @@ class AirHockeyTaskEnv(gymnasium.Env):
             self._touched = True
         success, done = self._success(obs, events)
         info["success"] = success
-        terminated = terminations[self.side] or done
-        truncated = truncations[self.side] and not terminated
-        return obs, rewards[self.side], terminated, truncated, info
+        # Plain Python types, as Gymnasium's API (and Stable-Baselines3's checker) asks.
+        terminated = bool(terminations[self.side] or done)
+        truncated = bool(truncations[self.side]) and not terminated
+        return obs, float(rewards[self.side]), terminated, truncated, info
 
     def render(self):
         return self.env.render()

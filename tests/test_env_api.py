@@ -148,6 +148,8 @@ def test_one_policy_plays_either_side_unchanged():
     [
         (np.full((2, 7), np.nan), "NaN or inf"),
         (np.full((2, 7), np.inf), "NaN or inf"),
+        (np.full((14,), np.nan), "NaN or inf"),
+        (np.zeros((13,)), "shape"),
         (np.zeros((7,)), "shape"),
         (np.zeros((2, 7, 1)), "shape"),
         (np.array([["a"] * 7] * 2), "numeric"),
@@ -160,6 +162,26 @@ def test_bad_actions_raise_value_error_naming_the_agent(bad, message):
     with pytest.raises(ValueError, match=message) as error:
         env.step({"home": good, "away": bad})
     assert "'away'" in str(error.value)
+
+
+def test_flat_and_agent_api_actions_are_the_same_command():
+    """The space is Box(14,) [q_desired(7), q_dot_desired(7)]; the agent API's (2, 7) is its reshape."""
+    env = AirHockeyParallelEnv()
+    assert env.action_space("home").shape == (14,)
+    np.testing.assert_array_equal(env.action_space("home").high[:7], C.Q_MAX.astype(np.float32))
+    np.testing.assert_array_equal(env.action_space("home").high[7:], C.Q_DOT_MAX.astype(np.float32))
+    traces = []
+    for flat in (False, True):
+        env.action_space("home").seed(2)
+        observations, _ = env.reset(seed=7)
+        trace = []
+        for _ in range(60):
+            sample = env.action_space("home").sample()
+            action = sample if flat else sample.reshape(2, 7)
+            observations, rewards, *_ = env.step({"home": action, "away": HoldAgent().act(None).reshape(14)})
+            trace.append(np.concatenate([observations["home"], observations["away"]]))
+        traces.append(np.array(trace))
+    np.testing.assert_array_equal(traces[0], traces[1])
 
 
 def test_missing_or_unknown_agent_key_is_an_error():

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from agents import HoldAgent
 from envs import constants as C
@@ -13,6 +14,17 @@ from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
 @pytest.mark.parametrize("side", C.ROBOTS)
 def test_tasks_pass_gymnasium_env_checker(task, side):
     check_env(AirHockeyTaskEnv(TaskConfig(task=task, side=side), HoldAgent()), skip_render_check=True)
+
+
+@pytest.mark.parametrize("task", list(Task))
+def test_tasks_pass_stable_baselines3_env_checker_with_plain_python_types(task):
+    env = AirHockeyTaskEnv(TaskConfig(task=task), HoldAgent())
+    assert env.action_space.shape == (2 * C.N_JOINTS,)
+    # warn=False: SB3's only remark is its advice to normalise the action box to [-1, 1].
+    sb3_check_env(env, warn=False)
+    env.reset(seed=0)
+    _, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+    assert type(reward) is float and type(terminated) is bool and type(truncated) is bool
 
 
 def test_hit_task_serves_at_rest_in_the_learners_half_and_succeeds_in_the_opponents():
