@@ -29,6 +29,8 @@ class Learner(Protocol):
     kind: str
     steps_seen: int
     updates: int
+    buffer: Any
+    """Its replay buffer; len() is the transitions it holds."""
 
     def add(self, obs, option_prev, option, reward: float, next_obs, done: bool) -> None: ...
 

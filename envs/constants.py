@@ -147,7 +147,8 @@ PUCK_BODY = "puck"
 PUCK_JOINTS = ("puck_x", "puck_y", "puck_yaw")
 PUCK_GEOM = "puck"
 RIM_GEOMS = ("rim_left", "rim_right", "rim_home_left", "rim_home_right", "rim_away_left", "rim_away_right")
-OVERVIEW_CAMERA = "overview"
+VIDEO_CAMERAS = ("broadcast", "top")
+"""The scene's cameras for videos and snapshots; the first is the default."""
 
 
 def joint_names(robot: str) -> tuple[str, ...]:

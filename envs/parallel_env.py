@@ -75,8 +75,10 @@ class EnvConfig:
     """The puck part of the observation arrives this many control steps late."""
     obs_sides: tuple[str, ...] = C.ROBOTS
     """The sides whose observation `obs_noise` and `obs_delay_steps` apply to."""
-    render_width: int = 320
-    render_height: int = 240
+    render_width: int = 1280
+    render_height: int = 720
+    render_camera: str = C.VIDEO_CAMERAS[0]
+    """`render()`'s camera: 'broadcast' (the table and both arms from the side) or 'top'."""
 
     def __post_init__(self) -> None:
         if self.horizon <= 0:
@@ -85,6 +87,8 @@ class EnvConfig:
             raise ValueError(f"EnvConfig.physics must be a PhysicsProfile, got {self.physics!r}")
         if self.obs_delay_steps < 0:
             raise ValueError(f"EnvConfig.obs_delay_steps must be >= 0, got {self.obs_delay_steps}")
+        if self.render_camera not in C.VIDEO_CAMERAS:
+            raise ValueError(f"EnvConfig.render_camera must be one of {C.VIDEO_CAMERAS}, got {self.render_camera!r}")
         unknown = [s for s in self.obs_sides if s not in C.ROBOTS]
         if unknown:
             raise ValueError(f"EnvConfig.obs_sides must be among {C.ROBOTS}, got {unknown}")
@@ -301,9 +305,8 @@ class AirHockeyParallelEnv(ParallelEnv):
         if self._renderer is None:
             from envs.rendering import SceneRenderer
 
-            self._renderer = SceneRenderer(
-                self.sim.model, width=self.config.render_width, height=self.config.render_height
-            )
+            self._renderer = SceneRenderer(self.sim.model, width=self.config.render_width,
+                                           height=self.config.render_height, camera=self.config.render_camera)
         return self._renderer.render(self.sim.data)
 
     def close(self) -> None:

@@ -1,6 +1,7 @@
 """`league`: the command line of the air hockey league.
 
-    league play A B [--steps N] [--seed S] [--video out.mp4] [--json]
+    league play A B [--steps N] [--seed S] [--video out.mp4] [--video-size WxH] [--camera broadcast|top]
+                    [--snapshot out.png] [--json]
     league tournament [--agents all|A,B,...] [--steps N] [--seeds K] [--workers W] [--out DIR] [--local]
     league train --task hit|defend|game [--opponent NAME] [--algo tsac|sac] [--steps N] [--run-dir DIR]
                  [--beta learned|fixed:B] [--seed S] [--warmup N] [--utd R] [--resume DIR]
@@ -47,6 +48,28 @@ def _video_path(text: str) -> Path:
     return path
 
 
+def _png_path(text: str) -> Path:
+    path = Path(text)
+    if path.suffix.lower() != ".png":
+        raise argparse.ArgumentTypeError(f"snapshot must end in .png, got {text!r}")
+    return path
+
+
+#: The largest frame the scene's offscreen buffer holds (envs/assets/scene.xml).
+MAX_VIDEO_SIZE = (1920, 1080)
+
+
+def _video_size(text: str) -> tuple[int, int]:
+    try:
+        width, height = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"video size must be WIDTHxHEIGHT, e.g. 1280x720, got {text!r}") from None
+    if not (16 <= width <= MAX_VIDEO_SIZE[0] and 16 <= height <= MAX_VIDEO_SIZE[1]):
+        raise argparse.ArgumentTypeError(
+            f"video size must be within 16x16 .. {MAX_VIDEO_SIZE[0]}x{MAX_VIDEO_SIZE[1]}, got {text!r}")
+    return width, height
+
+
 def _beta(text: str) -> float | None:
     """'learned' -> None; 'fixed:B' with B in [0, 1] -> B."""
     if text == "learned":
@@ -75,6 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
     from agents.algorithms import algorithm_names
     from agents.registry import agent_names
     from agents.tsac import ActingMode, TsacForm
+    from envs.constants import VIDEO_CAMERAS
     from envs.physics import PhysicsProfile
     from league.pool import Sampling
 
@@ -93,6 +117,13 @@ def build_parser() -> argparse.ArgumentParser:
     play.add_argument("--steps", type=_positive_int, default=3000, help="control steps, 50 per s (default 3000)")
     play.add_argument("--seed", type=int, default=0, help="seed of the env and agents (default 0)")
     play.add_argument("--video", type=_video_path, default=None, help="write an .mp4 or .gif of the match")
+    play.add_argument("--video-size", type=_video_size, default=(1280, 720), metavar="WxH",
+                      help="frame size of --video and --snapshot (default 1280x720)")
+    play.add_argument("--camera", choices=VIDEO_CAMERAS, default=VIDEO_CAMERAS[0],
+                      help="'broadcast' (default: the table and both arms from the side) or 'top' (straight down)")
+    play.add_argument("--snapshot", type=_png_path, default=None, help="write a .png of one frame of the match")
+    play.add_argument("--snapshot-step", type=_non_negative_int, default=None,
+                      help="the step --snapshot shows (default: the match's middle)")
     play.add_argument("--json", action="store_true", help="print the result as JSON")
     play.add_argument("--physics", choices=physics_choices, default=PhysicsProfile.CHALLENGE.value,
                       help="the table's physics profile (default challenge: the 2023 challenge simulator's)")
@@ -199,8 +230,16 @@ def _play(args: argparse.Namespace) -> int:
     except ValueError as error:
         print(f"league play: error: {error}", file=sys.stderr)
         return 2
-    env = EnvConfig(physics=PhysicsProfile(args.physics))
-    result = play_match(home, away, MatchConfig(steps=args.steps, seed=args.seed, video_path=args.video, env=env))
+    width, height = args.video_size
+    env = EnvConfig(physics=PhysicsProfile(args.physics), render_width=width, render_height=height,
+                    render_camera=args.camera)
+    try:
+        config = MatchConfig(steps=args.steps, seed=args.seed, video_path=args.video, snapshot_path=args.snapshot,
+                             snapshot_step=args.snapshot_step, env=env)
+    except ValueError as error:
+        print(f"league play: error: {error}", file=sys.stderr)
+        return 2
+    result = play_match(home, away, config)
     # Learned agents: the acting mode and how often their termination switched options.
     switches = {side: agent.policy.switches for side, agent in (("home", home), ("away", away))
                 if hasattr(getattr(agent, "policy", None), "switches")}
@@ -215,7 +254,9 @@ def _play(args: argparse.Namespace) -> int:
             print(f"acting {acting.value} (learned agents); option switches "
                   + ", ".join(f"{side} {n} ({n / game_s:.2f}/s)" for side, n in switches.items()))
         if args.video:
-            print(f"video  {args.video}")
+            print(f"video  {args.video} ({width}x{height}, {args.camera} camera)")
+        if args.snapshot:
+            print(f"still  {args.snapshot}")
     return 0
 
 

@@ -17,6 +17,7 @@ from agents.base import Agent
 from envs import constants as C
 from envs.parallel_env import AirHockeyParallelEnv, EnvConfig
 from league.episode import AttackTally, EpisodeTally
+from league.video import VIDEO_SUFFIXES, Scoreboard, VideoRecorder, draw_scoreboard, save_snapshot
 
 
 @dataclass(frozen=True)
@@ -26,18 +27,31 @@ class MatchConfig:
     seed: int = 0
     """Seeds the env and both agents; the same seed gives the same match."""
     video_path: Path | None = None
-    """Write an MP4 or GIF of the match here (offscreen rendering)."""
+    """Write an MP4 or GIF of the match here (offscreen rendering, scoreboard drawn on)."""
     video_fps: int = 25
     """Frames per second of the video; the env runs at 50 steps per second."""
+    snapshot_path: Path | None = None
+    """Write a PNG of one frame (with the scoreboard) here."""
+    snapshot_step: int | None = None
+    """The step the snapshot shows (default: the match's middle)."""
     env: EnvConfig = field(default_factory=EnvConfig)
+    """The env; its `render_width`, `render_height` and `render_camera` frame the video."""
 
     def __post_init__(self) -> None:
         if self.steps <= 0:
             raise ValueError(f"steps must be > 0, got {self.steps}")
         if not 1 <= self.video_fps <= 50:
             raise ValueError(f"video_fps must be in [1, 50], got {self.video_fps}")
-        if self.video_path is not None and Path(self.video_path).suffix.lower() not in (".mp4", ".gif"):
+        if self.video_path is not None and Path(self.video_path).suffix.lower() not in VIDEO_SUFFIXES:
             raise ValueError(f"video must end in .mp4 or .gif, got {self.video_path}")
+        if self.snapshot_path is not None and Path(self.snapshot_path).suffix.lower() != ".png":
+            raise ValueError(f"snapshot must end in .png, got {self.snapshot_path}")
+        if self.snapshot_step is not None and not 0 <= self.snapshot_step < self.steps:
+            raise ValueError(f"snapshot step must be in [0, {self.steps}), got {self.snapshot_step}")
+
+    @property
+    def renders(self) -> bool:
+        return self.video_path is not None or self.snapshot_path is not None
 
 
 @dataclass(frozen=True)
@@ -126,9 +140,11 @@ class TimedAgent:
 
 def play_match(home: Agent, away: Agent, config: MatchConfig) -> MatchResult:
     agents = {"home": home, "away": away}
-    env = AirHockeyParallelEnv(config.env, render_mode="rgb_array" if config.video_path else None)
-    frames: list[np.ndarray] = []
+    env = AirHockeyParallelEnv(config.env, render_mode="rgb_array" if config.renders else None)
+    recorder = VideoRecorder(Path(config.video_path), config.video_fps) if config.video_path else None
     frame_every = round((1.0 / C.CONTROL_DT_S) / config.video_fps)
+    snapshot_step = config.steps // 2 if config.snapshot_step is None else config.snapshot_step
+    names = (home.name, away.name)
     tallies = {side: EpisodeTally(side) for side in C.ROBOTS}  # the whole match's counts per side
     attacks = {side: AttackTally(side) for side in C.ROBOTS}
     outcomes: Counter = Counter()
@@ -140,8 +156,14 @@ def play_match(home: Agent, away: Agent, config: MatchConfig) -> MatchResult:
             agents[side].reset(seed=config.seed + 1 + i)
         episodes = 1
         for step in range(config.steps):
-            if config.video_path and step % frame_every == 0:
-                frames.append(env.render())
+            video_frame = recorder is not None and step % frame_every == 0
+            if video_frame or (config.snapshot_path and step == snapshot_step):
+                board = Scoreboard(names, (tallies["home"].goals, tallies["away"].goals), step * C.CONTROL_DT_S)
+                frame = env.render()
+                if video_frame:
+                    recorder.add(frame, board)
+                if config.snapshot_path and step == snapshot_step:
+                    save_snapshot(Path(config.snapshot_path), draw_scoreboard(frame, board))
             actions = {side: agents[side].act(observations[side]) for side in C.ROBOTS}
             observations, _, terminations, truncations, infos = env.step(actions)
             for side in C.ROBOTS:
@@ -155,10 +177,13 @@ def play_match(home: Agent, away: Agent, config: MatchConfig) -> MatchResult:
                         agents[side].reset()
                     episodes += 1
         wall_s = time.perf_counter() - start
+        if recorder is not None:
+            recorder.close()
+            recorder = None
     finally:
         env.close()
-    if config.video_path:
-        write_video(Path(config.video_path), frames, config.video_fps)
+        if recorder is not None:  # the match failed: no partial video left behind
+            recorder.abort()
     return MatchResult(
         names={"home": home.name, "away": away.name},
         steps=config.steps,
@@ -170,18 +195,3 @@ def play_match(home: Agent, away: Agent, config: MatchConfig) -> MatchResult:
         },
         wall_s=wall_s,
     )
-
-
-def write_video(path: Path, frames: list[np.ndarray], fps: int) -> None:
-    """Write frames as MP4 (libx264 via imageio-ffmpeg) or GIF, atomically."""
-    import imageio.v2 as imageio
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.partial{path.suffix}")
-    if path.suffix.lower() == ".gif":
-        imageio.mimsave(tmp, frames, duration=1.0 / fps, loop=0)
-    else:
-        with imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8) as writer:
-            for frame in frames:
-                writer.append_data(frame)
-    tmp.replace(path)

@@ -42,6 +42,7 @@ from agents.tsac.learner import LEGACY_FIELDS
 from agents.tsac.policy import EVAL_MODE, ActingMode, save_policy
 from league.curriculum import Curriculum, CurriculumConfig, CurriculumKind
 from league.episode import EpochTotals
+from league.metrics import LeagueMetrics
 from league.pool import BASELINE_ID, OpponentPool, PoolError, PoolState, Sampling
 from league.ray_runtime import RayAddressError, init_ray
 from league.run_dir import RunDir
@@ -184,9 +185,16 @@ class League:
             self.totals = EpochTotals()
         self.epoch_log = self.run_folder.log("epochs.csv", EPOCH_FIELDS, keep_rows=self.epoch if resume else None)
         self.executor = None
+        self.metrics = self._make_metrics()
         self.worker_version: list[int] = []
         self.last_worker: int | None = None
         """The worker whose result was handled last (its next call is in flight)."""
+
+    def _make_metrics(self) -> LeagueMetrics | None:
+        """Ray metrics of this driver when it runs on Ray (none for in-process workers)."""
+        import ray
+
+        return None if self.config.local or not ray.is_initialized() else LeagueMetrics()
 
     # ------------------------------------------------------------------ state
     def _restore(self) -> None:
@@ -305,6 +313,8 @@ class League:
             if result is None:  # the actor died: its episodes are lost, Ray restarts it
                 self.totals.s["lost_calls"] += 1
                 self.worker_version[worker] = -1
+                if self.metrics is not None:
+                    self.metrics.lost_call()
             else:
                 self.worker_version[worker] = result.version
             # The worker's next call goes out before this result is learned from, so that it
@@ -315,6 +325,8 @@ class League:
             if result is not None:
                 self._consume(result)
             self.last_worker = worker
+            if self.metrics is not None:
+                self.metrics.update(self)
             if progress is not None:
                 progress(self)
 
@@ -333,6 +345,8 @@ class League:
             self.totals.add_episode(ep.row, opponent=ep.opponent)
             self.pool.record(ep.opponent, ep.score, cfg.win_rate_decay)
             self.curriculum.record(ep.crossed)
+            if self.metrics is not None:
+                self.metrics.episode(ep.opponent, ep.row)
 
     def _evaluate(self) -> list[EpisodeStats]:
         if self.config.eval_episodes == 0:
@@ -357,6 +371,8 @@ class League:
         self.epoch_steps = 0
         self.totals = EpochTotals()
         self.save_checkpoint(new_pool)
+        if self.metrics is not None:
+            self.metrics.update(self, force=True)
         self.log(f"epoch {row['epoch']}: {row['episodes']} episodes, goals {row['goals']}:{row['concedes']}, "
                  f"vs baseline (eval, {row['eval_mode']}) {row['eval_goals']}:{row['eval_concedes']}, "
                  f"{row['steps_per_s']:.1f} steps/s, {row['updates_per_s']:.1f} updates/s, β {row['beta_mean']:.3g}, "

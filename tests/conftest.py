@@ -45,8 +45,10 @@ def ray_cluster(tmp_path_factory):
     # temp_dir it is given; on a machine where no Ray has run yet that folder is missing
     # and the fixture fails with FileNotFoundError (the intermittent failure seen in CI).
     os.makedirs(get_default_ray_temp_dir(), exist_ok=True)
+    # Metrics reported every second (Ray's default: 10 s), so the metrics test waits less.
     cluster = Cluster(initialize_head=True, head_node_args={
-        "num_cpus": 1, "include_dashboard": False, "temp_dir": str(tmp_path_factory.mktemp("ray"))})
+        "num_cpus": 1, "include_dashboard": False, "temp_dir": str(tmp_path_factory.mktemp("ray")),
+        "_system_config": {"metrics_report_interval_ms": 1000}})
     cluster.add_node(num_cpus=1)
     ray.init(address=cluster.address, log_to_driver=False)
     yield cluster

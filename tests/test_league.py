@@ -302,3 +302,63 @@ def test_ctrl_c_saves_a_mid_epoch_checkpoint_and_resume_finishes_the_epoch(tmp_p
     assert resumed.epoch_steps == calls[0] and resumed.learner.steps_seen == calls[0]
     rows = resumed.run()
     assert [r["epoch"] for r in rows] == ["1"] and int(rows[0]["env_steps"]) >= 700
+
+
+# ---------------------------------------------------------------------- metrics
+def _scrape(port: int) -> dict[tuple[str, tuple], float]:
+    """The Prometheus samples a node's metrics agent serves: {(name, sorted labels): value}.
+    With token authentication on (Ray's default) the endpoint asks for the token as well."""
+    import urllib.request
+
+    from prometheus_client.parser import text_string_to_metric_families
+    from ray._private.authentication.http_token_authentication import get_auth_headers_if_auth_enabled
+
+    request = urllib.request.Request(f"http://127.0.0.1:{port}/metrics", headers=get_auth_headers_if_auth_enabled({}))
+    text = urllib.request.urlopen(request, timeout=5).read().decode()
+    return {(s.name, tuple(sorted(s.labels.items()))): s.value
+            for family in text_string_to_metric_families(text) for s in family.samples}
+
+
+def _league_series(samples: dict, name: str) -> dict[tuple, float]:
+    """A league series' values by label set, without Ray's own labels (node, session, ...)."""
+    return {tuple(kv for kv in labels if kv[0] == "opponent"): v
+            for (n, labels), v in samples.items() if n == name}
+
+
+def test_the_league_exports_its_metrics_to_the_nodes_prometheus_endpoint(ray_cluster, tmp_path):
+    import ray
+
+    # The driver's own node (both test nodes share one IP address) serves the driver's metrics.
+    driver_node = ray.get_runtime_context().get_node_id()
+    port = next(n["MetricsExportPort"] for n in ray.nodes() if n["NodeID"] == driver_node)
+    league = League(tiny_league(tmp_path / "run", epochs=1, steps_per_epoch=600))
+    seen_during_run = []
+
+    def progress(lg) -> None:
+        if not seen_during_run and lg.learner.updates > 0:
+            seen_during_run.append(_scrape(port))
+
+    league.run(progress)
+    assert seen_during_run  # the endpoint answered while the league was playing
+    deadline, samples = time.monotonic() + 60, {}
+    while time.monotonic() < deadline:  # the agent reports every second (the fixture's setting)
+        samples = _scrape(port)  # until the epoch's end (the last gauges set) has been reported
+        if _league_series(samples, "ray_league_epoch").get(()) == 1:
+            break
+        time.sleep(1.0)
+    assert _league_series(samples, "ray_league_env_steps")[()] == league.learner.steps_seen >= 600
+    assert _league_series(samples, "ray_league_updates")[()] == league.learner.updates > 0
+    assert _league_series(samples, "ray_league_epoch")[()] == 1
+    assert _league_series(samples, "ray_league_pool_size")[()] == len(league.pool.entries) == 2
+    assert _league_series(samples, "ray_league_replay_size")[()] == league.learner.steps_seen
+    assert 0 < _league_series(samples, "ray_league_env_steps_per_s")[()] < 10_000
+    assert _league_series(samples, "ray_league_critic_loss")[()] >= 0
+    assert 0 < _league_series(samples, "ray_league_alpha")[()] < 10
+    assert 0 <= _league_series(samples, "ray_league_beta_mean")[()] <= 1
+    p_win = _league_series(samples, "ray_league_win_probability")
+    assert set(p_win) == {(("opponent", e.id),) for e in league.pool.entries}
+    assert all(0 <= v <= 1 for v in p_win.values())
+    # Counters are the driver process's (earlier tests' leagues add to them): at least this run's.
+    episodes = _league_series(samples, "ray_league_episodes_total")
+    row = league.epoch_log.rows()[-1]
+    assert episodes[(("opponent", "baseline"),)] >= int(row["episodes"]) > 0

@@ -81,7 +81,8 @@ def test_names_in_constants_exist(model):
         for site in (C.ee_site, C.elbow_site, C.wrist_site):
             model.site(site(robot))
         model.sensor(C.mallet_touch_sensor(robot))
-    model.camera(C.OVERVIEW_CAMERA)
+    for camera in C.VIDEO_CAMERAS:
+        model.camera(camera)
 
 
 def test_home_keyframe_puts_both_end_effectors_at_table_height(model):

@@ -12,7 +12,7 @@
   <size memory="2M"/>
   <statistic center="0 0 0.3" extent="2.2"/>
   <visual>
-    <global offwidth="1280" offheight="720" azimuth="90" elevation="-50"/>
+    <global offwidth="1920" offheight="1080" azimuth="90" elevation="-50"/>
     <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3"/>
   </visual>
 
@@ -24,7 +24,10 @@
 
   <worldbody>
     <light pos="0 0 3" dir="0 0 -1" directional="true"/>
-    <camera name="overview" pos="0 -1.45 1.55" xyaxes="1 0 0 0 0.73 0.68"/>
+    <!-- Video cameras: `broadcast` from the side and above, the whole table and both arms in
+         a 16:9 frame; `top` straight down. -->
+    <camera name="broadcast" pos="0 -2.2 2.0" xyaxes="1 0 0 0 0.62 0.78" fovy="45"/>
+    <camera name="top" pos="0 0 5.0" xyaxes="1 0 0 0 1 0" fovy="27"/>
     <frame name="home_base_frame" pos="-1.51 0 -0.1">
       <attach model="iiwa14" body="base" prefix="home/"/>
     </frame>
