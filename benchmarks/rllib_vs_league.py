@@ -5,9 +5,11 @@
 One embedded Ray (2 CPUs here), in one run:
   league  one league epoch of `--steps` env steps after an epoch of warm-up (`League`, Ray
           match workers, 3 x 256, batch 256, one update per env step, bfloat16), read from
-          its epochs.csv, for each of three learners: TSAC at the thesis settings (learned
-          termination, its V over 50 MC options), TSAC with beta fixed at 0.5 (no V), and the
-          league's flat SAC (RLlib's algorithm, through the same update);
+          its epochs.csv, for each of four learners: TSAC at the thesis settings (learned
+          termination, its V over 50 MC options) on one torch thread and on two (the default
+          of `league start --learner-threads`: the workers need little CPU at that rate),
+          TSAC with beta fixed at 0.5 (no V), and the league's flat SAC (RLlib's algorithm,
+          through the same update);
   rllib   RLlib's SAC on the new API stack through its `ParallelPettingZooEnv`: one learning
           policy ("learner", home side) against a policy that is not trained (away), the same
           network sizes and batch, `--workers` env runners (the league's match workers), the
@@ -33,14 +35,17 @@ HIDDEN = [256, 256, 256]
 
 
 #: The league's learners timed (name: algorithm, overrides of the thesis learner settings).
+#: Learner settings, then the league's (`LeagueConfig` fields).
 LEAGUE_LEARNERS = {
-    "tsac (thesis: learned beta, V over 50 MC options)": ("tsac", {}),
-    "tsac, beta fixed 0.5": ("tsac", {"fixed_beta": 0.5}),
-    "sac (this league's flat SAC)": ("sac", {}),
+    "tsac (thesis: learned beta, V over 50 MC options)": ("tsac", {}, {"torch_threads": 1}),
+    "tsac (thesis), learner on 2 threads": ("tsac", {}, {"torch_threads": 2}),
+    "tsac, beta fixed 0.5": ("tsac", {"fixed_beta": 0.5}, {"torch_threads": 1}),
+    "sac (this league's flat SAC)": ("sac", {}, {"torch_threads": 1}),
 }
 
 
-def league_epoch(steps: int, workers: int, seed: int, algo: str = "tsac", overrides: dict | None = None) -> dict:
+def league_epoch(steps: int, workers: int, seed: int, algo: str = "tsac", overrides: dict | None = None,
+                 league_overrides: dict | None = None) -> dict:
     """One timed league epoch after a warm-up epoch; the epoch's rates from its epochs.csv."""
     from agents.tsac import TsacConfig
     from league.service import League, LeagueConfig
@@ -49,7 +54,7 @@ def league_epoch(steps: int, workers: int, seed: int, algo: str = "tsac", overri
                       **(overrides or {}))
     with tempfile.TemporaryDirectory() as tmp:
         config = LeagueConfig(run_dir=Path(tmp) / "league", epochs=2, steps_per_epoch=steps, workers=workers,
-                              eval_episodes=0, algo=algo, learner=learner, seed=seed)
+                              eval_episodes=0, algo=algo, learner=learner, seed=seed, **(league_overrides or {}))
         rows = League(config, log=lambda *_: None).run()
     row = rows[-1]
     return {"env_steps_per_s": float(row["steps_per_s"]), "updates_per_s": float(row["updates_per_s"]),
@@ -142,8 +147,8 @@ def main(argv: list[str] | None = None) -> None:
     ray.init(num_cpus=args.workers, include_dashboard=False, log_to_driver=False)
     try:
         league = {}
-        for name, (algo, overrides) in LEAGUE_LEARNERS.items():
-            league[name] = league_epoch(args.steps, args.workers, args.seed, algo, overrides)
+        for name, (algo, overrides, league_overrides) in LEAGUE_LEARNERS.items():
+            league[name] = league_epoch(args.steps, args.workers, args.seed, algo, overrides, league_overrides)
             print(f"{name}: {league[name]}", file=sys.stderr)
         rllib = rllib_sac(args.steps, args.workers, args.seed)
     finally:

@@ -7,7 +7,7 @@
                  [--beta learned|fixed:B] [--seed S] [--warmup N] [--utd R] [--resume DIR]
     league plot RUN_DIR [--out PNG]
     league start [--pool-size 4] [--preset P] [--epochs N] [--steps-per-epoch N] [--workers N]
-                 [--address ADDR] [--run-dir DIR] [--resume] [--local]
+                 [--address ADDR] [--run-dir DIR] [--resume] [--local] [--learner-threads T]
     league status [--run-dir DIR]
     league pool list [--run-dir DIR]
 
@@ -198,6 +198,9 @@ def build_parser() -> argparse.ArgumentParser:
     start.add_argument("--form", choices=form_choices, default=None,
                        help="TSAC's value estimates: the thesis code's (default) or its literal equations")
     start.add_argument("--eval-episodes", type=_non_negative_int, default=4, help="evaluation episodes per epoch (default 4)")
+    start.add_argument("--learner-threads", type=_positive_int, default=2,
+                       help="torch threads of the learner in the driver (default 2: at the thesis settings the "
+                            "learner bounds the rate and the match workers need little CPU)")
     start.add_argument("--eval-mode", choices=acting_choices, default=None,
                        help="how the learner acts in the evaluation (default mean; see league play --help)")
     start.add_argument("--seed", type=int, default=0)
@@ -422,7 +425,7 @@ def _start(args: argparse.Namespace) -> int:
                                   steps_per_epoch=args.steps_per_epoch, workers=args.workers, local=args.local,
                                   address=args.address, sampling=Sampling(args.sampling), learner=learner,
                                   eval_episodes=args.eval_episodes, seed=args.seed, pretrain_epochs=pretrain,
-                                  dashboard_host=args.dashboard_host,
+                                  dashboard_host=args.dashboard_host, torch_threads=args.learner_threads,
                                   **({"eval_mode": ActingMode(args.eval_mode)} if args.eval_mode else {}))
             if (config.run_dir / "league.json").exists():
                 raise LeagueError(f"{config.run_dir} already holds a league run; add --resume or choose another --run-dir")

@@ -159,11 +159,11 @@ def play_match(home: Agent, away: Agent, config: MatchConfig) -> MatchResult:
             video_frame = recorder is not None and step % frame_every == 0
             if video_frame or (config.snapshot_path and step == snapshot_step):
                 board = Scoreboard(names, (tallies["home"].goals, tallies["away"].goals), step * C.CONTROL_DT_S)
-                frame = env.render()
+                picture = draw_scoreboard(env.render(), board)
                 if video_frame:
-                    recorder.add(frame, board)
+                    recorder.add(picture)
                 if config.snapshot_path and step == snapshot_step:
-                    save_snapshot(Path(config.snapshot_path), draw_scoreboard(frame, board))
+                    save_snapshot(Path(config.snapshot_path), picture)
             actions = {side: agents[side].act(observations[side]) for side in C.ROBOTS}
             observations, _, terminations, truncations, infos = env.step(actions)
             for side in C.ROBOTS:

@@ -113,7 +113,9 @@ class LeagueConfig:
     embedded local Ray."""
     worker_cpus: float = 1.0
     dashboard_host: str = "127.0.0.1"
-    torch_threads: int = 1
+    torch_threads: int = 2
+    """Torch threads of the learner in the driver (`league start --learner-threads`); at the
+    thesis settings two make the league 1.6 x faster on 2 cores (benchmarks/rllib_vs_league.py)."""
 
     def __post_init__(self) -> None:
         if self.preset not in PRESETS:

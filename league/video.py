@@ -1,7 +1,7 @@
 """Match videos and stills: frames streamed to the encoder, a scoreboard drawn on each.
 
     recorder = VideoRecorder(Path("match.mp4"), fps=25)
-    recorder.add(frame, Scoreboard(("baseline", "hold"), (2, 0), clock_s=83.4))
+    recorder.add(draw_scoreboard(frame, Scoreboard(("baseline", "hold"), (2, 0), clock_s=83.4)))
     recorder.close()                     # the file appears complete, or not at all
 
 Frames go to ffmpeg (libx264, through imageio-ffmpeg) as they come, so a 40-minute match
@@ -63,7 +63,7 @@ def draw_scoreboard(frame: np.ndarray, board: Scoreboard) -> np.ndarray:
 
 
 class VideoRecorder:
-    """Streams frames (with their scoreboard) to an MP4 or GIF, renamed into place on close."""
+    """Streams frames to an MP4 or GIF, renamed into place on close."""
 
     def __init__(self, path: Path, fps: int) -> None:
         import imageio.v2 as imageio
@@ -80,8 +80,7 @@ class VideoRecorder:
             output_params=["-preset", "veryfast"])
         self.frames = 0
 
-    def add(self, frame: np.ndarray, board: Scoreboard | None = None) -> None:
-        frame = draw_scoreboard(frame, board) if board is not None else frame
+    def add(self, frame: np.ndarray) -> None:
         if self._writer is not None:
             self._writer.append_data(frame)
         else:

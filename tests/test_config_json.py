@@ -42,7 +42,7 @@ CONFIGS = [TsacConfig, TrainConfig, LeagueConfig, CurriculumConfig, RewardConfig
 
 #: Strings that must stay valid names: another valid value for each.
 OTHER_STRING = {"home": "away", "away": "home", "sl-origin": "cl-line", "ray": "local", "mean": "sample",
-                "baseline": "hold", "127.0.0.1": "0.0.0.0", "tsac": "sac"}
+                "baseline": "hold", "127.0.0.1": "0.0.0.0", "tsac": "sac", "broadcast": "top"}
 
 
 def other_value(hint, value, name: str):
@@ -54,7 +54,8 @@ def other_value(hint, value, name: str):
         if value is None and dataclasses.is_dataclass(inner):
             return perturbed(inner, inner())
         if value is None:
-            return {float: 0.3, int: 5, str: "10.0.0.1:6379", Path: Path("out/video.mp4")}[inner]
+            path = Path("out/still.png") if "snapshot" in name else Path("out/video.mp4")
+            return {float: 0.3, int: 5, str: "10.0.0.1:6379", Path: path}[inner]
         return other_value(inner, value, name)
     if dataclasses.is_dataclass(hint):
         return perturbed(hint, value)

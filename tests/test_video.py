@@ -1,7 +1,5 @@
 """Videos and stills: the cameras frame the table and both arms, the scoreboard, the files."""
 
-from dataclasses import replace
-
 import mujoco
 import numpy as np
 import pytest
@@ -76,6 +74,13 @@ def test_both_cameras_see_all_six_rims():
     for camera in C.VIDEO_CAMERAS:
         seen = _visible_bodies(camera)
         assert rim_bodies <= set(seen), camera
+
+
+def test_the_clis_size_bound_is_the_scenes_offscreen_buffer():
+    from envs.rendering import max_render_size
+    from league.cli import MAX_VIDEO_SIZE
+
+    assert MAX_VIDEO_SIZE == max_render_size(AirHockeyParallelEnv().sim.model)
 
 
 def test_bad_camera_or_size_is_a_clear_error():

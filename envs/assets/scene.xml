@@ -13,6 +13,8 @@
   <statistic center="0 0 0.3" extent="2.2"/>
   <visual>
     <global offwidth="1920" offheight="1080" azimuth="90" elevation="-50"/>
+    <!-- No multisampling: in a software renderer 4x MSAA triples a frame's time (26 vs 8 ms at 1280 x 720). -->
+    <quality offsamples="0"/>
     <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3"/>
   </visual>
 
