@@ -1,5 +1,6 @@
-"""Agents by name: `make_agent("baseline")`, or a learned agent by the path of a checkpoint
-folder or a training run directory: `make_agent("runs/tsac-hit-seed0")`."""
+"""Agents by name: `make_agent("baseline")`, a shipped trained agent `make_agent("zoo:NAME")`
+(`agents.zoo`), or a learned agent by the path of a checkpoint folder or a training run
+directory: `make_agent("runs/tsac-hit-seed0")`."""
 
 from __future__ import annotations
 
@@ -49,6 +50,15 @@ def make_agent(name: str, acting=None) -> Agent:
     factory = _FACTORIES.get(name)
     if factory is not None:
         return factory()
+    if name.startswith("zoo:"):
+        from agents.learned import load_learned_agent
+        from agents.storage import CheckpointError
+        from agents.zoo import zoo_folder
+
+        try:
+            return load_learned_agent(zoo_folder(name), mode=acting, name=name)
+        except CheckpointError as error:
+            raise ValueError(f"agent {name!r} does not load: {error}") from None
     if Path(name).exists():
         from agents.learned import load_learned_agent
         from agents.storage import CheckpointError
@@ -57,4 +67,5 @@ def make_agent(name: str, acting=None) -> Agent:
             return load_learned_agent(Path(name), mode=acting)
         except CheckpointError as error:
             raise ValueError(f"agent {name!r} does not load: {error}") from None
-    raise ValueError(f"unknown agent {name!r}; known agents: {', '.join(agent_names())}, or a checkpoint path")
+    raise ValueError(f"unknown agent {name!r}; known agents: {', '.join(agent_names())}, "
+                     "a shipped agent zoo:NAME (league zoo list), or a checkpoint path")

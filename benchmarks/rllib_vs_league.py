@@ -25,41 +25,22 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import tempfile
 import time
-from dataclasses import replace
-from pathlib import Path
+
+from league_epoch import league_epoch
 
 BATCH = 256
 HIDDEN = [256, 256, 256]
 
 
-#: The league's learners timed (name: algorithm, overrides of the thesis learner settings).
-#: Learner settings, then the league's (`LeagueConfig` fields).
+#: The league's learners timed: name -> (algorithm, overrides of the thesis learner settings,
+#: of the league's `LeagueConfig`).
 LEAGUE_LEARNERS = {
     "tsac (thesis: learned beta, V over 50 MC options)": ("tsac", {}, {"torch_threads": 1}),
     "tsac (thesis), learner on 2 threads": ("tsac", {}, {"torch_threads": 2}),
     "tsac, beta fixed 0.5": ("tsac", {"fixed_beta": 0.5}, {"torch_threads": 1}),
     "sac (this league's flat SAC)": ("sac", {}, {"torch_threads": 1}),
 }
-
-
-def league_epoch(steps: int, workers: int, seed: int, algo: str = "tsac", overrides: dict | None = None,
-                 league_overrides: dict | None = None) -> dict:
-    """One timed league epoch after a warm-up epoch; the epoch's rates from its epochs.csv."""
-    from agents.tsac import TsacConfig
-    from league.service import League, LeagueConfig
-
-    learner = replace(TsacConfig(), critic_warmup=steps, actor_warmup=steps, termination_warmup=steps,
-                      **(overrides or {}))
-    with tempfile.TemporaryDirectory() as tmp:
-        config = LeagueConfig(run_dir=Path(tmp) / "league", epochs=2, steps_per_epoch=steps, workers=workers,
-                              eval_episodes=0, algo=algo, learner=learner, seed=seed, **(league_overrides or {}))
-        rows = League(config, log=lambda *_: None).run()
-    row = rows[-1]
-    return {"env_steps_per_s": float(row["steps_per_s"]), "updates_per_s": float(row["updates_per_s"]),
-            "updates_per_step": float(row["updates_per_s"]) / max(float(row["steps_per_s"]), 1e-9),
-            "beta_mean": float(row["beta_mean"])}
 
 
 def rllib_sac(steps: int, workers: int, seed: int, fragment: int = 50) -> dict:

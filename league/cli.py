@@ -10,6 +10,7 @@
                  [--address ADDR] [--run-dir DIR] [--resume] [--local] [--learner-threads T]
     league status [--run-dir DIR]
     league pool list [--run-dir DIR]
+    league zoo list
 
 The CLI is the only place that parses flags; every command builds a frozen config and calls
 library code.
@@ -133,8 +134,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     tour = commands.add_parser("tournament", help="round robin: every pair, each seed, both sides")
     tour.add_argument("--agents", default="all",
-                      help="'all' (baseline, baseline-weak, hold, and every pool snapshot and checkpoint of the "
-                           "--run-dir folders) or a comma-separated list of names and checkpoint paths")
+                      help="'all' (baseline, baseline-weak, hold, the shipped zoo:NAME agents, and every pool "
+                           "snapshot and checkpoint of the --run-dir folders) or a comma-separated list of names "
+                           "and checkpoint paths")
     tour.add_argument("--run-dir", type=Path, action="append", default=[],
                       help="a league or training run whose agents 'all' includes (repeatable)")
     tour.add_argument("--steps", type=_positive_int, default=120_000, help="control steps per game (default 120000)")
@@ -212,6 +214,10 @@ def build_parser() -> argparse.ArgumentParser:
     pool_commands = pool.add_subparsers(dest="pool_command", required=True)
     pool_list = pool_commands.add_parser("list", help="print the pool")
     pool_list.add_argument("--run-dir", type=Path, default=Path("runs/league"))
+
+    zoo = commands.add_parser("zoo", help="the trained agents shipped with the package (zoo:NAME)")
+    zoo_commands = zoo.add_subparsers(dest="zoo_command", required=True)
+    zoo_commands.add_parser("list", help="print the shipped agents with their 40-minute results")
 
     plot = commands.add_parser("plot", help="draw a training run's curves as PNG")
     plot.add_argument("run_dir", type=Path)
@@ -309,7 +315,10 @@ def _tournament(args: argparse.Namespace) -> int:
 
     try:
         if args.agents == "all":
-            names = DEFAULT_TOURNAMENT_AGENTS + tuple(str(p) for d in args.run_dir for p in run_agents(d))
+            from agents.zoo import zoo_names
+
+            names = (DEFAULT_TOURNAMENT_AGENTS + zoo_names()
+                     + tuple(str(p) for d in args.run_dir for p in run_agents(d)))
         else:
             names = tuple(a.strip() for a in args.agents.split(",") if a.strip())
         check_agents(names)
@@ -532,12 +541,26 @@ def _pool(args: argparse.Namespace) -> int:
     return 0
 
 
+def _zoo(args: argparse.Namespace) -> int:
+    from agents.zoo import ZooError, zoo_cards
+
+    try:
+        cards = zoo_cards()
+    except ZooError as error:
+        print(f"league zoo: error: {error}", file=sys.stderr)
+        return 2
+    print(f"{'name':20s} {'sha256':12s}  budget  40-min results (goals:concedes)")
+    for card in cards:
+        print(f"zoo:{card.summary()}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     import envs  # noqa: F401  (sets the offscreen GL backend before mujoco loads)
 
     args = build_parser().parse_args(argv)
     commands = {"play": _play, "tournament": _tournament, "train": _train, "plot": _plot, "start": _start,
-                "status": _status, "pool": _pool}
+                "status": _status, "pool": _pool, "zoo": _zoo}
     return commands[args.command](args)
 
 

@@ -1,0 +1,83 @@
+"""The league pipeline against its bounds: is it as fast as its slowest part allows?
+
+    python benchmarks/league_throughput.py [--steps 1500] [--workers 2] [--beta learned|fixed:0.5]
+                                           [--learner-threads 2] [--json]
+
+In one run, on an embedded Ray (the machine's CPUs), with the thesis learner settings (UTD 1,
+batch 256, 3 x 256, 50 MC samples for the termination's V, bfloat16):
+  league   one real league epoch of `--steps` env steps after a warm-up epoch;
+  learner  the learner's bare update rate: the same config on `--learner-threads` threads,
+           minibatches replayed from a filled buffer, nothing else running;
+  workers  the match workers' bare rate: the same `--workers` Ray actors playing the
+           learner's policy through ATACOM against the baseline, nothing learned.
+The league cannot beat min(workers, learner / UTD) env steps/s; prints each bound, the
+league's rate and the ratio league / min(bounds) (target >= 0.85). `--beta fixed:0.5` keeps
+the termination alive at 0.5 (no V to estimate).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+
+from league_epoch import learner_rate, league_epoch, worker_rate
+
+
+def _beta(text: str) -> float | None:
+    if text == "learned":
+        return None
+    if text.startswith("fixed:"):
+        value = float(text.removeprefix("fixed:"))
+        if 0.0 <= value <= 1.0:
+            return value
+    raise argparse.ArgumentTypeError(f"beta must be 'learned' or 'fixed:B' with B in [0, 1], got {text!r}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=1500, help="env steps of the timed epoch (and of warm-up)")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--beta", type=_beta, default=None, help="learned (default, thesis) or fixed:B")
+    parser.add_argument("--learner-threads", type=int, default=2)
+    parser.add_argument("--updates", type=int, default=150, help="updates timed for the learner's bare rate")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    if args.steps < 256 or args.workers < 1 or args.learner_threads < 1 or args.updates < 1:
+        parser.error("--steps must be >= 256; --workers, --learner-threads and --updates >= 1")
+    overrides = {} if args.beta is None else {"fixed_beta": args.beta}
+
+    import ray
+
+    ray.init(num_cpus=os.cpu_count(), include_dashboard=False, log_to_driver=False)
+    try:
+        league = league_epoch(args.steps, args.workers, args.seed, overrides=overrides,
+                              league_overrides={"torch_threads": args.learner_threads})
+        workers = worker_rate(args.steps, args.workers, args.seed, overrides=overrides)
+    finally:
+        ray.shutdown()
+    learner = learner_rate(args.updates, args.learner_threads, args.seed, overrides=overrides)
+    bound = min(workers, learner)  # UTD 1: one update per env step
+    result = {
+        "beta": "learned" if args.beta is None else args.beta, "learner_threads": args.learner_threads,
+        "workers": args.workers, "league_env_steps_per_s": league["env_steps_per_s"],
+        "league_updates_per_s": league["updates_per_s"], "league_beta_mean": league["beta_mean"],
+        "learner_bound_updates_per_s": learner, "workers_bound_env_steps_per_s": workers,
+        "bound": "learner" if learner <= workers else "workers", "ratio_to_bound": league["env_steps_per_s"] / bound,
+    }
+    if args.json:
+        print(json.dumps(result, indent=2))
+        return
+    beta = "learned" if args.beta is None else f"fixed {args.beta}"
+    print(f"thesis learner (UTD 1, batch 256, 3 x 256, 50 MC), beta {beta}, learner on {args.learner_threads} "
+          f"threads, {args.workers} workers, {os.cpu_count()} CPUs")
+    print(f"league    {league['env_steps_per_s']:7.1f} env steps/s  {league['updates_per_s']:7.1f} updates/s  "
+          f"(beta mean {league['beta_mean']:.3g})")
+    print(f"learner   {learner:7.1f} updates/s bare")
+    print(f"workers   {workers:7.1f} env steps/s bare (policy + ATACOM + env, baseline opponent)")
+    print(f"ratio league / min(bounds) = {result['ratio_to_bound']:.2f}  (bound: {result['bound']}; target >= 0.85)")
+
+
+if __name__ == "__main__":
+    main()
