@@ -43,6 +43,23 @@ def register_agent(name: str, factory: Callable[[], Agent]) -> None:
     _FACTORIES[name] = factory
 
 
+def _unknown(name: str) -> ValueError:
+    return ValueError(f"unknown agent {name!r}; known agents: {', '.join(agent_names())}, "
+                      "a shipped agent zoo:NAME (league zoo list), or a checkpoint path")
+
+
+def check_agent_name(name: str) -> None:
+    """A `ValueError` unless `make_agent(name)` would find it (without building the agent)."""
+    if name in _FACTORIES or Path(name).exists():
+        return
+    if name.startswith("zoo:"):
+        from agents.zoo import zoo_folder
+
+        zoo_folder(name)
+        return
+    raise _unknown(name)
+
+
 def make_agent(name: str, acting=None) -> Agent:
     """A fresh agent of that name, or loaded from that checkpoint path (acting in `acting`,
     an `agents.tsac.ActingMode`; default `EVAL_MODE`); anything else is a `ValueError`
@@ -67,5 +84,4 @@ def make_agent(name: str, acting=None) -> Agent:
             return load_learned_agent(Path(name), mode=acting)
         except CheckpointError as error:
             raise ValueError(f"agent {name!r} does not load: {error}") from None
-    raise ValueError(f"unknown agent {name!r}; known agents: {', '.join(agent_names())}, "
-                     "a shipped agent zoo:NAME (league zoo list), or a checkpoint path")
+    raise _unknown(name)

@@ -189,6 +189,9 @@ def build_parser() -> argparse.ArgumentParser:
     start.add_argument("--pretrain-epochs", type=_non_negative_int, default=None,
                        help="SL presets: epochs against the baseline only before the pool joins "
                             "(default: the thesis's 100, or half of --epochs when that is less)")
+    start.add_argument("--fixed", default="baseline",
+                       help="permanent opponents, comma-separated agent names with the baseline among them "
+                            "(default baseline; a ladder: baseline,baseline-weak,hold, best with --sampling pfsp-hard)")
     start.add_argument("--sampling", choices=tuple(s.value for s in Sampling), default="uniform",
                        help="opponent sampling (default uniform, thesis)")
     start.add_argument("--warmup", type=_non_negative_int, default=None, help="learner warm-ups in env steps (default 20000)")
@@ -433,6 +436,7 @@ def _start(args: argparse.Namespace) -> int:
             config = LeagueConfig(run_dir=args.run_dir, pool_size=args.pool_size, preset=args.preset, epochs=epochs,
                                   steps_per_epoch=args.steps_per_epoch, workers=args.workers, local=args.local,
                                   address=args.address, sampling=Sampling(args.sampling), learner=learner,
+                                  fixed=tuple(n.strip() for n in args.fixed.split(",") if n.strip()),
                                   eval_episodes=args.eval_episodes, seed=args.seed, pretrain_epochs=pretrain,
                                   dashboard_host=args.dashboard_host, torch_threads=args.learner_threads,
                                   **({"eval_mode": ActingMode(args.eval_mode)} if args.eval_mode else {}))

@@ -5,10 +5,12 @@ On disk, in `RUN_DIR/pool/`:
                          written atomically (temp file + fsync + rename)
     snapshot-eNNNN/      one learner snapshot: policy.safetensors + policy.json
 
-Entries (`PoolEntry`): {id, kind: baseline | snapshot | external, epoch, created, sha256 of
-the weights, path (relative to the pool folder; none for the built-in baseline), parent}.
-The baseline is permanent; a snapshot of the learner joins at the end of each epoch and at
-most `pool_size` snapshots are kept (the oldest evicted, never the baseline).
+Entries (`PoolEntry`): {id, kind: baseline | fixed | snapshot | external, epoch, created,
+sha256 of the weights, path (relative to the pool folder; none for a built-in agent), parent}.
+The baseline is permanent, and so are the `fixed` opponents a run names beside it (built-in
+or zoo agents by name: an opponent ladder such as baseline-weak and hold); a snapshot of the
+learner joins at the end of each epoch and at most `pool_size` snapshots are kept (the
+oldest evicted, never a permanent entry).
 
 Opponent sampling per episode: uniform over the entries (thesis), or prioritised fictitious
 self-play (AlphaStar): weight f(P[learner beats opponent]) with f_hard(x) = (1 - x)^2 or
@@ -47,7 +49,7 @@ class Sampling(enum.Enum):
 class PoolEntry:
     id: str
     kind: str
-    """baseline | snapshot | external"""
+    """baseline | fixed | snapshot | external"""
     epoch: int | None = None
     created: float = 0.0
     """Unix time."""
@@ -122,13 +124,18 @@ class OpponentPool:
 
     # ------------------------------------------------------------------ creation
     @classmethod
-    def create(cls, folder: Path, pool_size: int) -> OpponentPool:
+    def create(cls, folder: Path, pool_size: int, fixed: tuple[str, ...] = (BASELINE_ID,)) -> OpponentPool:
+        """A new pool of the permanent `fixed` opponents (agent names; the baseline first and
+        always among them) and room for `pool_size` snapshots."""
         if pool_size <= 0:
             raise ValueError(f"pool size must be > 0, got {pool_size}")
         folder = Path(folder)
         if (folder / MANIFEST).exists():
             raise FileExistsError(f"{folder / MANIFEST} exists already")
-        pool = cls(folder, PoolState(pool_size, (PoolEntry(BASELINE_ID, "baseline", created=time.time()),)))
+        names = (BASELINE_ID, *(n for n in dict.fromkeys(fixed) if n != BASELINE_ID))
+        now = time.time()
+        entries = tuple(PoolEntry(n, "baseline" if n == BASELINE_ID else "fixed", created=now) for n in names)
+        pool = cls(folder, PoolState(pool_size, entries))
         pool.write()
         return pool
 

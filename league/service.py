@@ -91,6 +91,10 @@ class LeagueConfig:
     """Self-learning presets: epochs against the fixed opponents (the baseline) only before
     the pool's snapshots are drawn too (thesis: 100)."""
     sampling: Sampling = Sampling.UNIFORM
+    fixed: tuple[str, ...] = (BASELINE_ID,)
+    """The permanent opponents (agent names, the baseline always among them): an opponent
+    ladder, e.g. ("baseline", "baseline-weak", "hold"), which PFSP sampling lets fade as the
+    learner beats them."""
     win_rate_decay: float = 0.99
     publish_every: int = 50
     """Updates between weight publications to the workers."""
@@ -129,6 +133,12 @@ class LeagueConfig:
         if not 0.0 < self.win_rate_decay <= 1.0:
             raise ValueError(f"win_rate_decay must be in (0, 1], got {self.win_rate_decay}")
         algorithm(self.algo)  # an unknown algorithm is a ValueError here
+        if BASELINE_ID not in self.fixed:
+            raise ValueError(f"fixed opponents must include {BASELINE_ID!r}, got {list(self.fixed)}")
+        from agents.registry import check_agent_name
+
+        for name in self.fixed:
+            check_agent_name(name)  # an unknown agent is a ValueError naming the known ones
 
     @property
     def self_learning(self) -> bool:
@@ -177,7 +187,7 @@ class League:
                 self.run_folder.create(config.to_json())
             except FileExistsError as exc:
                 raise LeagueError(str(exc)) from None
-            self.pool = OpponentPool.create(self.run_dir / "pool", config.pool_size)
+            self.pool = OpponentPool.create(self.run_dir / "pool", config.pool_size, config.fixed)
             self.learner = self.algorithm.new_learner(self.algorithm.make_config(config.learner), config.seed)
             self.rng = np.random.default_rng(config.seed)
             self.curriculum = Curriculum(config.curriculum_config())

@@ -234,6 +234,13 @@ def test_start_rejects_bad_flags(args, message, tmp_path, capsys):
     assert not (tmp_path / "x").exists()
 
 
+def test_start_bad_fixed_opponents_are_one_line_errors(tmp_path, capsys):
+    assert main(["start", "--local", "--run-dir", str(tmp_path / "x"), "--fixed", "baseline,nobody"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown agent 'nobody'" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "x").exists()
+
+
 def test_start_bad_resume_and_address_are_one_line_errors(tmp_path, capsys):
     assert main(["start", "--resume", "--run-dir", str(tmp_path / "none")]) == 2
     err = capsys.readouterr().err
@@ -362,3 +369,22 @@ def test_the_league_exports_its_metrics_to_the_nodes_prometheus_endpoint(ray_clu
     episodes = _league_series(samples, "ray_league_episodes_total")
     row = league.epoch_log.rows()[-1]
     assert episodes[(("opponent", "baseline"),)] >= int(row["episodes"]) > 0
+
+
+# ---------------------------------------------------------------------- opponent ladder
+def test_a_ladder_of_fixed_opponents_stays_in_the_pool_and_each_is_played(tmp_path):
+    config = tiny_league(tmp_path / "run", epochs=2, steps_per_epoch=1500, local=True, workers=1, horizon=150,
+                         pool_size=1, fixed=("baseline", "baseline-weak", "hold"), eval_episodes=0)
+    rows = League(config).run()
+    pool = OpponentPool.load(tmp_path / "run" / "pool")
+    assert [(e.id, e.kind) for e in pool.entries] == [
+        ("baseline", "baseline"), ("baseline-weak", "fixed"), ("hold", "fixed"), ("snapshot-e0002", "snapshot")]
+    played = {part.split()[0] for r in rows for part in r["per_opponent"].split(";")}
+    assert {"baseline", "baseline-weak", "hold"} <= played
+
+
+@pytest.mark.parametrize("fixed, message", [(("hold",), "must include 'baseline'"),
+                                            (("baseline", "nobody"), "unknown agent 'nobody'")])
+def test_fixed_opponents_must_name_known_agents_with_the_baseline(fixed, message, tmp_path):
+    with pytest.raises(ValueError, match=message):
+        tiny_league(tmp_path / "run", fixed=fixed)
