@@ -4,10 +4,10 @@
                     [--snapshot out.png] [--json]
     league tournament [--agents all|A,B,...] [--steps N] [--seeds K] [--workers W] [--out DIR] [--local]
     league train --task hit|defend|game [--opponent NAME] [--algo tsac|sac] [--steps N] [--run-dir DIR]
-                 [--beta learned|fixed:B] [--seed S] [--warmup N] [--utd R] [--resume DIR]
+                 [--beta learned|fixed:B] [--seed S] [--warmup N] [--utd R] [--demos N] [--resume DIR]
     league plot RUN_DIR [--out PNG]
     league start [--pool-size 4] [--preset P] [--epochs N] [--steps-per-epoch N] [--workers N]
-                 [--address ADDR] [--run-dir DIR] [--resume] [--local] [--learner-threads T]
+                 [--fixed A,B,...] [--learner-threads T] [--address ADDR] [--run-dir DIR] [--resume] [--local]
     league status [--run-dir DIR]
     league pool list [--run-dir DIR]
     league zoo list
@@ -166,6 +166,11 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--form", choices=form_choices, default=None,
                        help="TSAC's value estimates: the thesis code's (default) or its literal equations")
     train.add_argument("--threads", type=_positive_int, default=2, help="torch threads (default 2)")
+    train.add_argument("--demos", type=_non_negative_int, default=0,
+                       help="TSAC: transitions of the baseline's play of the task turned into options and mixed "
+                            "into every minibatch (default 0: none)")
+    train.add_argument("--demo-fraction", type=float, default=0.5,
+                       help="share of each minibatch drawn from the demonstrations (default 0.5)")
     train.add_argument("--resume", type=Path, default=None, metavar="RUN_DIR",
                        help="continue the run in RUN_DIR from its latest checkpoint (--steps: new total)")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -357,6 +362,7 @@ def _train(args: argparse.Namespace) -> int:
     from agents.storage import CheckpointError
     from agents.tsac import TsacConfig, TsacForm
     from envs.tasks import Task
+    from agents.tsac.demos import DemoConfig
     from league.train import Trainer, TrainConfig, resume_config, summary_line
 
     try:
@@ -377,7 +383,8 @@ def _train(args: argparse.Namespace) -> int:
             run_dir = args.run_dir or Path("runs") / f"{args.algo}-{args.task}-seed{args.seed}"
             config = TrainConfig(run_dir=run_dir, task=Task(args.task), opponent=args.opponent, algo=args.algo,
                                  steps=args.steps or 100_000, seed=args.seed, epoch_steps=args.epoch_steps,
-                                 learner=learner, torch_threads=args.threads)
+                                 learner=learner, torch_threads=args.threads,
+                                 demos=DemoConfig(args.demos, args.demo_fraction))
         trainer = Trainer(config, resume=args.resume is not None)
     except (ValueError, FileExistsError, CheckpointError) as error:
         print(f"league train: error: {error}", file=sys.stderr)

@@ -211,6 +211,9 @@ def test_cli_train_unknown_opponent_and_missing_resume(capsys, tmp_path):
     assert main(["train", "--resume", str(tmp_path / "none")]) == 2
     assert "run.json" in capsys.readouterr().err
     assert main(["plot", str(tmp_path / "none")]) == 2
+    assert main(["train", "--demos", "100", "--demo-fraction", "2", "--run-dir", str(tmp_path / "x")]) == 2
+    assert "demo fraction must be in (0, 1)" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
 
 
 def test_checkpoint_that_fails_to_load_is_a_clear_agent_error(tmp_path):

@@ -89,6 +89,10 @@ class TsacLearner:
         """Transitions added so far (drives the warm-ups and the update-to-data ratio)."""
         self.updates = 0
         self._update_credit = 0.0
+        self.demos: ReplayBuffer | None = None
+        """Demonstrations (`add_demos`), kept apart from the replay buffer; not checkpointed
+        (the trainer collects them again, deterministically, on resume)."""
+        self.demo_fraction = 0.0
 
     # ------------------------------------------------------------------ data
     def add(self, obs, option_prev, option, reward: float, next_obs, done: bool) -> None:
@@ -100,6 +104,25 @@ class TsacLearner:
         self.buffer.add_many(batch)
         self.steps_seen += batch.obs.shape[0]
         self._update_credit += self.config.updates_per_step * batch.obs.shape[0]
+
+    def add_demos(self, batch: Batch, fraction: float) -> None:
+        """Keep `batch` (demonstrations, `agents.tsac.demos`) apart and draw `fraction` of
+        every minibatch from it from now on."""
+        if not 0.0 < fraction < 1.0:
+            raise ValueError(f"demo fraction must be in (0, 1), got {fraction}")
+        self.demos = ReplayBuffer(batch.obs.shape[0], self.config.obs_dim, self.config.option_dim)
+        self.demos.add_many(batch)
+        self.demo_fraction = fraction
+
+    def sample_batch(self) -> Batch:
+        """A minibatch: from the replay buffer, with its demo share from the demo buffer."""
+        cfg = self.config
+        n_demo = round(cfg.batch_size * self.demo_fraction) if self.demos is not None else 0
+        own = self.buffer.sample(cfg.batch_size - n_demo, self.generator)
+        if n_demo == 0:
+            return own
+        demo = self.demos.sample(n_demo, self.generator)
+        return Batch(*(torch.cat([a, b]) for a, b in zip(own, demo)))
 
     def due_updates(self) -> int:
         """Updates owed by the update-to-data ratio (0 during the critic warm-up)."""
@@ -128,7 +151,7 @@ class TsacLearner:
 
     def _update(self) -> TsacMetrics:
         cfg = self.config
-        batch = self.buffer.sample(cfg.batch_size, self.generator)
+        batch = self.sample_batch()
         learn_actor = self.steps_seen >= cfg.actor_warmup
         learn_termination = cfg.fixed_beta is None and self.steps_seen >= cfg.termination_warmup
         literal = cfg.form is TsacForm.LITERAL

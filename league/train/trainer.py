@@ -39,6 +39,7 @@ from agents.config_json import from_json, to_json
 from agents.registry import make_agent
 from agents.storage import CheckpointError, atomic_write_json, read_json
 from agents.tsac import TsacConfig
+from agents.tsac.demos import DemoConfig, collect_demos
 from agents.tsac.learner import LEGACY_FIELDS
 from envs.rewards import REWARD_TERMS
 from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
@@ -65,6 +66,10 @@ class TrainConfig:
     """The learner settings; the algorithm makes its config from them (flat SAC applies its
     own on top)."""
     torch_threads: int = 2
+    demos: DemoConfig = field(default_factory=DemoConfig)
+    """Demonstrations mixed into every minibatch (`agents.tsac.demos`; TSAC only): the
+    demonstrator's play of this task against this opponent, collected at the start (and
+    again, identically, on resume)."""
     success_window: int = 50
     """Episodes in the running success rate of the progress bar."""
 
@@ -76,6 +81,8 @@ class TrainConfig:
         if self.torch_threads <= 0:
             raise ValueError(f"torch_threads must be > 0, got {self.torch_threads}")
         self.algorithm()  # an unknown algorithm is a ValueError here
+        if self.demos.steps and self.algo != "tsac":
+            raise ValueError(f"demonstrations are options for TSAC; algo {self.algo!r} takes none")
 
     def algorithm(self):
         return algorithm(self.algo)
@@ -93,6 +100,9 @@ class TrainConfig:
         except ValueError as exc:
             raise CheckpointError(f"run.json holds an invalid training config ({exc})") from None
 
+
+DEMO_SEED_OFFSET = 1_000_000
+"""Demonstration episodes are seeded from the run's seed plus this (apart from training's)."""
 
 EPOCH_FIELDS = (
     "epoch", "env_steps", "episodes", "reward_mean", *(f"reward_{t}" for t in REWARD_TERMS), "success_rate",
@@ -126,6 +136,11 @@ class Trainer:
         self.episode_log = self.run_folder.log("episodes.csv", EPISODE_FIELDS, keep_rows=self.episodes if resume else None)
         self.epoch_log = self.run_folder.log("epochs.csv", EPOCH_FIELDS, keep_rows=self.epoch if resume else None)
         self.env = AirHockeyTaskEnv(TaskConfig(task=config.task), self.opponent)
+        if config.demos.steps:
+            demo_env = AirHockeyTaskEnv(TaskConfig(task=config.task), make_agent(config.opponent))
+            lc = self.learner.config
+            self.learner.add_demos(collect_demos(config.demos, demo_env, lc.option_low, lc.option_high,
+                                                 seed=config.seed + DEMO_SEED_OFFSET), config.demos.fraction)
         self.agent = self._make_agent()
         self.recent_success: deque[bool] = deque(maxlen=config.success_window)
 

@@ -1,0 +1,64 @@
+"""Demonstrations for TSAC: a scripted player's games turned into option transitions.
+
+The demonstrator (the baseline by default) plays the learner's task on the learner's side;
+each step becomes a transition (s, w_prev, w, r, s', done) whose option w is where the
+demonstrator's end-effector is one control step later (x, y in the robot frame, clipped to
+the option box) — the target ATACOM would have had to be given to move the mallet there.
+The learner keeps them in a demo buffer and draws a fixed share of every minibatch from it
+(RLPD's symmetric sampling; Ball et al. 2023), so the critic sees real shots from the start.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from agents.rl.replay import Batch
+
+Q_PART = slice(6, 13)
+"""The joint positions q1..q7 in an observation (DESIGN.md, thesis Table 4.3)."""
+
+
+@dataclass(frozen=True)
+class DemoConfig:
+    steps: int = 0
+    """Demonstration transitions to collect (0: no demonstrations)."""
+    fraction: float = 0.5
+    """Share of each minibatch drawn from them (RLPD: 0.5)."""
+    demonstrator: str = "baseline"
+    """The agent whose play is turned into options (an `agents.registry` name)."""
+
+    def __post_init__(self) -> None:
+        if self.steps < 0:
+            raise ValueError(f"demo steps must be >= 0, got {self.steps}")
+        if not 0.0 < self.fraction < 1.0:
+            raise ValueError(f"demo fraction must be in (0, 1), got {self.fraction}")
+
+
+def collect_demos(config: DemoConfig, env, option_low, option_high, seed: int) -> Batch:
+    """`config.steps` transitions of the demonstrator playing `env` (an `AirHockeyTaskEnv`,
+    whose opponent is already set), episodes seeded from `seed` on."""
+    from agents.registry import make_agent
+    from controllers.kinematics import ArmKinematics
+
+    demonstrator = make_agent(config.demonstrator)
+    kinematics = ArmKinematics()
+    low, high = np.asarray(option_low), np.asarray(option_high)
+    rows: dict[str, list] = {k: [] for k in Batch._fields}
+    episode = 0
+    while len(rows["obs"]) < config.steps:
+        obs, _ = env.reset(seed=seed + episode)
+        demonstrator.reset(seed=seed + episode)
+        option_prev = None
+        done = False
+        while not done and len(rows["obs"]) < config.steps:
+            next_obs, reward, terminated, truncated, _ = env.step(demonstrator.act(obs))
+            option = np.clip(kinematics.ee_pos(next_obs[Q_PART])[:2], low, high)
+            for name, value in zip(Batch._fields, (obs, option if option_prev is None else option_prev, option,
+                                                   reward, next_obs, float(terminated))):
+                rows[name].append(value)
+            obs, option_prev, done = next_obs, option, terminated or truncated
+        episode += 1
+    return Batch(*(torch.as_tensor(np.asarray(rows[name], dtype=np.float32)) for name in Batch._fields))

@@ -1,0 +1,88 @@
+"""Demonstrations: the baseline's play as option transitions, mixed into the learner's batches."""
+
+import numpy as np
+import pytest
+import torch
+
+from agents import HoldAgent
+from agents.rl.replay import Batch
+from agents.tsac import TsacConfig, TsacLearner
+from agents.tsac.demos import Q_PART, DemoConfig, collect_demos
+from controllers.kinematics import ArmKinematics
+from envs import constants as C
+from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
+
+
+def test_demos_are_the_baseline_end_effector_a_step_ahead_with_the_envs_rewards():
+    cfg = TsacConfig()
+    env = AirHockeyTaskEnv(TaskConfig(task=Task.GAME), HoldAgent())
+    demos = collect_demos(DemoConfig(steps=700), env, cfg.option_low, cfg.option_high, seed=5)
+    assert demos.obs.shape == (700, 20) and demos.option.shape == (700, 2)
+    low, high = torch.tensor(cfg.option_low), torch.tensor(cfg.option_high)
+    assert ((demos.option >= low - 1e-6) & (demos.option <= high + 1e-6)).all()
+    kinematics = ArmKinematics()
+    for t in (0, 10, 350):
+        ee = kinematics.ee_pos(demos.next_obs[t, Q_PART].double().numpy())[:2]
+        np.testing.assert_allclose(demos.option[t].numpy(), np.clip(ee, cfg.option_low, cfg.option_high), atol=1e-5)
+    # Within an episode w_prev is the step before's option; s' of one step is s of the next.
+    same_episode = (demos.next_obs[:-1] == demos.obs[1:]).all(dim=1)
+    assert same_episode.float().mean() > 0.9
+    torch.testing.assert_close(demos.option_prev[1:][same_episode], demos.option[:-1][same_episode])
+    # The baseline moves: its options are not one point.
+    assert demos.option.std(dim=0).min() > 0.01
+    # Rewards are the env's: the same seeded episode replayed gives the same first reward.
+    again = collect_demos(DemoConfig(steps=50), env, cfg.option_low, cfg.option_high, seed=5)
+    torch.testing.assert_close(again.reward, demos.reward[:50])
+
+
+def test_the_learner_draws_its_demo_share_of_every_minibatch():
+    cfg = TsacConfig(hidden=(32, 32), batch_size=64, critic_warmup=0, actor_warmup=0, termination_warmup=0,
+                     mc_samples=4)
+    learner = TsacLearner(cfg)
+    n = 500
+    own = Batch(torch.zeros(n, 20), torch.zeros(n, 2), torch.zeros(n, 2), torch.zeros(n), torch.zeros(n, 20),
+                torch.zeros(n))
+    learner.add_batch(own)
+    marked = own._replace(reward=torch.full((n,), 7.0))
+    learner.add_demos(marked, 0.25)
+    batch = learner.sample_batch()
+    assert batch.obs.shape[0] == 64 and int((batch.reward == 7.0).sum()) == 16
+    learner.update()  # an update runs on the mixed batch
+    with pytest.raises(ValueError, match="demo fraction"):
+        learner.add_demos(marked, 1.0)
+
+
+def test_demo_config_rejects_bad_values():
+    with pytest.raises(ValueError, match="demo steps"):
+        DemoConfig(steps=-1)
+    with pytest.raises(ValueError, match="demo fraction"):
+        DemoConfig(steps=10, fraction=0.0)
+
+
+def test_training_with_demos_resumes_exactly_as_the_uninterrupted_run(tmp_path):
+    from league.train import Trainer, TrainConfig, resume_config
+
+    small = TsacConfig(hidden=(32, 32), batch_size=32, buffer_size=5_000, critic_warmup=150, actor_warmup=150,
+                       termination_warmup=150, mc_samples=8)
+
+    def run(name, steps):
+        return TrainConfig(run_dir=tmp_path / name, task=Task.HIT, opponent="hold", steps=steps, epoch_steps=300,
+                           learner=small, torch_threads=1, seed=4, demos=DemoConfig(steps=200, fraction=0.5))
+
+    full = Trainer(run("full", 700))
+    assert len(full.learner.demos) == 200
+    full.run(progress=False)
+    Trainer(run("split", 350)).run(progress=False)
+    resumed = Trainer(resume_config(tmp_path / "split", steps=700), resume=True)
+    assert resumed.config.demos == DemoConfig(steps=200, fraction=0.5)
+    resumed.run(progress=False)
+    assert resumed.learner.updates == full.learner.updates > 0
+    for p, q in zip(full.learner.critic.parameters(), resumed.learner.critic.parameters()):
+        assert torch.equal(p, q)
+
+
+def test_flat_sac_takes_no_demos(tmp_path):
+    from league.train import TrainConfig
+
+    with pytest.raises(ValueError, match="options for TSAC"):
+        TrainConfig(run_dir=tmp_path / "x", algo="sac", demos=DemoConfig(steps=10))
