@@ -9,7 +9,6 @@ from agents.rl.replay import Batch
 from agents.tsac import TsacConfig, TsacLearner
 from agents.tsac.demos import Q_PART, DemoConfig, collect_demos
 from controllers.kinematics import ArmKinematics
-from envs import constants as C
 from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
 
 
