@@ -241,6 +241,11 @@ def _play(args: argparse.Namespace) -> int:
     from envs.physics import PhysicsProfile
     from league.match import MatchConfig, play_match
 
+    from agents.rl.runtime import configure_torch
+
+    # One torch thread: a learned agent's per-step inference on tiny networks only loses by
+    # more, and two matches side by side on a 2-core machine thrashed (~6 x slower).
+    configure_torch(1)
     acting = ActingMode(args.acting) if args.acting else EVAL_MODE
     try:
         home, away = (make_agent(pool_agent_path(args.run_dir, name), acting=acting) for name in (args.home, args.away))
