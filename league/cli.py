@@ -565,9 +565,9 @@ def _zoo(args: argparse.Namespace) -> int:
     except ZooError as error:
         print(f"league zoo: error: {error}", file=sys.stderr)
         return 2
-    print(f"{'name':20s} {'sha256':12s}  budget  40-min results (goals:concedes)")
+    print(f"{'name':24s} {'sha256':12s}  40-minute matches, goals:concedes  (training budget)")
     for card in cards:
-        print(f"zoo:{card.summary()}")
+        print(card.summary())
     return 0
 
 

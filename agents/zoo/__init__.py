@@ -42,8 +42,9 @@ class ZooCard:
     """40-minute match results per opponent: {"hold": {"goals": .., "concedes": .., ...}}."""
 
     def summary(self) -> str:
+        """One line: name, sha256 prefix, 40-minute goals:concedes per opponent, budget."""
         scores = ", ".join(f"{who} {r['goals']}:{r['concedes']}" for who, r in self.results.items())
-        return f"{self.name:20s} {self.sha256[:12]}  {self.budget}  40-min: {scores or '-'}"
+        return f"{ZOO_PREFIX + self.name:24s} {self.sha256[:12]}  {scores or '-'}  ({self.budget})"
 
 
 def read_card(folder: Path) -> ZooCard:
