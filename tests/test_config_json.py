@@ -93,6 +93,10 @@ def perturbed(cls, base=None):
         changes["agents"] = ("baseline-weak", "hold", "random")
     if cls is CurriculumConfig:  # a kind with lines, as a custom curriculum would have
         changes["kind"] = CurriculumKind.LINE
+    if cls is TrainConfig:  # the perturbed algo is flat SAC, which takes no demonstrations
+        changes["demos"] = dataclasses.replace(changes["demos"], steps=0)
+    if cls is LeagueConfig:  # the baseline stays among the fixed opponents
+        changes["fixed"] = ("baseline", "hold")
     return dataclasses.replace(base, **changes)
 
 
