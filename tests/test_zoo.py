@@ -78,3 +78,13 @@ def test_zoo_list_prints_every_shipped_agent(capsys):
     out = capsys.readouterr().out
     for name in zoo_names():
         assert name in out
+
+
+def test_a_tournament_of_all_agents_includes_the_zoo(tmp_path):
+    import csv
+
+    out = tmp_path / "tour"
+    assert main(["tournament", "--agents", "all", "--steps", "20", "--seeds", "1", "--local", "--out", str(out)]) == 0
+    with open(out / "games.csv") as f:
+        players = {row[side] for row in csv.DictReader(f) for side in ("home", "away")}
+    assert set(zoo_names()) <= players and {"baseline", "baseline-weak", "hold"} <= players
