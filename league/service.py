@@ -119,7 +119,7 @@ class LeagueConfig:
     dashboard_host: str = "127.0.0.1"
     torch_threads: int = 2
     """Torch threads of the learner in the driver (`league start --learner-threads`); at the
-    thesis settings two make the league 1.6 x faster on 2 cores (benchmarks/rllib_vs_league.py)."""
+    thesis settings two make the league 1.4-1.65 x faster on 2 cores (benchmarks/league_throughput.py)."""
 
     def __post_init__(self) -> None:
         if self.preset not in PRESETS:
