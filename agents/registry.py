@@ -48,16 +48,20 @@ def _unknown(name: str) -> ValueError:
                       "a shipped agent zoo:NAME (league zoo list), or a checkpoint path")
 
 
-def check_agent_name(name: str) -> None:
-    """A `ValueError` unless `make_agent(name)` would find it (without building the agent)."""
-    if name in _FACTORIES or Path(name).exists():
-        return
+def _learned_folder(name: str) -> Path | None:
+    """The policy folder a learned agent's name points at: a zoo agent's (its weights
+    checked against its card, else a `ZooError`) or an existing path; None for neither."""
     if name.startswith("zoo:"):
         from agents.zoo import zoo_folder
 
-        zoo_folder(name)
-        return
-    raise _unknown(name)
+        return zoo_folder(name)
+    return Path(name) if Path(name).exists() else None
+
+
+def check_agent_name(name: str) -> None:
+    """A `ValueError` unless `make_agent(name)` would find it (without building the agent)."""
+    if name not in _FACTORIES and _learned_folder(name) is None:
+        raise _unknown(name)
 
 
 def make_agent(name: str, acting=None) -> Agent:
@@ -67,21 +71,13 @@ def make_agent(name: str, acting=None) -> Agent:
     factory = _FACTORIES.get(name)
     if factory is not None:
         return factory()
-    if name.startswith("zoo:"):
-        from agents.learned import load_learned_agent
-        from agents.storage import CheckpointError
-        from agents.zoo import zoo_folder
+    folder = _learned_folder(name)
+    if folder is None:
+        raise _unknown(name)
+    from agents.learned import load_learned_agent
+    from agents.storage import CheckpointError
 
-        try:
-            return load_learned_agent(zoo_folder(name), mode=acting, name=name)
-        except CheckpointError as error:
-            raise ValueError(f"agent {name!r} does not load: {error}") from None
-    if Path(name).exists():
-        from agents.learned import load_learned_agent
-        from agents.storage import CheckpointError
-
-        try:
-            return load_learned_agent(Path(name), mode=acting)
-        except CheckpointError as error:
-            raise ValueError(f"agent {name!r} does not load: {error}") from None
-    raise _unknown(name)
+    try:
+        return load_learned_agent(folder, mode=acting, name=name if name.startswith("zoo:") else None)
+    except CheckpointError as error:
+        raise ValueError(f"agent {name!r} does not load: {error}") from None

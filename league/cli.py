@@ -42,18 +42,19 @@ _positive_int = _int_at_least(1, "positive")
 _non_negative_int = _int_at_least(0, "non-negative")
 
 
-def _video_path(text: str) -> Path:
-    path = Path(text)
-    if path.suffix.lower() not in (".mp4", ".gif"):
-        raise argparse.ArgumentTypeError(f"video must end in .mp4 or .gif, got {text!r}")
-    return path
+def _path_ending(suffixes: tuple[str, ...], what: str):
+    """An argparse type: a path whose suffix is one of `suffixes`."""
+    def parse(text: str) -> Path:
+        path = Path(text)
+        if path.suffix.lower() not in suffixes:
+            raise argparse.ArgumentTypeError(f"{what} must end in {' or '.join(suffixes)}, got {text!r}")
+        return path
+
+    return parse
 
 
-def _png_path(text: str) -> Path:
-    path = Path(text)
-    if path.suffix.lower() != ".png":
-        raise argparse.ArgumentTypeError(f"snapshot must end in .png, got {text!r}")
-    return path
+_video_path = _path_ending((".mp4", ".gif"), "video")
+_png_path = _path_ending((".png",), "snapshot")
 
 
 #: The largest frame the scene's offscreen buffer holds (envs/assets/scene.xml).

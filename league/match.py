@@ -157,12 +157,13 @@ def play_match(home: Agent, away: Agent, config: MatchConfig) -> MatchResult:
         episodes = 1
         for step in range(config.steps):
             video_frame = recorder is not None and step % frame_every == 0
-            if video_frame or (config.snapshot_path and step == snapshot_step):
+            snapshot_frame = config.snapshot_path is not None and step == snapshot_step
+            if video_frame or snapshot_frame:
                 board = Scoreboard(names, (tallies["home"].goals, tallies["away"].goals), step * C.CONTROL_DT_S)
                 picture = draw_scoreboard(env.render(), board)
                 if video_frame:
                     recorder.add(picture)
-                if config.snapshot_path and step == snapshot_step:
+                if snapshot_frame:
                     save_snapshot(Path(config.snapshot_path), picture)
             actions = {side: agents[side].act(observations[side]) for side in C.ROBOTS}
             observations, _, terminations, truncations, infos = env.step(actions)
