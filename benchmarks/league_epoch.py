@@ -31,27 +31,16 @@ def league_epoch(steps: int, workers: int, seed: int, algo: str = "tsac", overri
             "beta_mean": float(row["beta_mean"])}
 
 
-def learner_rate(updates: int, threads: int, seed: int, algo: str = "tsac", overrides: dict | None = None) -> float:
-    """The learner's bare updates/s: the league's learner config, minibatches replayed from
-    a buffer filled with random transitions (the update's cost does not depend on the data)."""
-    import torch
-
-    from agents.algorithms import algorithm
-    from agents.rl.replay import Batch
+def learner_rate(updates: int, threads: int, overrides: dict | None = None) -> float:
+    """The learner's bare updates/s: the league's learner config over a buffer filled with
+    random transitions (`learner_update.project_learner`; the update's cost does not depend
+    on the data)."""
     from agents.rl.runtime import configure_torch
     from agents.tsac import TsacConfig
+    from learner_update import project_learner
 
     configure_torch(threads)
-    kind = algorithm(algo)
-    settings = replace(TsacConfig(), critic_warmup=0, actor_warmup=0, termination_warmup=0, **(overrides or {}))
-    learner = kind.new_learner(kind.make_config(settings), seed)
-    cfg = learner.config
-    n = max(4 * cfg.batch_size, 2048)
-    generator = torch.Generator().manual_seed(seed)
-    obs = torch.randn((n, cfg.obs_dim), generator=generator)
-    option = torch.rand((n, cfg.option_dim), generator=generator) * 2 - 1
-    learner.add_batch(Batch(obs, option, option.roll(1, 0), torch.randn(n, generator=generator),
-                            obs.roll(1, 0), torch.zeros(n)))
+    learner = project_learner(replace(TsacConfig(), **(overrides or {})))
     for _ in range(5):  # allocator and kernels warm
         learner.update()
     start = time.perf_counter()

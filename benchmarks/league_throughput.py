@@ -57,7 +57,7 @@ def main(argv: list[str] | None = None) -> None:
         workers = worker_rate(args.steps, args.workers, args.seed, overrides=overrides)
     finally:
         ray.shutdown()
-    learner = learner_rate(args.updates, args.learner_threads, args.seed, overrides=overrides)
+    learner = learner_rate(args.updates, args.learner_threads, overrides=overrides)
     bound = min(workers, learner)  # UTD 1: one update per env step
     result = {
         "beta": "learned" if args.beta is None else args.beta, "learner_threads": args.learner_threads,
