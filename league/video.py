@@ -78,14 +78,12 @@ class VideoRecorder:
         self._writer = None if self._gif_frames is not None else imageio.get_writer(
             self._tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8,
             output_params=["-preset", "veryfast"])
-        self.frames = 0
 
     def add(self, frame: np.ndarray) -> None:
         if self._writer is not None:
             self._writer.append_data(frame)
         else:
             self._gif_frames.append(frame)
-        self.frames += 1
 
     def close(self) -> Path:
         import imageio.v2 as imageio
