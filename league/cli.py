@@ -96,16 +96,68 @@ def _ratio(text: str) -> float:
     return value
 
 
+def _widths(text: str) -> tuple[int, ...]:
+    try:
+        widths = tuple(int(w) for w in text.split(","))
+    except ValueError:
+        widths = ()
+    if not widths or any(w <= 0 for w in widths):
+        raise argparse.ArgumentTypeError(f"expected positive layer widths like 256,256,256, got {text!r}")
+    return widths
+
+
+def _add_learner_flags(parser: argparse.ArgumentParser) -> None:
+    """The TSAC learner's settings, shared by `league train` and `league start`."""
+    from agents.tsac import TsacForm
+    from agents.tsac.option_frame import OptionFrame
+
+    parser.add_argument("--beta", type=_beta, default=None, help="'learned' (default) or 'fixed:B', e.g. fixed:0.5")
+    parser.add_argument("--warmup", type=_non_negative_int, default=None,
+                        help="critic, actor and termination warm-up in env steps (default 20000, thesis)")
+    parser.add_argument("--utd", type=_ratio, default=None, help="learner updates per env step (default 1)")
+    parser.add_argument("--mc-samples", type=_positive_int, default=None,
+                        help="Monte Carlo samples of the termination's V (default 50)")
+    parser.add_argument("--form", choices=tuple(f.value for f in TsacForm), default=None,
+                        help="TSAC's value estimates: the thesis code's (default) or its literal equations")
+    parser.add_argument("--option-frame", choices=tuple(f.value for f in OptionFrame), default=None,
+                        help="what an option names: the target point (table: thesis, default) or an offset from the puck")
+    parser.add_argument("--hidden", type=_widths, default=None, help="hidden layer widths, e.g. 256,256,256 (default, thesis)")
+    parser.add_argument("--batch-size", type=_positive_int, default=None, help="learner minibatch (default 256)")
+
+
+def _learner_config(args: argparse.Namespace):
+    """The `TsacConfig` the learner flags ask for (thesis defaults where a flag is absent)."""
+    from agents.tsac import TsacConfig, TsacForm
+    from agents.tsac.option_frame import OptionFrame
+
+    overrides: dict = {"fixed_beta": args.beta}
+    if args.warmup is not None:
+        overrides |= {"critic_warmup": args.warmup, "actor_warmup": args.warmup, "termination_warmup": args.warmup}
+    if args.utd is not None:
+        overrides["updates_per_step"] = args.utd
+    if args.mc_samples is not None:
+        overrides["mc_samples"] = args.mc_samples
+    if args.form is not None:
+        overrides["form"] = TsacForm(args.form)
+    if args.option_frame is not None:
+        frame = OptionFrame(args.option_frame)
+        overrides |= {"option_frame": frame, "option_low": frame.option_box[0], "option_high": frame.option_box[1]}
+    if args.hidden is not None:
+        overrides["hidden"] = args.hidden
+    if args.batch_size is not None:
+        overrides["batch_size"] = args.batch_size
+    return TsacConfig(**overrides)
+
+
 def build_parser() -> argparse.ArgumentParser:
     from agents.algorithms import algorithm_names
     from agents.registry import agent_names
-    from agents.tsac import ActingMode, TsacForm
+    from agents.tsac import ActingMode
     from envs.constants import VIDEO_CAMERAS
     from envs.physics import PhysicsProfile
     from league.pool import Sampling
 
     acting_choices = tuple(m.value for m in ActingMode)
-    form_choices = tuple(f.value for f in TsacForm)
     physics_choices = tuple(p.value for p in PhysicsProfile)
 
     parser = argparse.ArgumentParser(prog="league", description="Self-play league for robotic air hockey.")
@@ -157,15 +209,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="tsac: hierarchical TSAC over ATACOM; sac: flat SAC in joint space (default tsac)")
     train.add_argument("--steps", type=_positive_int, default=None, help="env steps to train (default 100000)")
     train.add_argument("--run-dir", type=Path, default=None, help="output folder (default runs/ALGO-TASK-seedS)")
-    train.add_argument("--beta", type=_beta, default=None, help="'learned' (default) or 'fixed:B', e.g. fixed:0.5")
     train.add_argument("--seed", type=int, default=0, help="seed of the run (default 0)")
     train.add_argument("--epoch-steps", type=_positive_int, default=20_000, help="env steps per epoch (default 20000)")
-    train.add_argument("--warmup", type=_non_negative_int, default=None,
-                       help="critic, actor and termination warm-up in env steps (default 20000, thesis)")
-    train.add_argument("--utd", type=_ratio, default=None, help="updates per env step (default 1)")
-    train.add_argument("--mc-samples", type=_positive_int, default=None, help="Monte Carlo samples of V (default 50)")
-    train.add_argument("--form", choices=form_choices, default=None,
-                       help="TSAC's value estimates: the thesis code's (default) or its literal equations")
+    _add_learner_flags(train)
     train.add_argument("--threads", type=_positive_int, default=2, help="torch threads (default 2)")
     train.add_argument("--demos", type=_non_negative_int, default=0,
                        help="TSAC: transitions of the baseline's play of the task turned into options and mixed "
@@ -200,14 +246,7 @@ def build_parser() -> argparse.ArgumentParser:
                             "(default baseline; a ladder: baseline,baseline-weak,hold, best with --sampling pfsp-hard)")
     start.add_argument("--sampling", choices=tuple(s.value for s in Sampling), default="uniform",
                        help="opponent sampling (default uniform, thesis)")
-    start.add_argument("--warmup", type=_non_negative_int, default=None, help="learner warm-ups in env steps (default 20000)")
-    start.add_argument("--hidden", default=None, help="hidden layer widths, e.g. 256,256,256 (default, thesis)")
-    start.add_argument("--batch-size", type=_positive_int, default=None, help="learner minibatch (default 256)")
-    start.add_argument("--utd", type=_ratio, default=None, help="learner updates per env step (default 1)")
-    start.add_argument("--mc-samples", type=_positive_int, default=None,
-                       help="Monte Carlo samples of the termination's V (default 50)")
-    start.add_argument("--form", choices=form_choices, default=None,
-                       help="TSAC's value estimates: the thesis code's (default) or its literal equations")
+    _add_learner_flags(start)
     start.add_argument("--eval-episodes", type=_non_negative_int, default=4, help="evaluation episodes per epoch (default 4)")
     start.add_argument("--learner-threads", type=_positive_int, default=2,
                        help="torch threads of the learner in the driver (default 2: at the thesis settings the "
@@ -366,7 +405,6 @@ def _tournament(args: argparse.Namespace) -> int:
 
 def _train(args: argparse.Namespace) -> int:
     from agents.storage import CheckpointError
-    from agents.tsac import TsacConfig, TsacForm
     from envs.tasks import Task
     from agents.tsac.demos import DemoConfig
     from league.train import Trainer, TrainConfig, resume_config, summary_line
@@ -375,17 +413,7 @@ def _train(args: argparse.Namespace) -> int:
         if args.resume is not None:
             config = resume_config(args.resume, args.steps)
         else:
-            learner = TsacConfig()
-            overrides = {"fixed_beta": args.beta}
-            if args.warmup is not None:
-                overrides |= {"critic_warmup": args.warmup, "actor_warmup": args.warmup, "termination_warmup": args.warmup}
-            if args.utd is not None:
-                overrides["updates_per_step"] = args.utd
-            if args.mc_samples is not None:
-                overrides["mc_samples"] = args.mc_samples
-            if args.form is not None:
-                overrides["form"] = TsacForm(args.form)
-            learner = replace(learner, **overrides)
+            learner = _learner_config(args)
             run_dir = args.run_dir or Path("runs") / f"{args.algo}-{args.task}-seed{args.seed}"
             config = TrainConfig(run_dir=run_dir, task=Task(args.task), opponent=args.opponent, algo=args.algo,
                                  steps=args.steps or 100_000, seed=args.seed, epoch_steps=args.epoch_steps,
@@ -422,7 +450,7 @@ def _plot(args: argparse.Namespace) -> int:
 
 
 def _start(args: argparse.Namespace) -> int:
-    from agents.tsac import ActingMode, TsacConfig, TsacForm
+    from agents.tsac import ActingMode
     from league.pool import PoolError, Sampling
     from league.service import League, LeagueConfig, LeagueError, resume_league_config, start_ray
 
@@ -430,20 +458,7 @@ def _start(args: argparse.Namespace) -> int:
         if args.resume:
             config = resume_league_config(args.run_dir, epochs=args.epochs, address=args.address, local=args.local or None)
         else:
-            learner = TsacConfig()
-            if args.warmup is not None:
-                learner = replace(learner, critic_warmup=args.warmup, actor_warmup=args.warmup,
-                                  termination_warmup=args.warmup)
-            if args.hidden is not None:
-                learner = replace(learner, hidden=tuple(int(h) for h in args.hidden.split(",")))
-            if args.batch_size is not None:
-                learner = replace(learner, batch_size=args.batch_size)
-            if args.utd is not None:
-                learner = replace(learner, updates_per_step=args.utd)
-            if args.mc_samples is not None:
-                learner = replace(learner, mc_samples=args.mc_samples)
-            if args.form is not None:
-                learner = replace(learner, form=TsacForm(args.form))
+            learner = _learner_config(args)
             epochs = args.epochs or 10
             pretrain = min(100, epochs // 2) if args.pretrain_epochs is None else args.pretrain_epochs
             config = LeagueConfig(run_dir=args.run_dir, pool_size=args.pool_size, preset=args.preset, epochs=epochs,

@@ -15,7 +15,7 @@ from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
 def test_demos_are_the_baseline_end_effector_a_step_ahead_with_the_envs_rewards():
     cfg = TsacConfig()
     env = AirHockeyTaskEnv(TaskConfig(task=Task.GAME), HoldAgent())
-    demos = collect_demos(DemoConfig(steps=700), env, cfg.option_low, cfg.option_high, seed=5)
+    demos = collect_demos(DemoConfig(steps=700), env, cfg.option_frame, seed=5)
     assert demos.obs.shape == (700, 20) and demos.option.shape == (700, 2)
     low, high = torch.tensor(cfg.option_low), torch.tensor(cfg.option_high)
     assert ((demos.option >= low - 1e-6) & (demos.option <= high + 1e-6)).all()
@@ -30,7 +30,7 @@ def test_demos_are_the_baseline_end_effector_a_step_ahead_with_the_envs_rewards(
     # The baseline moves: its options are not one point.
     assert demos.option.std(dim=0).min() > 0.01
     # Rewards are the env's: the same seeded episode replayed gives the same first reward.
-    again = collect_demos(DemoConfig(steps=50), env, cfg.option_low, cfg.option_high, seed=5)
+    again = collect_demos(DemoConfig(steps=50), env, cfg.option_frame, seed=5)
     torch.testing.assert_close(again.reward, demos.reward[:50])
 
 

@@ -10,13 +10,16 @@ from agents.flat_sac.agent import JointVelocityAtacom
 from agents.flat_sac.config import flat_sac_config
 from agents.tsac import algorithm as tsac
 from agents.tsac.config import TsacConfig
+from agents.tsac.option_frame import OptionFrame
 from agents.tsac.learner import TsacLearner, config_from_json, config_to_json
 
 
 def make_config(settings: TsacConfig) -> TsacConfig:
     """Flat SAC with the shared settings (learning rates, warm-ups, batch, ...), except what
     it fixes or sizes to its 7-D action (asdict keeps the enums)."""
-    own = ("fixed_beta", "mc_samples", "form", "option_low", "option_high", "target_entropy")
+    if settings.option_frame is not OptionFrame.TABLE:
+        raise ValueError("flat SAC acts in joint space: an option frame applies to TSAC only")
+    own = ("fixed_beta", "mc_samples", "form", "option_low", "option_high", "option_frame", "target_entropy")
     return flat_sac_config(**{k: v for k, v in asdict(settings).items() if k not in own})
 
 

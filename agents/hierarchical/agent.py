@@ -1,7 +1,8 @@
 """`HierarchicalAgent`: a high-level option policy on top of a low-level controller.
 
 The high level (TSAC's `TsacOptionPolicy`, or any object with `reset(seed)` and
-`option(obs) -> (x, y)`) picks a target point on the table each step; the low level (ATACOM
+`option(obs) -> (x, y)`, and optionally `target(obs, option) -> (x, y)` where its options are
+not the target itself) picks a target point on the table each step; the low level (ATACOM
 now, CNP-B later: any `controllers.Controller`) turns it into the env's safe joint command.
 With the agent interface, a trained high level plays matches and tournaments like any agent.
 """
@@ -54,4 +55,5 @@ class HierarchicalAgent:
         choice = choose(obs) if choose is not None else None
         option = np.asarray(choice.option if choice is not None else self.policy.option(obs), dtype=float)
         self.last_option = option
-        return self.controller.command(obs, option), choice
+        target = getattr(self.policy, "target", None)  # a policy whose options are not the target itself
+        return self.controller.command(obs, option if target is None else target(obs, option)), choice

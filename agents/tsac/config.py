@@ -6,6 +6,7 @@ import enum
 from dataclasses import dataclass, field
 
 from envs import constants as C
+from agents.tsac.option_frame import OptionFrame
 from envs.parallel_env import OBS_SIZE
 
 
@@ -70,6 +71,9 @@ class TsacConfig:
     """Lower corner of the option box: a target (x, y) on the table, robot frame (m);
     default the table's (`envs.constants.TableGeometry`, thesis code: (0.61, -0.45))."""
     option_high: tuple[float, ...] = field(default_factory=lambda: C.GEOMETRY.option_high)
+    option_frame: OptionFrame = OptionFrame.TABLE
+    """What an option names (`OptionFrame`): the target itself (thesis), or an offset from the
+    puck (then option_low/high are the offset box, `OptionFrame.PUCK.option_box`)."""
     hidden: tuple[int, ...] = (256, 256, 256)
     """Hidden layers of the critics, the actor and the termination network (Table 4.4)."""
     gamma: float = 0.995
@@ -135,6 +139,9 @@ class TsacConfig:
         if self.form is TsacForm.CODE and self.fixed_beta is None and self.adv_bonus == 0:
             raise ValueError("TsacForm.CODE clips the advantage to +- adv_clip x adv_bonus: adv_bonus 0 would stop "
                              "the termination learning; give adv_bonus > 0 or use TsacForm.LITERAL")
+        if self.option_frame is OptionFrame.PUCK and not all(l < 0 < h for l, h in zip(self.option_low, self.option_high)):
+            raise ValueError(f"an option box of offsets from the puck must contain 0, got {self.option_low}, {self.option_high} "
+                             "(OptionFrame.PUCK.option_box is the default offset box)")
         if self.initial_alpha <= 0:
             raise ValueError(f"initial_alpha must be > 0, got {self.initial_alpha}")
         if not self.hidden or any(h <= 0 for h in self.hidden):

@@ -3,7 +3,8 @@
 The demonstrator (the baseline by default) plays the learner's task on the learner's side;
 each step becomes a transition (s, w_prev, w, r, s', done) whose option w is where the
 demonstrator's end-effector is one control step later (x, y in the robot frame, clipped to
-the option box) — the target ATACOM would have had to be given to move the mallet there.
+the option box; as an offset from the puck in `OptionFrame.PUCK`) — the target ATACOM would
+have had to be given to move the mallet there.
 The learner keeps them in a demo buffer and draws a fixed share of every minibatch from it
 (RLPD's symmetric sampling; Ball et al. 2023), so the critic sees real shots from the start.
 """
@@ -16,6 +17,7 @@ import numpy as np
 import torch
 
 from agents.rl.replay import Batch
+from agents.tsac.option_frame import OptionFrame, option_for_target
 
 Q_PART = slice(6, 13)
 """The joint positions q1..q7 in an observation (DESIGN.md, thesis Table 4.3)."""
@@ -37,15 +39,14 @@ class DemoConfig:
             raise ValueError(f"demo fraction must be in (0, 1), got {self.fraction}")
 
 
-def collect_demos(config: DemoConfig, env, option_low, option_high, seed: int) -> Batch:
+def collect_demos(config: DemoConfig, env, frame: OptionFrame, seed: int) -> Batch:
     """`config.steps` transitions of the demonstrator playing `env` (an `AirHockeyTaskEnv`,
-    whose opponent is already set), episodes seeded from `seed` on."""
+    whose opponent is already set), episodes seeded from `seed` on; options in `frame`."""
     from agents.registry import make_agent
     from controllers.kinematics import ArmKinematics
 
     demonstrator = make_agent(config.demonstrator)
     kinematics = ArmKinematics()
-    low, high = np.asarray(option_low), np.asarray(option_high)
     rows: dict[str, list] = {k: [] for k in Batch._fields}
     episode = 0
     while len(rows["obs"]) < config.steps:
@@ -55,7 +56,7 @@ def collect_demos(config: DemoConfig, env, option_low, option_high, seed: int) -
         done = False
         while not done and len(rows["obs"]) < config.steps:
             next_obs, reward, terminated, truncated, _ = env.step(demonstrator.act(obs))
-            option = np.clip(kinematics.ee_pos(next_obs[Q_PART])[:2], low, high)
+            option = option_for_target(frame, obs, kinematics.ee_pos(next_obs[Q_PART])[:2])
             for name, value in zip(Batch._fields, (obs, option if option_prev is None else option_prev, option,
                                                    reward, next_obs, float(terminated))):
                 rows[name].append(value)

@@ -18,6 +18,7 @@ import torch
 from agents.rl.networks import SquashedGaussianActor, TerminationNet
 from agents.storage import expect_tensors, read_json
 from agents.tsac.config import TsacConfig
+from agents.tsac.option_frame import option_target
 
 
 class ActingMode(enum.Enum):
@@ -42,7 +43,8 @@ EVAL_MODE = ActingMode.MEAN
 
 class OptionChoice(NamedTuple):
     option: np.ndarray
-    """The option (target x, y, robot frame, m) for this step."""
+    """The option for this step: the target (x, y, robot frame, m), or its offset from the
+    puck (`TsacConfig.option_frame`)."""
     option_prev: np.ndarray
     """The option held before this step (the new one at an episode's first step)."""
     terminated: bool
@@ -81,6 +83,10 @@ class TsacOptionPolicy:
 
     def option(self, obs: np.ndarray) -> np.ndarray:
         return self.choose(obs).option
+
+    def target(self, obs: np.ndarray, option: np.ndarray) -> np.ndarray:
+        """The target point (robot frame, m) the low level is given for `option` at `obs`."""
+        return option_target(self.config.option_frame, obs, option)
 
     def choose(self, obs: np.ndarray) -> OptionChoice:
         """Keep or end the held option at `obs` and return what was chosen."""

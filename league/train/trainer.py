@@ -138,8 +138,7 @@ class Trainer:
         self.env = AirHockeyTaskEnv(TaskConfig(task=config.task), self.opponent)
         if config.demos.steps:
             demo_env = AirHockeyTaskEnv(TaskConfig(task=config.task), make_agent(config.opponent))
-            lc = self.learner.config
-            self.learner.add_demos(collect_demos(config.demos, demo_env, lc.option_low, lc.option_high,
+            self.learner.add_demos(collect_demos(config.demos, demo_env, self.learner.config.option_frame,
                                                  seed=config.seed + DEMO_SEED_OFFSET), config.demos.fraction)
         self.agent = self._make_agent()
         self.recent_success: deque[bool] = deque(maxlen=config.success_window)

@@ -1,0 +1,94 @@
+"""Options as offsets from the puck (`OptionFrame.PUCK`): the target they name, the inverse
+the demonstrations use, the config's checks and the agent giving the low level the target."""
+
+import numpy as np
+import pytest
+
+from agents import HoldAgent
+from agents.hierarchical import HierarchicalAgent
+from agents.tsac import TsacConfig
+from agents.tsac.demos import Q_PART, DemoConfig, collect_demos
+from agents.tsac.option_frame import OptionFrame, option_for_target, option_target
+from agents.tsac.policy import ActingMode, new_policy
+from controllers.atacom import AtacomController
+from controllers.kinematics import ArmKinematics
+from envs import constants as C
+from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
+
+LOW, HIGH = np.array(C.GEOMETRY.option_low), np.array(C.GEOMETRY.option_high)
+
+
+def _obs(puck_xy):
+    obs = np.zeros(20)
+    obs[0:2] = puck_xy
+    return obs
+
+
+def test_table_options_are_the_target_itself():
+    option = np.array([0.8, -0.2])
+    np.testing.assert_array_equal(option_target(OptionFrame.TABLE, _obs([2.0, 0.3]), option), option)
+
+
+def test_puck_options_are_offsets_from_the_puck_clipped_into_the_box():
+    # Hand-computed: puck (0.90, 0.10) + (0.10, -0.20) = (1.00, -0.10), inside the box.
+    np.testing.assert_allclose(option_target(OptionFrame.PUCK, _obs([0.9, 0.1]), [0.1, -0.2]), [1.0, -0.1])
+    # A puck in the opponent's half is followed along the box's front edge.
+    np.testing.assert_allclose(option_target(OptionFrame.PUCK, _obs([2.0, 0.3]), [0.0, 0.0]), [HIGH[0], 0.3])
+    # From there the offset box reaches the box's rear edge, and no target leaves the box.
+    np.testing.assert_allclose(option_target(OptionFrame.PUCK, _obs([2.0, 0.3]), [-0.7, 0.0]), [LOW[0], 0.3], atol=1e-9)
+    rng = np.random.default_rng(0)
+    low, high = OptionFrame.PUCK.option_box
+    for _ in range(200):
+        target = option_target(OptionFrame.PUCK, _obs(rng.uniform([0.5, -0.5], [2.5, 0.5])), rng.uniform(low, high))
+        assert (target >= LOW - 1e-12).all() and (target <= HIGH + 1e-12).all()
+
+
+def test_option_for_target_inverts_option_target():
+    rng = np.random.default_rng(1)
+    for frame in OptionFrame:
+        low, high = frame.option_box
+        for _ in range(100):
+            obs = _obs(rng.uniform([0.5, -0.5], [2.5, 0.5]))
+            target = option_target(frame, obs, rng.uniform(low, high))  # a target the frame can name here
+            option = option_for_target(frame, obs, target)
+            assert (option >= np.array(low) - 1e-12).all() and (option <= np.array(high) + 1e-12).all()
+            np.testing.assert_allclose(option_target(frame, obs, option), target, atol=1e-12)
+
+
+def test_a_puck_frame_config_needs_an_offset_box_around_zero():
+    with pytest.raises(ValueError, match="must contain 0"):
+        TsacConfig(option_frame=OptionFrame.PUCK)  # the table's box of absolute targets
+    low, high = OptionFrame.PUCK.option_box
+    assert TsacConfig(option_frame=OptionFrame.PUCK, option_low=low, option_high=high).option_dim == 2
+
+
+class _Recording(AtacomController):
+    def command(self, obs, option):
+        self.given = np.array(option)
+        return super().command(obs, option)
+
+
+def test_the_agent_gives_the_low_level_the_target_its_option_names():
+    low, high = OptionFrame.PUCK.option_box
+    config = TsacConfig(option_frame=OptionFrame.PUCK, option_low=low, option_high=high, hidden=(16, 16))
+    env = AirHockeyTaskEnv(TaskConfig(task=Task.GAME), HoldAgent())
+    obs, _ = env.reset(seed=3)
+    controller = _Recording()
+    agent = HierarchicalAgent(new_policy(config, ActingMode.MEAN, seed=0), controller)
+    agent.reset(seed=0)
+    for _ in range(20):
+        action = agent.act(obs)
+        expected = option_target(OptionFrame.PUCK, obs, agent.last_option)
+        np.testing.assert_allclose(controller.given, expected)
+        assert not np.allclose(controller.given, agent.last_option)  # an offset is not a target
+        obs, *_ = env.step(action)
+
+
+def test_puck_frame_demos_are_the_end_effector_a_step_ahead_as_an_offset_from_the_puck():
+    env = AirHockeyTaskEnv(TaskConfig(task=Task.GAME), HoldAgent())
+    demos = collect_demos(DemoConfig(steps=200), env, OptionFrame.PUCK, seed=5)
+    kinematics = ArmKinematics()
+    for t in (0, 50, 199):
+        ee = kinematics.ee_pos(demos.next_obs[t, Q_PART].double().numpy())[:2]
+        named = option_target(OptionFrame.PUCK, demos.obs[t].double().numpy(), demos.option[t].double().numpy())
+        np.testing.assert_allclose(named, np.clip(ee, LOW, HIGH), atol=1e-5)
