@@ -111,7 +111,8 @@ def _add_learner_flags(parser: argparse.ArgumentParser) -> None:
     from agents.tsac import TsacForm
     from agents.tsac.option_frame import OptionFrame
 
-    parser.add_argument("--beta", type=_beta, default=None, help="'learned' (default) or 'fixed:B', e.g. fixed:0.5")
+    parser.add_argument("--beta", type=_beta, default=argparse.SUPPRESS,
+                        help="'learned' (default) or 'fixed:B', e.g. fixed:0.5")
     parser.add_argument("--warmup", type=_non_negative_int, default=None,
                         help="critic, actor and termination warm-up in env steps (default 20000, thesis)")
     parser.add_argument("--utd", type=_ratio, default=None, help="learner updates per env step (default 1)")
@@ -125,12 +126,14 @@ def _add_learner_flags(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--batch-size", type=_positive_int, default=None, help="learner minibatch (default 256)")
 
 
-def _learner_config(args: argparse.Namespace):
-    """The `TsacConfig` the learner flags ask for (thesis defaults where a flag is absent)."""
+def _learner_config(args: argparse.Namespace, base: dict | None = None):
+    """The `TsacConfig` the learner flags ask for: `base` (a recipe's settings, JSON values),
+    else the thesis defaults, where a flag is absent."""
+    from agents.config_json import from_json
     from agents.tsac import TsacConfig, TsacForm
     from agents.tsac.option_frame import OptionFrame
 
-    overrides: dict = {"fixed_beta": args.beta}
+    overrides: dict = {"fixed_beta": args.beta} if hasattr(args, "beta") else {}
     if args.warmup is not None:
         overrides |= {"critic_warmup": args.warmup, "actor_warmup": args.warmup, "termination_warmup": args.warmup}
     if args.utd is not None:
@@ -146,7 +149,7 @@ def _learner_config(args: argparse.Namespace):
         overrides["hidden"] = args.hidden
     if args.batch_size is not None:
         overrides["batch_size"] = args.batch_size
-    return TsacConfig(**overrides)
+    return replace(from_json(TsacConfig, base or {}), **overrides)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -227,7 +230,8 @@ def build_parser() -> argparse.ArgumentParser:
     start = commands.add_parser("start", help="train by self-play against an evolving pool (the league service)")
     start.add_argument("--pool-size", type=_positive_int, default=4, help="snapshots kept in the pool (default 4)")
     start.add_argument("--preset", choices=tuple(PRESETS), default="sl-origin",
-                       help="thesis recipe: SL = self-learning, CL = curriculum line / reward (default sl-origin)")
+                       help="thesis recipe: SL = self-learning, CL = curriculum line / reward (default sl-origin); "
+                            "fast: the best recipe measured here (README), flags given still win")
     start.add_argument("--epochs", type=_positive_int, default=None,
                        help="epochs to train (default 10; with --resume: the run's own total unless given)")
     start.add_argument("--steps-per-epoch", type=_positive_int, default=20_000, help="env steps per epoch (default 20000)")
@@ -241,11 +245,12 @@ def build_parser() -> argparse.ArgumentParser:
     start.add_argument("--pretrain-epochs", type=_non_negative_int, default=None,
                        help="SL presets: epochs against the baseline only before the pool joins "
                             "(default: the thesis's 100, or half of --epochs when that is less)")
-    start.add_argument("--fixed", default="baseline",
+    start.add_argument("--fixed", default=None,
                        help="permanent opponents, comma-separated agent names with the baseline among them "
-                            "(default baseline; a ladder: baseline,baseline-weak,hold, best with --sampling pfsp-hard)")
-    start.add_argument("--sampling", choices=tuple(s.value for s in Sampling), default="uniform",
-                       help="opponent sampling (default uniform, thesis)")
+                            "(default baseline; a ladder: baseline,baseline-weak,hold, best with --sampling pfsp-hard; "
+                            "--preset fast: that ladder)")
+    start.add_argument("--sampling", choices=tuple(s.value for s in Sampling), default=None,
+                       help="opponent sampling (default uniform, thesis; --preset fast: pfsp-hard)")
     _add_learner_flags(start)
     start.add_argument("--eval-episodes", type=_non_negative_int, default=4, help="evaluation episodes per epoch (default 4)")
     start.add_argument("--learner-threads", type=_positive_int, default=2,
@@ -452,19 +457,21 @@ def _plot(args: argparse.Namespace) -> int:
 def _start(args: argparse.Namespace) -> int:
     from agents.tsac import ActingMode
     from league.pool import PoolError, Sampling
-    from league.service import League, LeagueConfig, LeagueError, resume_league_config, start_ray
+    from league.service import RECIPES, League, LeagueConfig, LeagueError, resume_league_config, start_ray
 
     try:
         if args.resume:
             config = resume_league_config(args.run_dir, epochs=args.epochs, address=args.address, local=args.local or None)
         else:
-            learner = _learner_config(args)
-            epochs = args.epochs or 10
+            recipe = RECIPES.get(args.preset, {})
+            learner = _learner_config(args, recipe.get("learner"))
+            epochs = args.epochs or recipe.get("epochs", 10)
             pretrain = min(100, epochs // 2) if args.pretrain_epochs is None else args.pretrain_epochs
+            fixed = args.fixed.split(",") if args.fixed is not None else recipe.get("fixed", ["baseline"])
             config = LeagueConfig(run_dir=args.run_dir, pool_size=args.pool_size, preset=args.preset, epochs=epochs,
                                   steps_per_epoch=args.steps_per_epoch, workers=args.workers, local=args.local,
-                                  address=args.address, sampling=Sampling(args.sampling), learner=learner,
-                                  fixed=tuple(n.strip() for n in args.fixed.split(",") if n.strip()),
+                                  address=args.address, sampling=Sampling(args.sampling or recipe.get("sampling", "uniform")),
+                                  learner=learner, fixed=tuple(n.strip() for n in fixed if n.strip()),
                                   eval_episodes=args.eval_episodes, seed=args.seed, pretrain_epochs=pretrain,
                                   dashboard_host=args.dashboard_host, torch_threads=args.learner_threads,
                                   **({"eval_mode": ActingMode(args.eval_mode)} if args.eval_mode else {}))

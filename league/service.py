@@ -39,6 +39,7 @@ from agents.config_json import from_json, to_json
 from agents.storage import CheckpointError, atomic_write_json, read_json
 from agents.tsac import TsacConfig
 from agents.tsac.learner import LEGACY_FIELDS
+from agents.tsac.option_frame import OptionFrame
 from agents.tsac.policy import EVAL_MODE, ActingMode, save_policy
 from league.curriculum import Curriculum, CurriculumConfig, CurriculumKind
 from league.episode import EpochTotals
@@ -56,6 +57,22 @@ PRESETS: dict[str, tuple[bool, CurriculumKind]] = {
     "sl-cl-line": (True, CurriculumKind.LINE),
     "cl-r": (False, CurriculumKind.REWARD),
     "sl-cl-r": (True, CurriculumKind.REWARD),
+    "fast": (True, CurriculumKind.NONE),
+}
+
+#: Recipes beyond the thesis: the settings a preset changes besides its (self-learning,
+#: curriculum) entry above, league fields and, under "learner", `TsacConfig` fields (JSON
+#: values). Flags given on the command line win. `fast` is the best combination measured
+#: on this 2-core machine (README, "A recipe").
+RECIPES: dict[str, dict] = {
+    "fast": {
+        "epochs": 25,
+        "fixed": ["baseline", "baseline-weak", "hold"],
+        "sampling": "pfsp-hard",
+        "learner": {"fixed_beta": 0.5, "critic_warmup": 10_000, "actor_warmup": 10_000, "termination_warmup": 10_000,
+                    "option_frame": OptionFrame.PUCK.value, "option_low": list(OptionFrame.PUCK.option_box[0]),
+                    "option_high": list(OptionFrame.PUCK.option_box[1])},
+    },
 }
 
 EPOCH_FIELDS = (

@@ -5,6 +5,8 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass, field
 
+import torch
+
 from envs import constants as C
 from agents.tsac.option_frame import OptionFrame
 from envs.parallel_env import OBS_SIZE
@@ -63,6 +65,14 @@ class TsacForm(enum.Enum):
     LITERAL = "literal"
 
 
+def default_precision() -> Precision:
+    """bfloat16 where the CPU has AMX tiles (oneDNN's fast bfloat16 path), else float32:
+    without AMX, bfloat16 matmuls run emulated (measured 0.88 x float32's update rate on an
+    AVX-512 Xeon without AMX, README "Speed")."""
+    has_amx = getattr(torch.cpu, "_is_amx_tile_supported", lambda: False)()
+    return Precision.BFLOAT16 if has_amx else Precision.FLOAT32
+
+
 @dataclass(frozen=True)
 class TsacConfig:
     obs_dim: int = OBS_SIZE
@@ -110,8 +120,9 @@ class TsacConfig:
     """A constant termination probability (thesis termination experiment: 0.1, 0.5, 0.9);
     the termination network is then never updated. None: learn beta."""
     entropy_bonus: EntropyBonus = EntropyBonus.NEXT
-    precision: Precision = Precision.BFLOAT16
-    """Matmul arithmetic of the update (`Precision`); bfloat16 is 1.2-1.7x faster here."""
+    precision: Precision = field(default_factory=default_precision)
+    """Matmul arithmetic of the update (`Precision`); default: bfloat16 where the CPU has AMX
+    (1.2-1.7 x faster there), else float32."""
     updates_per_step: float = 1.0
     """Update-to-data ratio: gradient steps per env step (thesis: 1)."""
 
