@@ -454,27 +454,37 @@ def _plot(args: argparse.Namespace) -> int:
     return 0
 
 
-def _start(args: argparse.Namespace) -> int:
+def _league_config(args: argparse.Namespace):
+    """The `LeagueConfig` of a new run: the preset's recipe (`league.service.RECIPES`) where
+    a flag is absent, the thesis defaults where the recipe is silent too."""
     from agents.tsac import ActingMode
-    from league.pool import PoolError, Sampling
-    from league.service import RECIPES, League, LeagueConfig, LeagueError, resume_league_config, start_ray
+    from league.pool import Sampling
+    from league.service import RECIPES, LeagueConfig
+
+    recipe = RECIPES.get(args.preset, {})
+    learner = _learner_config(args, recipe.get("learner"))
+    epochs = args.epochs or recipe.get("epochs", 10)
+    pretrain = min(100, epochs // 2) if args.pretrain_epochs is None else args.pretrain_epochs
+    fixed = args.fixed.split(",") if args.fixed is not None else recipe.get("fixed", ["baseline"])
+    config = LeagueConfig(run_dir=args.run_dir, pool_size=args.pool_size, preset=args.preset, epochs=epochs,
+                          steps_per_epoch=args.steps_per_epoch, workers=args.workers, local=args.local,
+                          address=args.address, sampling=Sampling(args.sampling or recipe.get("sampling", "uniform")),
+                          learner=learner, fixed=tuple(n.strip() for n in fixed if n.strip()),
+                          eval_episodes=args.eval_episodes, seed=args.seed, pretrain_epochs=pretrain,
+                          dashboard_host=args.dashboard_host, torch_threads=args.learner_threads,
+                          **({"eval_mode": ActingMode(args.eval_mode)} if args.eval_mode else {}))
+    return config
+
+
+def _start(args: argparse.Namespace) -> int:
+    from league.pool import PoolError
+    from league.service import League, LeagueConfig, LeagueError, resume_league_config, start_ray
 
     try:
         if args.resume:
             config = resume_league_config(args.run_dir, epochs=args.epochs, address=args.address, local=args.local or None)
         else:
-            recipe = RECIPES.get(args.preset, {})
-            learner = _learner_config(args, recipe.get("learner"))
-            epochs = args.epochs or recipe.get("epochs", 10)
-            pretrain = min(100, epochs // 2) if args.pretrain_epochs is None else args.pretrain_epochs
-            fixed = args.fixed.split(",") if args.fixed is not None else recipe.get("fixed", ["baseline"])
-            config = LeagueConfig(run_dir=args.run_dir, pool_size=args.pool_size, preset=args.preset, epochs=epochs,
-                                  steps_per_epoch=args.steps_per_epoch, workers=args.workers, local=args.local,
-                                  address=args.address, sampling=Sampling(args.sampling or recipe.get("sampling", "uniform")),
-                                  learner=learner, fixed=tuple(n.strip() for n in fixed if n.strip()),
-                                  eval_episodes=args.eval_episodes, seed=args.seed, pretrain_epochs=pretrain,
-                                  dashboard_host=args.dashboard_host, torch_threads=args.learner_threads,
-                                  **({"eval_mode": ActingMode(args.eval_mode)} if args.eval_mode else {}))
+            config = _league_config(args)
             if (config.run_dir / "league.json").exists():
                 raise LeagueError(f"{config.run_dir} already holds a league run; add --resume or choose another --run-dir")
         dashboard = start_ray(config)

@@ -388,3 +388,44 @@ def test_a_ladder_of_fixed_opponents_stays_in_the_pool_and_each_is_played(tmp_pa
 def test_fixed_opponents_must_name_known_agents_with_the_baseline(fixed, message, tmp_path):
     with pytest.raises(ValueError, match=message):
         tiny_league(tmp_path / "run", fixed=fixed)
+
+
+# ---------------------------------------------------------------------- presets
+def _parsed_league_config(*argv: str) -> LeagueConfig:
+    from league.cli import _league_config, build_parser
+
+    return _league_config(build_parser().parse_args(["start", *argv]))
+
+
+def test_the_fast_preset_sets_its_recipe_and_given_flags_win():
+    from agents.tsac.option_frame import OptionFrame
+    from league.service import RECIPES
+
+    fast = _parsed_league_config("--preset", "fast")
+    assert fast.fixed == ("baseline", "baseline-weak", "hold") and fast.sampling is Sampling.PFSP_HARD
+    assert fast.epochs == RECIPES["fast"]["epochs"] and fast.self_learning
+    assert fast.learner.fixed_beta == 0.5 and fast.learner.critic_warmup == 10_000
+    assert fast.learner.option_frame is OptionFrame.PUCK
+    assert (fast.learner.option_low, fast.learner.option_high) == OptionFrame.PUCK.option_box
+    mine = _parsed_league_config("--preset", "fast", "--beta", "learned", "--sampling", "uniform", "--fixed", "baseline",
+                                 "--option-frame", "table", "--epochs", "3", "--warmup", "500")
+    assert mine.learner.fixed_beta is None and mine.sampling is Sampling.UNIFORM and mine.fixed == ("baseline",)
+    assert mine.learner.option_frame is OptionFrame.TABLE and mine.learner.option_low == TsacConfig().option_low
+    assert mine.epochs == 3 and mine.learner.actor_warmup == 500
+    # A thesis preset keeps the thesis's defaults.
+    thesis = _parsed_league_config("--preset", "sl-origin")
+    assert thesis.learner == TsacConfig() and thesis.fixed == ("baseline",) and thesis.sampling is Sampling.UNIFORM
+    assert thesis.epochs == 10
+
+
+def test_a_puck_frame_league_runs_and_its_snapshots_act_in_that_frame(tmp_path):
+    from agents.registry import make_agent
+    from agents.tsac.option_frame import OptionFrame
+
+    low, high = OptionFrame.PUCK.option_box
+    config = tiny_league(tmp_path / "run", epochs=1, workers=1, local=True,
+                         learner=replace(TINY, option_frame=OptionFrame.PUCK,
+                                         option_low=low, option_high=high))
+    League(config, log=lambda *_: None).run()
+    snapshot = make_agent(str(tmp_path / "run" / "pool" / "snapshot-e0001"))
+    assert snapshot.policy.config.option_frame is OptionFrame.PUCK
