@@ -272,7 +272,7 @@ def build_parser() -> argparse.ArgumentParser:
     zoo_commands = zoo.add_subparsers(dest="zoo_command", required=True)
     zoo_commands.add_parser("list", help="print the shipped agents with their 40-minute results")
 
-    plot = commands.add_parser("plot", help="draw a training run's curves as PNG")
+    plot = commands.add_parser("plot", help="draw a training or league run's curves as PNG")
     plot.add_argument("run_dir", type=Path)
     plot.add_argument("--out", type=Path, default=None, help="PNG path (default RUN_DIR/training.png)")
     return parser
@@ -443,10 +443,11 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _plot(args: argparse.Namespace) -> int:
+    from league.plot_league import plot_league
     from league.train import plot_run
 
-    try:
-        out = plot_run(args.run_dir, args.out)
+    try:  # a league run (league.json) or a single-process training run
+        out = (plot_league if (args.run_dir / "league.json").is_file() else plot_run)(args.run_dir, args.out)
     except (FileNotFoundError, ValueError) as error:
         print(f"league plot: error: {error}", file=sys.stderr)
         return 2

@@ -429,3 +429,18 @@ def test_a_puck_frame_league_runs_and_its_snapshots_act_in_that_frame(tmp_path):
     League(config, log=lambda *_: None).run()
     snapshot = make_agent(str(tmp_path / "run" / "pool" / "snapshot-e0001"))
     assert snapshot.policy.config.option_frame is OptionFrame.PUCK
+    # league plot draws a league run's curves (per-opponent goals and concedes).
+    assert main(["plot", str(tmp_path / "run")]) == 0
+    png = tmp_path / "run" / "training.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
+
+
+def test_per_opponent_cells_parse_to_counts():
+    from league.plot_league import per_opponent
+
+    assert per_opponent("baseline 3 1:2 4f;snapshot-e0002 1 0:0 0f") == {
+        "baseline": {"episodes": 3, "goals": 1, "concedes": 2, "faults": 4},
+        "snapshot-e0002": {"episodes": 1, "goals": 0, "concedes": 0, "faults": 0}}
+    assert per_opponent(float("nan")) == {}
+    with pytest.raises(ValueError, match="per_opponent entry"):
+        per_opponent("baseline three 1:2 4f")
