@@ -63,8 +63,10 @@ class Algorithm:
     summary: str
     make_config: Callable[[Any], Any]
     """The algorithm's config from the shared learner settings (a `TsacConfig`)."""
-    new_learner: Callable[[Any, int], Learner]
-    load_learner: Callable[[Path], Learner]
+    new_learner: Callable[..., Learner]
+    """new_learner(config, seed, device=torch.device("cpu")) -> Learner."""
+    load_learner: Callable[..., Learner]
+    """load_learner(folder, device=torch.device("cpu")) -> Learner."""
     acting: Callable[..., Acting]
     """acting(config, mode=None, seed=None, name=..., learner=None) -> Acting: on fresh
     networks, or on `learner`'s own (single-process training)."""

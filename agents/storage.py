@@ -68,7 +68,7 @@ def sha256_file(path: Path) -> str:
 
 def save_tensors(path: Path, tensors: dict[str, torch.Tensor]) -> str:
     """Write tensors atomically as safetensors; returns the file's sha256."""
-    data = save_tensors_bytes({k: v.detach().contiguous() for k, v in tensors.items()})
+    data = save_tensors_bytes({k: v.detach().cpu().contiguous() for k, v in tensors.items()})
     atomic_write_bytes(path, data)
     return sha256_bytes(data)
 

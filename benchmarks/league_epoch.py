@@ -31,7 +31,7 @@ def league_epoch(steps: int, workers: int, seed: int, algo: str = "tsac", overri
             "beta_mean": float(row["beta_mean"])}
 
 
-def learner_rate(updates: int, threads: int, overrides: dict | None = None) -> float:
+def learner_rate(updates: int, threads: int, overrides: dict | None = None, device: str = "cpu") -> float:
     """The learner's bare updates/s: the league's learner config over a buffer filled with
     random transitions (`learner_update.project_learner`; the update's cost does not depend
     on the data)."""
@@ -40,12 +40,12 @@ def learner_rate(updates: int, threads: int, overrides: dict | None = None) -> f
     from learner_update import project_learner
 
     configure_torch(threads)
-    learner = project_learner(replace(TsacConfig(), **(overrides or {})))
+    learner = project_learner(replace(TsacConfig(), **(overrides or {})), device)
     for _ in range(5):  # allocator and kernels warm
         learner.update()
     start = time.perf_counter()
     for _ in range(updates):
-        learner.update()
+        learner.update()  # each update returns its metrics as floats: synchronised, so the timing is real
     return updates / (time.perf_counter() - start)
 
 

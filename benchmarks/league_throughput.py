@@ -40,6 +40,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--beta", type=_beta, default=None, help="learned (default, thesis) or fixed:B")
     parser.add_argument("--learner-threads", type=int, default=2)
+    parser.add_argument("--device", default="auto", help="the learner's device: auto (default), cpu, cuda")
     parser.add_argument("--updates", type=int, default=150, help="updates timed for the learner's bare rate")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", action="store_true")
@@ -47,20 +48,27 @@ def main(argv: list[str] | None = None) -> None:
     if args.steps < 256 or args.workers < 1 or args.learner_threads < 1 or args.updates < 1:
         parser.error("--steps must be >= 256; --workers, --learner-threads and --updates >= 1")
     overrides = {} if args.beta is None else {"fixed_beta": args.beta}
+    from agents.rl.runtime import resolve_device
+
+    try:
+        device = resolve_device(args.device)
+    except ValueError as error:
+        parser.error(str(error))
 
     import ray
 
     ray.init(num_cpus=os.cpu_count(), include_dashboard=False, log_to_driver=False)
     try:
         league = league_epoch(args.steps, args.workers, args.seed, overrides=overrides,
-                              league_overrides={"torch_threads": args.learner_threads})
+                              league_overrides={"torch_threads": args.learner_threads, "device": args.device})
         workers = worker_rate(args.steps, args.workers, args.seed, overrides=overrides)
     finally:
         ray.shutdown()
-    learner = learner_rate(args.updates, args.learner_threads, overrides=overrides)
+    learner = learner_rate(args.updates, args.learner_threads, overrides=overrides, device=device)
     bound = min(workers, learner)  # UTD 1: one update per env step
     result = {
         "beta": "learned" if args.beta is None else args.beta, "learner_threads": args.learner_threads,
+        "device": str(device),
         "workers": args.workers, "league_env_steps_per_s": league["env_steps_per_s"],
         "league_updates_per_s": league["updates_per_s"], "league_beta_mean": league["beta_mean"],
         "learner_bound_updates_per_s": learner, "workers_bound_env_steps_per_s": workers,
@@ -71,7 +79,7 @@ def main(argv: list[str] | None = None) -> None:
         return
     beta = "learned" if args.beta is None else f"fixed {args.beta}"
     print(f"thesis learner (UTD 1, batch 256, 3 x 256, 50 MC), beta {beta}, learner on {args.learner_threads} "
-          f"threads, {args.workers} workers, {os.cpu_count()} CPUs")
+          f"threads, device {device}, {args.workers} workers, {os.cpu_count()} CPUs")
     print(f"league    {league['env_steps_per_s']:7.1f} env steps/s  {league['updates_per_s']:7.1f} updates/s  "
           f"(beta mean {league['beta_mean']:.3g})")
     print(f"learner   {learner:7.1f} updates/s bare")

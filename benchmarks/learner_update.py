@@ -116,9 +116,9 @@ class ReferenceSac:
                 tp.data.copy_(0.003 * p.data + (1 - 0.003) * tp.data)
 
 
-def project_learner(config: TsacConfig) -> TsacLearner:
+def project_learner(config: TsacConfig, device: str = "cpu") -> TsacLearner:
     config = replace(config, buffer_size=20_000, critic_warmup=0, actor_warmup=0, termination_warmup=0)
-    learner = TsacLearner(config, seed=0)
+    learner = TsacLearner(config, seed=0, device=device)
     g = torch.Generator().manual_seed(0)
     n = config.buffer_size
     low, high = torch.tensor(config.option_low), torch.tensor(config.option_high)

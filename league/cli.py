@@ -124,6 +124,9 @@ def _add_learner_flags(parser: argparse.ArgumentParser) -> None:
                         help="what an option names: the target point (table: thesis, default) or an offset from the puck")
     parser.add_argument("--hidden", type=_widths, default=None, help="hidden layer widths, e.g. 256,256,256 (default, thesis)")
     parser.add_argument("--batch-size", type=_positive_int, default=None, help="learner minibatch (default 256)")
+    parser.add_argument("--device", default=None,
+                        help="the learner's device: auto (default: CUDA where torch sees a GPU, else the CPU), cpu, "
+                             "cuda or cuda:N; on --resume the run's own unless given")
 
 
 def _learner_config(args: argparse.Namespace, base: dict | None = None):
@@ -417,12 +420,14 @@ def _train(args: argparse.Namespace) -> int:
     try:
         if args.resume is not None:
             config = resume_config(args.resume, args.steps)
+            if args.device is not None:
+                config = replace(config, device=args.device)
         else:
             learner = _learner_config(args)
             run_dir = args.run_dir or Path("runs") / f"{args.algo}-{args.task}-seed{args.seed}"
             config = TrainConfig(run_dir=run_dir, task=Task(args.task), opponent=args.opponent, algo=args.algo,
                                  steps=args.steps or 100_000, seed=args.seed, epoch_steps=args.epoch_steps,
-                                 learner=learner, torch_threads=args.threads,
+                                 learner=learner, torch_threads=args.threads, device=args.device or "auto",
                                  demos=DemoConfig(args.demos, args.demo_fraction))
         trainer = Trainer(config, resume=args.resume is not None)
     except (ValueError, FileExistsError, CheckpointError) as error:
@@ -473,6 +478,7 @@ def _league_config(args: argparse.Namespace):
                           learner=learner, fixed=tuple(n.strip() for n in fixed if n.strip()),
                           eval_episodes=args.eval_episodes, seed=args.seed, pretrain_epochs=pretrain,
                           dashboard_host=args.dashboard_host, torch_threads=args.learner_threads,
+                          device=args.device or "auto",
                           **({"eval_mode": ActingMode(args.eval_mode)} if args.eval_mode else {}))
     return config
 
@@ -484,6 +490,8 @@ def _start(args: argparse.Namespace) -> int:
     try:
         if args.resume:
             config = resume_league_config(args.run_dir, epochs=args.epochs, address=args.address, local=args.local or None)
+            if args.device is not None:
+                config = replace(config, device=args.device)
         else:
             config = _league_config(args)
             if (config.run_dir / "league.json").exists():

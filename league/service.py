@@ -37,6 +37,7 @@ import numpy as np
 from agents.algorithms import algorithm
 from agents.config_json import from_json, to_json
 from agents.storage import CheckpointError, atomic_write_json, read_json
+from agents.rl.runtime import resolve_device
 from agents.tsac import TsacConfig
 from agents.tsac.learner import LEGACY_FIELDS
 from agents.tsac.option_frame import OptionFrame
@@ -134,6 +135,9 @@ class LeagueConfig:
     embedded local Ray."""
     worker_cpus: float = 1.0
     dashboard_host: str = "127.0.0.1"
+    device: str = "auto"
+    """The learner's device in the driver (`agents.rl.runtime.resolve_device`): auto is CUDA
+    where present; the workers act on the CPU with published copies either way."""
     torch_threads: int = 2
     """Torch threads of the learner in the driver (`league start --learner-threads`); at the
     thesis settings two make the league 1.4-1.65 x faster on 2 cores (benchmarks/league_throughput.py)."""
@@ -150,6 +154,7 @@ class LeagueConfig:
         if not 0.0 < self.win_rate_decay <= 1.0:
             raise ValueError(f"win_rate_decay must be in (0, 1], got {self.win_rate_decay}")
         algorithm(self.algo)  # an unknown algorithm is a ValueError here
+        resolve_device(self.device)  # an unknown or absent device too
         if BASELINE_ID not in self.fixed:
             raise ValueError(f"fixed opponents must include {BASELINE_ID!r}, got {list(self.fixed)}")
         from agents.registry import check_agent_name
@@ -197,6 +202,7 @@ class League:
         self.run_folder = RunDir(self.run_dir, "league.json", what="league run")
         self.checkpoints = self.run_folder.checkpoints
         configure_torch(config.torch_threads)
+        self.device = resolve_device(config.device)
         if resume:
             self._restore()
         else:
@@ -205,7 +211,7 @@ class League:
             except FileExistsError as exc:
                 raise LeagueError(str(exc)) from None
             self.pool = OpponentPool.create(self.run_dir / "pool", config.pool_size, config.fixed)
-            self.learner = self.algorithm.new_learner(self.algorithm.make_config(config.learner), config.seed)
+            self.learner = self.algorithm.new_learner(self.algorithm.make_config(config.learner), config.seed, self.device)
             self.rng = np.random.default_rng(config.seed)
             self.curriculum = Curriculum(config.curriculum_config())
             self.epoch = 0
@@ -233,7 +239,7 @@ class League:
             raise LeagueError(str(exc)) from None
         try:
             state = read_json(folder / "league.json")
-            self.learner = self.algorithm.load_learner(folder)
+            self.learner = self.algorithm.load_learner(folder, self.device)
             pool_state = PoolState.from_json(state["pool"], str(folder / "league.json"))
             self.rng = np.random.default_rng()
             self.rng.bit_generator.state = state["rng"]

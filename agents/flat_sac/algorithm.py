@@ -31,7 +31,7 @@ ALGORITHM = Algorithm(
     kind="sac",
     summary="flat SAC in joint space through ATACOM (the thesis's comparison without hierarchy)",
     make_config=make_config,
-    new_learner=lambda config, seed: TsacLearner(config, seed=seed, kind="sac"),
+    new_learner=lambda config, seed, device="cpu": TsacLearner(config, seed=seed, kind="sac", device=device),
     load_learner=TsacLearner.load,
     acting=acting,
     config_from_json=config_from_json,

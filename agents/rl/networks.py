@@ -106,7 +106,7 @@ class SquashedGaussianActor(nn.Module):
 
     def sample(self, obs: torch.Tensor, generator: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         mean, log_std = self.distribution(obs)
-        noise = torch.randn(mean.shape, generator=generator, dtype=mean.dtype)
+        noise = torch.randn(mean.shape, generator=generator, dtype=mean.dtype, device=mean.device)
         return self.squash(mean, log_std, noise)
 
     def mode(self, obs: torch.Tensor) -> torch.Tensor:

@@ -26,18 +26,16 @@ class Batch(NamedTuple):
 
 
 class ReplayBuffer:
-    def __init__(self, capacity: int, obs_dim: int, option_dim: int) -> None:
+    def __init__(self, capacity: int, obs_dim: int, option_dim: int, device: torch.device | str = "cpu") -> None:
         if capacity <= 0:
             raise ValueError(f"replay capacity must be > 0, got {capacity}")
         self.capacity, self.obs_dim, self.option_dim = capacity, obs_dim, option_dim
-        self._store = {
-            "obs": torch.zeros(capacity, obs_dim),
-            "option_prev": torch.zeros(capacity, option_dim),
-            "option": torch.zeros(capacity, option_dim),
-            "reward": torch.zeros(capacity),
-            "next_obs": torch.zeros(capacity, obs_dim),
-            "done": torch.zeros(capacity),
-        }
+        self.device = torch.device(device)
+        """Where the rows live: on the learner's device, so a minibatch never crosses to it."""
+        widths = {"obs": obs_dim, "option_prev": option_dim, "option": option_dim, "reward": None,
+                  "next_obs": obs_dim, "done": None}
+        self._store = {name: torch.zeros((capacity,) if w is None else (capacity, w), device=self.device)
+                       for name, w in widths.items()}
         self.size = 0
         self.pos = 0
 
@@ -65,16 +63,16 @@ class ReplayBuffer:
                 raise ValueError(f"replay.add_many: {name} has {value.shape[0]} rows, expected {n}")
             if not bool(torch.isfinite(value).all()):
                 raise ValueError(f"replay.add_many: non-finite values in {name}")
-        idx = (self.pos + torch.arange(n)) % self.capacity
+        idx = (self.pos + torch.arange(n, device=self.device)) % self.capacity
         for name, value in batch._asdict().items():
-            self._store[name][idx] = value.to(torch.float32)
+            self._store[name][idx] = value.to(self.device, torch.float32)
         self.pos = (self.pos + n) % self.capacity
         self.size = min(self.size + n, self.capacity)
 
     def sample(self, batch_size: int, generator: torch.Generator) -> Batch:
         if self.size == 0:
             raise RuntimeError("replay: sample() from an empty buffer")
-        idx = torch.randint(self.size, (batch_size,), generator=generator)
+        idx = torch.randint(self.size, (batch_size,), generator=generator, device=self.device)
         return Batch(*(self._store[name].index_select(0, idx) for name in Batch._fields))
 
     # ------------------------------------------------------------------ persistence

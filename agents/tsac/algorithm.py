@@ -14,14 +14,15 @@ from agents.tsac.policy import ActingMode, load_policy_tensors, new_policy
 def acting(config: TsacConfig, mode: ActingMode | None = None, seed: int | None = None, name: str = "tsac",
            learner: TsacLearner | None = None, controller=None) -> Acting:
     """A `HierarchicalAgent`: the option policy over `controller` (default ATACOM), on fresh
-    networks, or on a `learner`'s own actor and termination (single-process training: every
-    update acts at once)."""
+    networks, or on a CPU `learner`'s own actor and termination (single-process training:
+    every update acts at once; a learner on an accelerator acts through CPU copies that the
+    trainer refreshes with `load`)."""
     from agents.hierarchical import HierarchicalAgent
     from agents.tsac.policy import TsacOptionPolicy
     from controllers.atacom import AtacomController
 
     mode = mode or ActingMode.SAMPLE
-    if learner is None:
+    if learner is None or learner.device.type != "cpu":  # an accelerator's learner publishes copies (`load`)
         policy = new_policy(config, mode=mode, seed=seed)
     else:
         policy = TsacOptionPolicy(config, learner.actor, learner.termination, mode=mode, seed=seed)
@@ -37,7 +38,7 @@ ALGORITHM = Algorithm(
     kind="tsac",
     summary="TSAC options (target points) over ATACOM, the thesis's hierarchical agent",
     make_config=lambda settings: settings,
-    new_learner=lambda config, seed: TsacLearner(config, seed=seed, kind="tsac"),
+    new_learner=lambda config, seed, device="cpu": TsacLearner(config, seed=seed, kind="tsac", device=device),
     load_learner=TsacLearner.load,
     acting=acting,
     config_from_json=config_from_json,

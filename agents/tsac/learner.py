@@ -67,24 +67,27 @@ class TsacLearner:
     """Networks, optimisers, temperature, replay buffer and the update. `seed` makes it
     reproducible: initial weights, replay sampling and the update's noise."""
 
-    def __init__(self, config: TsacConfig | None = None, seed: int = 0, kind: str = "tsac") -> None:
+    def __init__(self, config: TsacConfig | None = None, seed: int = 0, kind: str = "tsac",
+                 device: torch.device | str = "cpu") -> None:
         self.config = cfg = config or TsacConfig()
         self.kind = kind
         """The checkpoint kind ('tsac', or 'sac' for flat SAC through the same update)."""
-        torch.manual_seed(seed)  # the initial weights
-        self.actor = SquashedGaussianActor(cfg.obs_dim, cfg.option_low, cfg.option_high, cfg.hidden)
-        self.critic = TwinCritic(cfg.obs_dim, cfg.option_dim, cfg.hidden)
+        self.device = dev = torch.device(device)
+        """Where networks, optimiser state and replay live (`agents.rl.runtime.resolve_device`)."""
+        torch.manual_seed(seed)  # the initial weights, drawn on the CPU: the same on every device
+        self.actor = SquashedGaussianActor(cfg.obs_dim, cfg.option_low, cfg.option_high, cfg.hidden).to(dev)
+        self.critic = TwinCritic(cfg.obs_dim, cfg.option_dim, cfg.hidden).to(dev)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
-        self.termination = TerminationNet(cfg.obs_dim, cfg.option_dim, cfg.hidden, cfg.termination_bias_init)
-        self.log_alpha = torch.nn.Parameter(torch.tensor(float(np.log(cfg.initial_alpha))))
+        self.termination = TerminationNet(cfg.obs_dim, cfg.option_dim, cfg.hidden, cfg.termination_bias_init).to(dev)
+        self.log_alpha = torch.nn.Parameter(torch.tensor(float(np.log(cfg.initial_alpha)), device=dev))
         self.critic_opt = adam([{"params": self.critic.parameters(), "lr": cfg.critic_lr}])
         self.policy_opt = adam([
             {"params": self.actor.parameters(), "lr": cfg.actor_lr},
             {"params": [self.log_alpha], "lr": cfg.alpha_lr},
             {"params": self.termination.parameters(), "lr": cfg.termination_lr},
         ])
-        self.buffer = ReplayBuffer(cfg.buffer_size, cfg.obs_dim, cfg.option_dim)
-        self.generator = torch.Generator().manual_seed(seed + 1)
+        self.buffer = ReplayBuffer(cfg.buffer_size, cfg.obs_dim, cfg.option_dim, dev)
+        self.generator = torch.Generator(device=dev).manual_seed(seed + 1)
         self.steps_seen = 0
         """Transitions added so far (drives the warm-ups and the update-to-data ratio)."""
         self.updates = 0
@@ -110,7 +113,7 @@ class TsacLearner:
         every minibatch from it from now on."""
         if not 0.0 < fraction < 1.0:
             raise ValueError(f"demo fraction must be in (0, 1), got {fraction}")
-        self.demos = ReplayBuffer(batch.obs.shape[0], self.config.obs_dim, self.config.option_dim)
+        self.demos = ReplayBuffer(batch.obs.shape[0], self.config.obs_dim, self.config.option_dim, self.device)
         self.demos.add_many(batch)
         self.demo_fraction = fraction
 
@@ -172,8 +175,8 @@ class TsacLearner:
         # Actor, temperature and termination have disjoint parameters and losses that do
         # not depend on each other's step: one backward, one fused Adam step (param groups
         # keep their learning rates; a parameter without a gradient is left alone).
-        policy_loss = torch.zeros(())
-        actor_loss = alpha_loss = termination_loss = torch.zeros(())
+        policy_loss = torch.zeros((), device=self.device)
+        actor_loss = alpha_loss = termination_loss = policy_loss
         entropy = float("nan")
         if learn_actor:
             option_new, log_prob = self.actor.sample(batch.obs, self.generator)
@@ -237,7 +240,8 @@ class TsacLearner:
         n, m = s2.shape[0], cfg.mc_samples
         mean2, log_std2 = self.actor.distribution(s2)
         if noise is None:
-            noise = torch.randn((n + (n * m if with_advantage else 0), cfg.option_dim), generator=self.generator)
+            noise = torch.randn((n + (n * m if with_advantage else 0), cfg.option_dim), generator=self.generator,
+                                device=self.device)
         w_fresh, log_prob_fresh = self.actor.squash(mean2, log_std2, noise[:n])
         x = [torch.cat([s2, w], dim=1), torch.cat([s2, w_fresh], dim=1)]
         if with_advantage:
@@ -245,7 +249,7 @@ class TsacLearner:
             x.append(torch.cat([s2.repeat_interleave(m, 0), w_v], dim=1))
         q = twin_forward(torch.cat(x), self.critic_target.params(), 2).min(dim=0).values
         q_kept, q_new = q[:n], q[n : 2 * n]
-        entropy_new = alpha * log_prob_fresh if cfg.entropy_bonus is EntropyBonus.NEXT else torch.zeros(n)
+        entropy_new = alpha * log_prob_fresh if cfg.entropy_bonus is EntropyBonus.NEXT else torch.zeros(n, device=self.device)
         # (1 - beta') Q'(s', w) + beta' Q'(s', w') - alpha log pi(w'|s'): the entropy term is
         # not weighted by beta' (thesis code).
         u_next = losses.value_on_arrival(beta_next, q_kept, q_new) - entropy_new
@@ -253,7 +257,7 @@ class TsacLearner:
         if not with_advantage:
             return Targets(y, beta_next, q_new - entropy_new, None, w)
         if keep is None:
-            keep = torch.rand(n, generator=self.generator) >= beta_next
+            keep = torch.rand(n, generator=self.generator, device=self.device) >= beta_next
         judged = torch.where(keep.unsqueeze(1), w, w_fresh)
         v_fresh = q[2 * n :].view(n, m).mean(dim=1)
         adv = losses.clipped_advantage(torch.where(keep, q_kept, q_new), v_fresh, cfg.adv_bonus, cfg.adv_clip)
@@ -268,12 +272,12 @@ class TsacLearner:
         s2, w = batch.next_obs, batch.option
         n = s2.shape[0]
         if keep is None:
-            keep = torch.rand((n, cfg.mc_samples), generator=self.generator) >= beta_next.unsqueeze(1)
+            keep = torch.rand((n, cfg.mc_samples), generator=self.generator, device=self.device) >= beta_next.unsqueeze(1)
         mean2, log_std2 = self.actor.distribution(s2)
         rows = (~keep).nonzero(as_tuple=True)[0]
         mean2, log_std2, s2_fresh = mean2[rows], log_std2[rows], s2[rows]
         if noise is None:
-            noise = torch.randn((s2_fresh.shape[0], cfg.option_dim), generator=self.generator)
+            noise = torch.randn((s2_fresh.shape[0], cfg.option_dim), generator=self.generator, device=self.device)
         w_fresh, log_prob_fresh = self.actor.squash(mean2, log_std2, noise)
         x = torch.cat([torch.cat([s2, w], dim=1), torch.cat([s2_fresh, w_fresh], dim=1)])
         q_target = twin_forward(x, self.critic_target.params(), 2).min(dim=0).values
@@ -290,7 +294,7 @@ class TsacLearner:
 
     def beta(self, obs: torch.Tensor, option: torch.Tensor) -> torch.Tensor:
         if self.config.fixed_beta is not None:
-            return torch.full((obs.shape[0],), self.config.fixed_beta)
+            return torch.full((obs.shape[0],), self.config.fixed_beta, device=obs.device)
         return self.termination(obs, option)
 
     # ------------------------------------------------------------------ checkpoints
@@ -301,9 +305,10 @@ class TsacLearner:
         return {"critic_opt": self.critic_opt, "policy_opt": self.policy_opt}
 
     def policy_tensors(self) -> dict[str, torch.Tensor]:
-        """What acting needs: the actor and the termination network."""
-        out = {f"actor.{k}": v for k, v in self.actor.state_dict().items()}
-        out.update({f"termination.{k}": v for k, v in self.termination.state_dict().items()})
+        """What acting needs: the actor and the termination network, on the CPU (a copy
+        where the learner is on an accelerator: how weights are published)."""
+        out = {f"actor.{k}": v.cpu() for k, v in self.actor.state_dict().items()}
+        out.update({f"termination.{k}": v.cpu() for k, v in self.termination.state_dict().items()})
         return out
 
     def save(self, folder: Path, with_buffer: bool = True) -> dict:
@@ -337,23 +342,27 @@ class TsacLearner:
         return state
 
     @classmethod
-    def load(cls, folder: Path) -> TsacLearner:
+    def load(cls, folder: Path, device: torch.device | str = "cpu") -> TsacLearner:
         folder = Path(folder)
         state = read_json(folder / "learner.json")
         kind = checkpoint_kind(state)
         if kind not in ("tsac", "sac"):
             raise CheckpointError(f"{folder / 'learner.json'} is not a TSAC or flat-SAC learner checkpoint (kind {kind!r})")
-        learner = cls(config_from_json(state["config"]), kind=kind)
+        learner = cls(config_from_json(state["config"]), kind=kind, device=device)
         path = folder / state["weights"]["file"]
         tensors = load_tensors(path, state["weights"]["sha256"])
         for name, module in learner._modules().items():
             own = module.state_dict()
             expect_tensors(path, tensors, {f"{name}.{k}": tuple(v.shape) for k, v in own.items()})
             module.load_state_dict({k: tensors[f"{name}.{k}"] for k in own})
-        expect_tensors(path, tensors, {"log_alpha": (), "rng.update": tuple(learner.generator.get_state().shape)})
+        expect_tensors(path, tensors, {"log_alpha": ()})
         with torch.no_grad():
             learner.log_alpha.copy_(tensors["log_alpha"])
-        learner.generator.set_state(tensors["rng.update"])
+        rng = tensors.get("rng.update")
+        if rng is None:
+            raise CheckpointError(f"checkpoint file {path} lacks the tensor 'rng.update'")
+        if rng.shape == learner.generator.get_state().shape:  # else resumed on another device kind: a fresh stream
+            learner.generator.set_state(rng)
         for name, opt in learner._optimizers().items():
             try:
                 load_optimizer_state(name, opt, tensors, state["optimizers"][name])

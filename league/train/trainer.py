@@ -37,6 +37,7 @@ import numpy as np
 from agents.algorithms import algorithm
 from agents.config_json import from_json, to_json
 from agents.registry import make_agent
+from agents.rl.runtime import resolve_device
 from agents.storage import CheckpointError, atomic_write_json, read_json
 from agents.tsac import TsacConfig
 from agents.tsac.demos import DemoConfig, collect_demos
@@ -66,6 +67,8 @@ class TrainConfig:
     """The learner settings; the algorithm makes its config from them (flat SAC applies its
     own on top)."""
     torch_threads: int = 2
+    device: str = "auto"
+    """The learner's device (`agents.rl.runtime.resolve_device`): auto is CUDA where present."""
     demos: DemoConfig = field(default_factory=DemoConfig)
     """Demonstrations mixed into every minibatch (`agents.tsac.demos`; TSAC only): the
     demonstrator's play of this task against this opponent, collected at the start (and
@@ -81,6 +84,7 @@ class TrainConfig:
         if self.torch_threads <= 0:
             raise ValueError(f"torch_threads must be > 0, got {self.torch_threads}")
         self.algorithm()  # an unknown algorithm is a ValueError here
+        resolve_device(self.device)  # an unknown or absent device too
         if self.demos.steps and self.algo != "tsac":
             raise ValueError(f"demonstrations are options for TSAC; algo {self.algo!r} takes none")
 
@@ -120,6 +124,7 @@ class Trainer:
 
         self.config = config
         configure_torch(config.torch_threads)
+        self.device = resolve_device(config.device)
         run_dir = Path(config.run_dir)
         self.run_folder = RunDir(run_dir, "run.json")
         self.checkpoints = self.run_folder.checkpoints
@@ -128,7 +133,7 @@ class Trainer:
             self._restore(run_dir)
         else:
             self.run_folder.create(config.to_json())
-            self.learner = config.algorithm().new_learner(config.learner_config(), config.seed)
+            self.learner = config.algorithm().new_learner(config.learner_config(), config.seed, self.device)
             self.rng = np.random.default_rng(config.seed)
             self.env_steps = self.episodes = self.epoch = 0
             self.next_server = "home"
@@ -147,11 +152,15 @@ class Trainer:
     def _make_agent(self):
         acting = self.config.algorithm().acting(self.learner.config, learner=self.learner, name=self.config.algo)
         self.policy = acting.policy
+        # On the CPU the policy acts on the learner's own networks; elsewhere on copies.
+        self._refresh_policy = None if self.learner.device.type == "cpu" else lambda: acting.load(self.learner.policy_tensors())
+        if self._refresh_policy is not None:
+            self._refresh_policy()
         return acting.agent
 
     def _restore(self, run_dir: Path) -> None:
         folder = self.run_folder.latest()
-        self.learner = self.config.algorithm().load_learner(folder)
+        self.learner = self.config.algorithm().load_learner(folder, self.device)
         state = read_json(folder / "trainer.json")
         try:
             self.rng = np.random.default_rng()
@@ -208,8 +217,11 @@ class Trainer:
 
         def learn(obs, choice, reward, next_obs, terminated) -> None:
             self.learner.add(obs, choice.option_prev, choice.option, reward, next_obs, terminated)
-            for _ in range(self.learner.due_updates()):
+            due = self.learner.due_updates()
+            for _ in range(due):
                 self.totals.add_update(self.learner.update())
+            if due and self._refresh_policy is not None:
+                self._refresh_policy()
             self.env_steps += 1
             if self.env_steps <= cfg.steps:
                 bar.update(1)
