@@ -236,8 +236,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="thesis recipe: SL = self-learning, CL = curriculum line / reward (default sl-origin); "
                             "fast: the best recipe measured here (README), flags given still win")
     start.add_argument("--epochs", type=_positive_int, default=None,
-                       help="epochs to train (default 10; with --resume: the run's own total unless given)")
-    start.add_argument("--steps-per-epoch", type=_positive_int, default=20_000, help="env steps per epoch (default 20000)")
+                       help="epochs to train (default 10, --preset fast 15; with --resume: the run's own total unless given)")
+    start.add_argument("--steps-per-epoch", type=_positive_int, default=None,
+                       help="env steps per epoch (default 20000, thesis; --preset fast: 10000)")
     start.add_argument("--workers", type=_positive_int, default=2, help="match workers (default 2)")
     start.add_argument("--address", default=None, help="Ray cluster to join, host:port (default: RAY_ADDRESS, else a local Ray)")
     start.add_argument("--run-dir", type=Path, default=Path("runs/league"), help="run folder (default runs/league)")
@@ -473,7 +474,8 @@ def _league_config(args: argparse.Namespace):
     pretrain = min(100, epochs // 2) if args.pretrain_epochs is None else args.pretrain_epochs
     fixed = args.fixed.split(",") if args.fixed is not None else recipe.get("fixed", ["baseline"])
     config = LeagueConfig(run_dir=args.run_dir, pool_size=args.pool_size, preset=args.preset, epochs=epochs,
-                          steps_per_epoch=args.steps_per_epoch, workers=args.workers, local=args.local,
+                          steps_per_epoch=args.steps_per_epoch or recipe.get("steps_per_epoch", 20_000),
+                          workers=args.workers, local=args.local,
                           address=args.address, sampling=Sampling(args.sampling or recipe.get("sampling", "uniform")),
                           learner=learner, fixed=tuple(n.strip() for n in fixed if n.strip()),
                           eval_episodes=args.eval_episodes, seed=args.seed, pretrain_epochs=pretrain,

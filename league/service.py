@@ -67,7 +67,8 @@ PRESETS: dict[str, tuple[bool, CurriculumKind]] = {
 #: on this 2-core machine (README, "A recipe").
 RECIPES: dict[str, dict] = {
     "fast": {
-        "epochs": 25,
+        "epochs": 15,
+        "steps_per_epoch": 10_000,
         "fixed": ["baseline", "baseline-weak", "hold"],
         "sampling": "pfsp-hard",
         "learner": {"fixed_beta": 0.5, "critic_warmup": 10_000, "actor_warmup": 10_000, "termination_warmup": 10_000,

@@ -403,7 +403,8 @@ def test_the_fast_preset_sets_its_recipe_and_given_flags_win():
 
     fast = _parsed_league_config("--preset", "fast")
     assert fast.fixed == ("baseline", "baseline-weak", "hold") and fast.sampling is Sampling.PFSP_HARD
-    assert fast.epochs == RECIPES["fast"]["epochs"] and fast.self_learning
+    assert fast.epochs == RECIPES["fast"]["epochs"] and fast.steps_per_epoch == RECIPES["fast"]["steps_per_epoch"]
+    assert fast.self_learning
     assert fast.learner.fixed_beta == 0.5 and fast.learner.critic_warmup == 10_000
     assert fast.learner.option_frame is OptionFrame.PUCK
     assert (fast.learner.option_low, fast.learner.option_high) == OptionFrame.PUCK.option_box
@@ -415,7 +416,7 @@ def test_the_fast_preset_sets_its_recipe_and_given_flags_win():
     # A thesis preset keeps the thesis's defaults.
     thesis = _parsed_league_config("--preset", "sl-origin")
     assert thesis.learner == TsacConfig() and thesis.fixed == ("baseline",) and thesis.sampling is Sampling.UNIFORM
-    assert thesis.epochs == 10
+    assert thesis.epochs == 10 and thesis.steps_per_epoch == 20_000
 
 
 def test_a_puck_frame_league_runs_and_its_snapshots_act_in_that_frame(tmp_path):
