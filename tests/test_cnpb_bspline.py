@@ -1,0 +1,68 @@
+"""CNP-B's B-splines: basis properties, boundary conditions met exactly, time derivatives."""
+
+import numpy as np
+import pytest
+import torch
+
+from controllers.cnpb.bspline import SplineBasis, SplineConfig, basis_matrices, clamped_knots, control_points, evaluate
+
+CONFIG = SplineConfig(samples=400)
+
+
+def test_the_basis_is_a_partition_of_unity_and_nonnegative():
+    s = np.linspace(0, 1, 333)
+    n, dn, ddn = basis_matrices(15, 7, s)
+    np.testing.assert_allclose(n.sum(axis=1), 1.0, atol=1e-12)
+    assert (n >= -1e-14).all()
+    # Derivatives of a partition of unity sum to zero.
+    np.testing.assert_allclose(dn.sum(axis=1), 0.0, atol=1e-8)
+    np.testing.assert_allclose(ddn.sum(axis=1), 0.0, atol=1e-6)
+    # Clamped: the curve starts at P0 and ends at P_{n-1}.
+    np.testing.assert_allclose(n[0], np.eye(15)[0], atol=1e-12)
+    np.testing.assert_allclose(n[-1], np.eye(15)[-1], atol=1e-12)
+
+
+def test_knots_and_bad_sizes():
+    knots = clamped_knots(10, 3)
+    assert len(knots) == 10 + 3 + 1 and (knots[:4] == 0).all() and (knots[-4:] == 1).all()
+    with pytest.raises(ValueError):
+        clamped_knots(3, 7)
+    with pytest.raises(ValueError):
+        SplineConfig(n_ctrl=5)
+
+
+def _random_plan(rng, batch=16):
+    basis = SplineBasis(CONFIG, dtype=torch.float64)
+    t = lambda *shape, scale=1.0: torch.as_tensor(rng.normal(size=shape) * scale)  # noqa: E731
+    q0, q_dot0, q_ddot0, qd, q_dotd = t(batch, 7), t(batch, 7), t(batch, 7, scale=3.0), t(batch, 7), t(batch, 7)
+    free = t(batch, CONFIG.n_free, 7)
+    r_ctrl = torch.as_tensor(rng.uniform(0.5, 3.0, size=(batch, CONFIG.time_n_ctrl)))
+    points = control_points(basis, q0, q_dot0, q_ddot0, qd, q_dotd, free, r_ctrl)
+    return basis, evaluate(basis, points, r_ctrl), (q0, q_dot0, q_ddot0, qd, q_dotd), r_ctrl
+
+
+def test_boundary_conditions_hold_exactly_for_random_inputs():
+    basis, traj, (q0, q_dot0, q_ddot0, qd, q_dotd), _ = _random_plan(np.random.default_rng(0))
+    for got, want in ((traj.q[:, 0], q0), (traj.q_dot[:, 0], q_dot0), (traj.q_ddot[:, 0], q_ddot0),
+                      (traj.q[:, -1], qd), (traj.q_dot[:, -1], q_dotd)):
+        torch.testing.assert_close(got, want, atol=1e-8, rtol=1e-9)
+
+
+def test_velocities_and_accelerations_are_the_time_derivatives_of_the_samples():
+    _, traj, _, _ = _random_plan(np.random.default_rng(1), batch=4)
+    t, q, q_dot = traj.t.numpy(), traj.q.numpy(), traj.q_dot.numpy()
+    for b in range(4):
+        fd = np.gradient(q[b], t[b], axis=0, edge_order=2)
+        np.testing.assert_allclose(fd[5:-5], q_dot[b, 5:-5], rtol=2e-2, atol=2e-2 * np.abs(q_dot[b]).max())
+        fd2 = np.gradient(q_dot[b], t[b], axis=0, edge_order=2)
+        scale = np.abs(traj.q_ddot[b].numpy()).max()
+        np.testing.assert_allclose(fd2[5:-5], traj.q_ddot[b, 5:-5].numpy(), atol=3e-2 * scale)
+
+
+def test_a_constant_time_spline_gives_duration_one_over_r():
+    basis = SplineBasis(CONFIG, dtype=torch.float64)
+    r_ctrl = torch.full((1, CONFIG.time_n_ctrl), 2.5, dtype=torch.float64)
+    points = torch.zeros(1, CONFIG.n_ctrl, 7, dtype=torch.float64)
+    traj = evaluate(basis, points, r_ctrl)
+    torch.testing.assert_close(traj.duration, torch.tensor([0.4], dtype=torch.float64))
+    torch.testing.assert_close(traj.r, torch.full_like(traj.r, 2.5))
