@@ -1,0 +1,131 @@
+"""CNP-B's constraint losses (thesis Table 3.2) and their weight schedule (Kicki et al.).
+
+Every term is an integral over the trajectory's time of a Huber of the violation,
+∫ huber(max(c(t), 0)) dt, approximated on the sample phases with dt = ds / r(s). The
+constraint values c are the env's own (`envs.constraints`: what counts as a violation in a
+match), so a plan with zero loss keeps every rule the env checks:
+
+    x_loss       end-effector x behind the table's edge (ee_x_lower)
+    y_loss       end-effector |y| beyond the side rims (ee_y_upper/lower)
+    z_loss       end-effector height off the table height, any deviation |z − z_table|
+                 beyond `z_slack_m` (the env tolerates ±2 cm; the plan aims for the surface)
+    q_loss       joint positions beyond 0.95 q_max (joint_pos_upper/lower)
+    q_dot_loss   joint velocities beyond 0.95 q̇_max (joint_vel_upper/lower)
+    link_loss    elbow and wrist below 0.25 m (elbow/wrist_z_lower; not a row of Table 3.2,
+                 but a rule of the env)
+    t_loss       the duration T (shorter plans are better)
+    obstacle     the mallet passing within `obstacle_radius_m` of the goal point before the
+                 last `obstacle_tail` of the phase ("intermediate points do not include the
+                 target point": a strike must arrive at the puck, not brush it on the way)
+
+Total loss Σ_i exp(α_i) L_i; α_i grows by `alpha_step` after each step in which L_i stays
+above its threshold (and never falls), so a constraint the planner keeps breaking weighs
+more and more — thesis Fig. 4.3's rising loss under strict thresholds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import torch
+
+from controllers.cnpb.bspline import Trajectory
+from controllers.cnpb.kinematics_torch import TorchArmKinematics
+from envs import constants as C
+from envs.constraints import CONSTRAINT_MATRIX, CONSTRAINT_OFFSET, constraint_slices
+
+LOSS_TERMS: tuple[str, ...] = ("x_loss", "y_loss", "z_loss", "q_loss", "q_dot_loss", "link_loss", "t_loss", "obstacle")
+
+
+@dataclass(frozen=True)
+class LossConfig:
+    huber_delta: float = 0.01
+    z_slack_m: float = 0.0
+    obstacle_radius_m: float = 0.05
+    obstacle_tail: float = 0.15
+    thresholds: dict[str, float] = field(default_factory=lambda: {
+        "x_loss": 1e-6, "y_loss": 1e-6, "z_loss": 1e-5, "q_loss": 1e-6, "q_dot_loss": 1e-6, "link_loss": 1e-6,
+        "t_loss": float("inf"), "obstacle": 1e-6})
+    """Above its threshold a term's weight grows; t_loss never (time is minimised, not bounded)."""
+    alpha_step: float = 0.01
+    initial_alpha: dict[str, float] = field(default_factory=lambda: {"t_loss": -2.0})
+    """log-weights at the start (0 where not given)."""
+
+    def __post_init__(self) -> None:
+        unknown = sorted((set(self.thresholds) | set(self.initial_alpha)) - set(LOSS_TERMS))
+        if unknown:
+            raise ValueError(f"unknown CNP-B loss terms {unknown}; terms: {', '.join(LOSS_TERMS)}")
+        if self.huber_delta <= 0 or self.alpha_step < 0 or not 0 <= self.obstacle_tail < 1:
+            raise ValueError("huber_delta must be > 0, alpha_step >= 0 and obstacle_tail in [0, 1)")
+
+
+def huber(x: torch.Tensor, delta: float) -> torch.Tensor:
+    ax = x.abs()
+    return torch.where(ax <= delta, 0.5 * x**2, delta * (ax - 0.5 * delta))
+
+
+class ConstraintLosses:
+    """The terms of `LOSS_TERMS` for a batch of sampled trajectories."""
+
+    def __init__(self, config: LossConfig = LossConfig(), kinematics: TorchArmKinematics | None = None) -> None:
+        self.config = config
+        self.kinematics = kinematics or TorchArmKinematics()
+        dtype = self.kinematics.dtype
+        self._a = torch.tensor(CONSTRAINT_MATRIX, dtype=dtype)
+        self._b = torch.tensor(CONSTRAINT_OFFSET, dtype=dtype)
+        self._slices = constraint_slices()
+
+    def constraint_values(self, traj: Trajectory) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """The env's 35 constraint values at each sample (B, S, 35), and the sites' positions."""
+        sites = self.kinematics.forward(traj.q)
+        state = torch.cat([traj.q, traj.q_dot, sites["ee"], sites["elbow"][..., 2:3], sites["wrist"][..., 2:3]], dim=-1)
+        return state @ self._a.T + self._b, sites
+
+    def terms(self, traj: Trajectory, goal_xy: torch.Tensor) -> dict[str, torch.Tensor]:
+        """Each term's batch mean (a scalar each); `goal_xy` (B, 2) is the plan's target."""
+        cfg = self.config
+        c, sites = self.constraint_values(traj)
+        ds = torch.diff(traj.t, dim=1)
+        dt = torch.cat([ds[:, :1] * 0.5, 0.5 * (ds[:, 1:] + ds[:, :-1]), ds[:, -1:] * 0.5], dim=1)  # trapezoid weights
+
+        def integral(violation: torch.Tensor) -> torch.Tensor:  # violation (B, S, k) >= 0
+            return (huber(violation, cfg.huber_delta).sum(dim=-1) * dt).sum(dim=1).mean()
+
+        relu = torch.relu
+        group = lambda *names: torch.cat([c[..., self._slices[n]] for n in names], dim=-1)  # noqa: E731
+        z_off = (sites["ee"][..., 2:3] - C.EE_Z_DESIRED).abs() - cfg.z_slack_m
+        s = torch.linspace(0.0, 1.0, traj.t.shape[1], dtype=traj.t.dtype)
+        before_tail = (s < 1.0 - cfg.obstacle_tail).to(traj.t.dtype)
+        distance = torch.linalg.norm(sites["ee"][..., :2] - goal_xy[:, None, :], dim=-1)
+        return {
+            "x_loss": integral(relu(group("ee_x_lower"))),
+            "y_loss": integral(relu(group("ee_y_upper", "ee_y_lower"))),
+            "z_loss": integral(relu(z_off)),
+            "q_loss": integral(relu(group("joint_pos_upper", "joint_pos_lower"))),
+            "q_dot_loss": integral(relu(group("joint_vel_upper", "joint_vel_lower"))),
+            "link_loss": integral(relu(group("elbow_z_lower", "wrist_z_lower"))),
+            "t_loss": traj.duration.mean(),
+            "obstacle": integral((relu(cfg.obstacle_radius_m - distance) * before_tail)[..., None]),
+        }
+
+
+class LossWeights:
+    """log-weights α_i of the terms; `total` weighs them, `step` raises those above threshold."""
+
+    def __init__(self, config: LossConfig = LossConfig(), alpha: dict[str, float] | None = None) -> None:
+        self.config = config
+        self.alpha = {name: float(config.initial_alpha.get(name, 0.0)) for name in LOSS_TERMS}
+        if alpha is not None:
+            self.alpha.update({k: float(v) for k, v in alpha.items() if k in self.alpha})
+
+    def total(self, terms: dict[str, torch.Tensor]) -> torch.Tensor:
+        return sum(torch.exp(torch.tensor(self.alpha[n], dtype=terms[n].dtype)) * terms[n] for n in LOSS_TERMS)
+
+    def step(self, terms: dict[str, torch.Tensor]) -> list[str]:
+        """Raise α of every term above its threshold; returns their names."""
+        raised = []
+        for name in LOSS_TERMS:
+            if float(terms[name].detach()) > self.config.thresholds.get(name, float("inf")):
+                self.alpha[name] += self.config.alpha_step
+                raised.append(name)
+        return raised
