@@ -47,8 +47,8 @@ class LossConfig:
         "x_loss": 1e-6, "y_loss": 1e-6, "z_loss": 1e-5, "q_loss": 1e-6, "q_dot_loss": 1e-6, "link_loss": 1e-6,
         "t_loss": float("inf"), "obstacle": 1e-6})
     """Above its threshold a term's weight grows; t_loss never (time is minimised, not bounded)."""
-    alpha_step: float = 0.01
-    initial_alpha: dict[str, float] = field(default_factory=lambda: {"t_loss": -2.0})
+    alpha_step: float = 0.02
+    initial_alpha: dict[str, float] = field(default_factory=lambda: {"t_loss": -5.0})
     """log-weights at the start (0 where not given)."""
 
     def __post_init__(self) -> None:
