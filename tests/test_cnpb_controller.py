@@ -1,0 +1,46 @@
+"""CNP-B as a Controller: the protocol, re-planning continuity, limits, bad options."""
+
+import numpy as np
+import pytest
+
+from controllers.base import Controller
+from controllers.cnpb.controller import CnpbController
+from controllers.cnpb.network import CnpbNetwork, PlannerConfig
+from envs import constants as C
+
+
+def _obs(q):
+    obs = np.zeros(20)
+    obs[6:13] = q
+    return obs
+
+
+def test_replanning_on_a_switch_starts_at_the_commanded_state_and_stays_within_limits():
+    controller = CnpbController(CnpbNetwork(PlannerConfig(hidden=(32, 32))))
+    assert isinstance(controller, Controller)
+    controller.reset(C.Q_HOME)
+    rng = np.random.default_rng(0)
+    options = [np.array([*rng.uniform(C.GEOMETRY.option_low, C.GEOMETRY.option_high), rng.uniform(-1, 1),
+                         rng.uniform(0, 1)]) for _ in range(6)]
+    commands = []
+    for k in range(120):
+        option = options[k // 20]  # a switch every 20 steps (2.5 per s), mid-plan
+        if k and k % 20 == 0:
+            before = controller.commanded_state()
+        commands.append(controller.command(_obs(C.Q_HOME), option))
+        if k and k % 20 == 0:
+            start = controller._plan.state(0.0)
+            for a, b in zip(before, start):
+                np.testing.assert_allclose(a, b, atol=1e-6)  # q, q_dot, q_ddot continuous across the switch
+    commands = np.array(commands)
+    assert controller.plans >= 6
+    assert (np.abs(commands[:, 1]) <= C.LIMIT_SCALE * C.Q_DOT_MAX + 1e-12).all()
+    assert (np.abs(commands[:, 0]) <= C.LIMIT_SCALE * C.Q_MAX + 1e-12).all()
+
+
+def test_bad_options_are_errors():
+    controller = CnpbController(CnpbNetwork(PlannerConfig(hidden=(32, 32))))
+    controller.reset(C.Q_HOME)
+    for bad in ([1.0, np.nan], [1.0, 0.0, 0.0], [[1.0, 0.0]]):
+        with pytest.raises(ValueError, match="CNP-B takes an option"):
+            controller.command(_obs(C.Q_HOME), np.array(bad))
