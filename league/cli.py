@@ -276,6 +276,27 @@ def build_parser() -> argparse.ArgumentParser:
     zoo_commands = zoo.add_subparsers(dest="zoo_command", required=True)
     zoo_commands.add_parser("list", help="print the shipped agents with their 40-minute results")
 
+    cnpb = commands.add_parser("cnpb", help="the CNP-B planner (B-spline low level): train, evaluate, export")
+    cnpb_commands = cnpb.add_subparsers(dest="cnpb_command", required=True)
+    cnpb_train = cnpb_commands.add_parser("train", help="train the planner on the constraint losses")
+    cnpb_train.add_argument("--steps", type=_positive_int, default=None, help="gradient steps (default 3000)")
+    cnpb_train.add_argument("--strategy", choices=("fixed", "paired"), default="paired",
+                            help="thesis Table 3.3: fixed start/goal pairs (1) or bank points paired afresh (2, default)")
+    cnpb_train.add_argument("--points", type=_positive_int, default=2000, help="table points in the bank (default 2000)")
+    cnpb_train.add_argument("--batch-size", type=_positive_int, default=128, help="problems per step (default 128)")
+    cnpb_train.add_argument("--hidden", type=_widths, default=None, help="hidden layers (default 256,256,256)")
+    cnpb_train.add_argument("--seed", type=int, default=0)
+    cnpb_train.add_argument("--run-dir", type=Path, default=Path("runs/cnpb"), help="run folder (default runs/cnpb)")
+    cnpb_train.add_argument("--resume", action="store_true", help="continue the run in --run-dir (--steps: new total)")
+    cnpb_train.add_argument("--export", type=Path, default=None, help="also write the trained planner to this folder")
+    cnpb_train.add_argument("--threads", type=_positive_int, default=2, help="torch threads (default 2)")
+    cnpb_train.add_argument("--no-progress", action="store_true")
+    cnpb_eval = cnpb_commands.add_parser("eval", help="violation rate, losses and duration of a planner's plans")
+    cnpb_eval.add_argument("planner", type=Path, help="a planner folder (planner.json) or a CNP-B run folder")
+    cnpb_eval.add_argument("--problems", type=_positive_int, default=512, help="fresh start/goal pairs (default 512)")
+    cnpb_eval.add_argument("--seed", type=int, default=123)
+    cnpb_eval.add_argument("--json", action="store_true")
+
     plot = commands.add_parser("plot", help="draw a training or league run's curves as PNG")
     plot.add_argument("run_dir", type=Path)
     plot.add_argument("--out", type=Path, default=None, help="PNG path (default RUN_DIR/training.png)")
@@ -615,12 +636,62 @@ def _zoo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cnpb(args: argparse.Namespace) -> int:
+    from dataclasses import replace as dc_replace
+
+    from agents.rl.runtime import configure_torch
+    from agents.storage import CheckpointError
+    from controllers.cnpb.dataset import DatasetConfig, Strategy
+    from controllers.cnpb.network import PlannerConfig
+    from controllers.cnpb.training import CnpbTrainConfig
+    from league.cnpb import CnpbRun, evaluate_planner, export_planner, load_planner
+
+    if args.cnpb_command == "eval":
+        try:
+            result = evaluate_planner(load_planner(args.planner), args.problems, args.seed)
+        except CheckpointError as error:
+            print(f"league cnpb eval: error: {error}", file=sys.stderr)
+            return 2
+        if args.json:
+            print(json.dumps(result, indent=2))
+        else:
+            print(f"planner {args.planner}: {args.problems} fresh problems (seed {args.seed})")
+            print("  ".join(f"{k}={v:.4g}" for k, v in result.items()))
+        return 0
+    configure_torch(args.threads)
+    try:
+        planner = PlannerConfig() if args.hidden is None else PlannerConfig(hidden=args.hidden)
+        config = CnpbTrainConfig(planner=planner, dataset=DatasetConfig(points=args.points, seed=args.seed),
+                                 strategy=Strategy(args.strategy), batch_size=args.batch_size, seed=args.seed,
+                                 **({"steps": args.steps} if args.steps else {}))
+        run = CnpbRun(config, args.run_dir, resume=args.resume)
+        if args.resume and args.steps:
+            run.config = dc_replace(run.config, steps=args.steps)
+    except (ValueError, FileExistsError, CheckpointError) as error:
+        print(f"league cnpb train: error: {error}", file=sys.stderr)
+        return 2
+    print(f"cnpb run {args.run_dir}: {run.config.steps} steps, strategy {run.config.strategy.value}, "
+          f"{run.config.dataset.points} table points" + (f", resumed at {run.learner.steps}" if args.resume else ""))
+    _stop_cleanly_on_sigterm()
+    try:
+        row = run.run(progress=not args.no_progress)
+    except KeyboardInterrupt:
+        print(f"\ninterrupted at step {run.learner.steps}; checkpoint saved, continue with "
+              f"league cnpb train --resume --run-dir {args.run_dir}", file=sys.stderr)
+        return 130
+    print("  ".join(f"{k}={fmt_value:.4g}" for k, fmt_value in row.items() if not k.startswith("alpha_")))
+    if args.export is not None:
+        sha = export_planner(args.run_dir, args.export)
+        print(f"wrote planner {args.export} (sha256 {sha[:12]})")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     import envs  # noqa: F401  (sets the offscreen GL backend before mujoco loads)
 
     args = build_parser().parse_args(argv)
     commands = {"play": _play, "tournament": _tournament, "train": _train, "plot": _plot, "start": _start,
-                "status": _status, "pool": _pool, "zoo": _zoo}
+                "status": _status, "pool": _pool, "zoo": _zoo, "cnpb": _cnpb}
     return commands[args.command](args)
 
 
