@@ -18,16 +18,16 @@ import numpy as np
 import torch
 
 from agents.config_json import from_json, to_json
-from agents.storage import CheckpointError, atomic_write_json, expect_tensors, load_tensors, read_json, save_tensors
+from agents.storage import CheckpointError, atomic_write_json, load_tensors, read_json, save_tensors
 from controllers.cnpb.dataset import draw_pairs
 from controllers.cnpb.losses import LOSS_TERMS
-from controllers.cnpb.network import CnpbNetwork, PlannerConfig
+from controllers.cnpb.network import CnpbNetwork
+from controllers.cnpb.shipped import PLANNER_JSON, PLANNER_WEIGHTS, load_planner_folder, network_from_tensors
 from controllers.cnpb.training import TERMS_LOGGED, CnpbLearner, CnpbTrainConfig
 from league.csv_log import fmt
 from league.run_dir import RunDir
 
 STEP_FIELDS = ("step", *TERMS_LOGGED, *(f"alpha_{t}" for t in LOSS_TERMS), "wall_s")
-PLANNER_JSON, PLANNER_WEIGHTS = "planner.json", "planner.safetensors"
 
 
 @dataclass(frozen=True)
@@ -118,30 +118,18 @@ def export_planner(run_dir: Path, out: Path) -> str:
 
 
 def load_planner(path: Path) -> CnpbNetwork:
-    """A planner folder (`planner.json`), or a training run (its latest checkpoint)."""
+    """A planner folder (`planner.json`), or a training run (its latest checkpoint's network)."""
     path = Path(path)
-    if (path / "cnpb.json").is_file():
-        run = RunDir(path, "cnpb.json", what="CNP-B run")
-        state = read_json(run.latest() / "learner.json")
-        config = config_from_json(read_json(run.config_path)).planner
-        tensors = load_tensors(run.latest() / state["weights"]["file"], state["weights"]["sha256"])
-        tensors = {k.removeprefix("network."): v for k, v in tensors.items() if k.startswith("network.")}
-        where = run.latest()
-    elif (path / PLANNER_JSON).is_file():
-        meta = read_json(path / PLANNER_JSON)
-        try:
-            config = from_json(PlannerConfig, meta["planner"])
-        except (KeyError, TypeError, ValueError) as exc:
-            raise CheckpointError(f"{path / PLANNER_JSON} holds no valid planner config ({exc})") from None
-        tensors = load_tensors(path / meta["weights"]["file"], meta["weights"]["sha256"])
-        where = path
-    else:
+    if (path / PLANNER_JSON).is_file():
+        return load_planner_folder(path)
+    if not (path / "cnpb.json").is_file():
         raise CheckpointError(f"{path} is neither a CNP-B planner ({PLANNER_JSON}) nor a CNP-B run (cnpb.json)")
-    network = CnpbNetwork(config)
-    own = network.state_dict()
-    expect_tensors(where, tensors, {k: tuple(v.shape) for k, v in own.items()})
-    network.load_state_dict({k: tensors[k] for k in own})
-    return network.eval()
+    run = RunDir(path, "cnpb.json", what="CNP-B run")
+    checkpoint = run.latest()
+    state = read_json(checkpoint / "learner.json")
+    tensors = load_tensors(checkpoint / state["weights"]["file"], state["weights"]["sha256"])
+    tensors = {k.removeprefix("network."): v for k, v in tensors.items() if k.startswith("network.")}
+    return network_from_tensors(config_from_json(read_json(run.config_path)).planner, tensors, checkpoint)
 
 
 def evaluate_planner(network: CnpbNetwork, problems: int = 512, seed: int = 123, bank_points: int = 500) -> dict:
