@@ -10,8 +10,8 @@ from agents.flat_sac.agent import JointVelocityAtacom
 from agents.flat_sac.config import flat_sac_config
 from agents.tsac import algorithm as tsac
 from agents.tsac.config import TsacConfig
-from agents.tsac.option_frame import OptionFrame
 from agents.tsac.learner import TsacLearner, config_from_json, config_to_json
+from agents.tsac.option_frame import OptionFrame
 
 
 def make_config(settings: TsacConfig) -> TsacConfig:

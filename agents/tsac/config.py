@@ -7,8 +7,8 @@ from dataclasses import dataclass, field
 
 import torch
 
-from envs import constants as C
 from agents.tsac.option_frame import OptionFrame
+from envs import constants as C
 from envs.parallel_env import OBS_SIZE
 
 
