@@ -59,3 +59,12 @@ def test_the_state_round_trips_and_training_continues_identically(tmp_path):
     assert a.step() == b.step()
     fixed = CnpbLearner(CnpbTrainConfig(**{**SMALL.__dict__, "strategy": Strategy.FIXED, "fixed_pairs": 100}), bank=BANK)
     assert fixed.fixed.q0.shape == (100, 7) and np.isfinite(fixed.step()["total"])
+
+
+def test_strategy_three_starts_half_the_problems_mid_motion():
+    learner = CnpbLearner(SMALL, bank=BANK)
+    pairs = learner.minibatch()
+    n = SMALL.batch_size
+    assert float(pairs.q_dot0[: n - n // 2].abs().max()) == 0.0  # at rest at bank points
+    moving = pairs.q_dot0[n - n // 2 :].abs().amax(dim=1)
+    assert (moving > 0).float().mean() > 0.9  # mid-plan: moving

@@ -8,8 +8,9 @@ fastest end-effector speed along the direction within the joint limits. A goal i
 point with its LP velocity scaled by ζ ∈ [0, 1]; a start is a bank point at rest.
 
 Strategies (Table 3.3): FIXED (1) draws the start/goal pairs once; PAIRED (2) pairs bank
-points afresh in every minibatch. The other two — starts sampled from a pre-trained
-planner's trajectories (3) and failures fed back (4) — build on these in `train`.
+points afresh in every minibatch; PRETRAINED (3) starts half of them mid-motion on a
+pre-trained planner's plans (`training.CnpbLearner`). Strategy 4 (failures fed back) is not
+built.
 """
 
 from __future__ import annotations
@@ -29,6 +30,10 @@ from envs import constants as C
 class Strategy(enum.Enum):
     FIXED = "fixed"
     PAIRED = "paired"
+    PRETRAINED = "pretrained"
+    """Table 3.3's strategy 3: half the problems start at rest at bank points, half at a random
+    phase of a plan made by a pre-trained planner (moving: q̇ and q̈ of that plan), so the
+    planner learns to re-plan mid-motion — what a switch of option asks of it."""
 
 
 @dataclass(frozen=True)

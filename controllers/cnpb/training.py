@@ -11,6 +11,7 @@ checkpoints; the run folder around it is `league.cnpb`.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,7 +19,7 @@ import torch
 
 from agents.rl.optim import load_optimizer_state, optimizer_state
 from controllers.cnpb.bspline import SplineBasis
-from controllers.cnpb.dataset import DatasetConfig, Pairs, PointBank, Strategy, build_bank, draw_pairs, take
+from controllers.cnpb.dataset import DatasetConfig, Pairs, PointBank, Strategy, build_bank, cat_pairs, draw_pairs, take
 from controllers.cnpb.losses import LOSS_TERMS, ConstraintLosses, LossConfig, LossWeights
 from controllers.cnpb.network import CnpbNetwork, PlannerConfig, plan
 
@@ -28,13 +29,16 @@ class CnpbTrainConfig:
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     losses: LossConfig = field(default_factory=LossConfig)
     dataset: DatasetConfig = field(default_factory=DatasetConfig)
-    strategy: Strategy = Strategy.PAIRED
+    strategy: Strategy = Strategy.PRETRAINED
     fixed_pairs: int = 20_000
     """Problems drawn once for `Strategy.FIXED` (thesis: 100,000)."""
     steps: int = 3000
     batch_size: int = 128
     lr: float = 3e-4
     seed: int = 0
+    pretrained_refresh: int = 200
+    """`Strategy.PRETRAINED` without a given planner: the mid-motion starts come from a frozen
+    copy of the network being trained, refreshed every this many steps."""
 
     def __post_init__(self) -> None:
         for name in ("fixed_pairs", "steps", "batch_size"):
@@ -45,7 +49,8 @@ class CnpbTrainConfig:
 
 
 class CnpbLearner:
-    def __init__(self, config: CnpbTrainConfig, bank: PointBank | None = None) -> None:
+    def __init__(self, config: CnpbTrainConfig, bank: PointBank | None = None,
+                 pretrained: CnpbNetwork | None = None) -> None:
         self.config = config
         torch.manual_seed(config.seed)
         self.network = CnpbNetwork(config.planner)
@@ -58,12 +63,31 @@ class CnpbLearner:
         self.steps = 0
         self.fixed = draw_pairs(self.bank, config.fixed_pairs, np.random.default_rng(config.seed + 1)) \
             if config.strategy is Strategy.FIXED else None
+        self.pretrained = pretrained
+        """Where strategy 3's mid-motion starts come from (None: a refreshed frozen copy)."""
+        self._given_pretrained = pretrained is not None
 
     def minibatch(self) -> Pairs:
         n = self.config.batch_size
         if self.fixed is not None:
             return take(self.fixed, torch.as_tensor(self.rng.integers(len(self.fixed.q0), size=n)))
+        if self.config.strategy is Strategy.PRETRAINED:
+            return cat_pairs(draw_pairs(self.bank, n - n // 2, self.rng), self._moving_starts(n // 2))
         return draw_pairs(self.bank, n, self.rng)
+
+    @torch.no_grad()
+    def _moving_starts(self, n: int) -> Pairs:
+        """n problems starting at a random phase of the pre-trained planner's plans of bank
+        problems, toward fresh bank goals."""
+        if not self._given_pretrained and (self.pretrained is None or self.steps % self.config.pretrained_refresh == 0):
+            self.pretrained = copy.deepcopy(self.network).eval()
+        carrier = draw_pairs(self.bank, n, self.rng)
+        traj = plan(self.pretrained, self.basis, *carrier[:5])
+        phase = torch.as_tensor(self.rng.integers(1, traj.q.shape[1] - 1, size=n))
+        rows = torch.arange(n)
+        goals = draw_pairs(self.bank, n, self.rng)
+        return Pairs(traj.q[rows, phase], traj.q_dot[rows, phase], traj.q_ddot[rows, phase], goals.qd, goals.q_dotd,
+                     goals.goal_xy)
 
     def step(self) -> dict[str, float]:
         """One gradient step; returns each term, the weighted total and the terms raised."""
@@ -93,6 +117,8 @@ class CnpbLearner:
     # ------------------------------------------------------------------ state
     def state_tensors(self) -> tuple[dict[str, torch.Tensor], dict]:
         tensors = {f"network.{k}": v for k, v in self.network.state_dict().items()}
+        if self.pretrained is not None:  # strategy 3's planner: resuming must draw the same starts
+            tensors.update({f"pretrained.{k}": v for k, v in self.pretrained.state_dict().items()})
         opt_tensors, opt_meta = optimizer_state("optimizer", self.optimizer)
         tensors.update(opt_tensors)
         meta = {"steps": self.steps, "alpha": dict(self.weights.alpha), "optimizer": opt_meta,
@@ -102,6 +128,9 @@ class CnpbLearner:
     def load_state(self, tensors: dict[str, torch.Tensor], meta: dict) -> None:
         own = self.network.state_dict()
         self.network.load_state_dict({k: tensors[f"network.{k}"] for k in own})
+        if f"pretrained.{next(iter(own))}" in tensors:
+            self.pretrained = copy.deepcopy(self.network).eval()
+            self.pretrained.load_state_dict({k: tensors[f"pretrained.{k}"] for k in own})
         load_optimizer_state("optimizer", self.optimizer, tensors, meta["optimizer"])
         self.weights = LossWeights(self.config.losses, meta["alpha"])
         self.rng.bit_generator.state = meta["rng"]
