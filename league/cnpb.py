@@ -101,18 +101,24 @@ def config_from_json(obj: dict) -> CnpbTrainConfig:
         raise CheckpointError(f"cnpb.json holds an invalid CNP-B config ({exc})") from None
 
 
-def export_planner(run_dir: Path, out: Path) -> str:
-    """Write the run's latest network as a planner folder; returns the weights' sha256."""
+def _latest_network(run_dir: Path) -> tuple[CnpbTrainConfig, dict[str, torch.Tensor], int, Path]:
+    """(config, the network's tensors, steps, checkpoint folder) of a run's latest checkpoint."""
     run = RunDir(run_dir, "cnpb.json", what="CNP-B run")
     checkpoint = run.latest()
     config = config_from_json(read_json(run.config_path))
     state = read_json(checkpoint / "learner.json")
     tensors = load_tensors(checkpoint / state["weights"]["file"], state["weights"]["sha256"])
     weights = {k.removeprefix("network."): v for k, v in tensors.items() if k.startswith("network.")}
+    return config, weights, int(state["steps"]), checkpoint
+
+
+def export_planner(run_dir: Path, out: Path) -> str:
+    """Write the run's latest network as a planner folder; returns the weights' sha256."""
+    config, weights, steps, _ = _latest_network(run_dir)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     sha = save_tensors(out / PLANNER_WEIGHTS, weights)
-    atomic_write_json(out / PLANNER_JSON, {"planner": to_json(config.planner), "steps": int(state["steps"]),
+    atomic_write_json(out / PLANNER_JSON, {"planner": to_json(config.planner), "steps": steps,
                                            "weights": {"file": PLANNER_WEIGHTS, "sha256": sha}})
     return sha
 
@@ -124,12 +130,8 @@ def load_planner(path: Path) -> CnpbNetwork:
         return load_planner_folder(path)
     if not (path / "cnpb.json").is_file():
         raise CheckpointError(f"{path} is neither a CNP-B planner ({PLANNER_JSON}) nor a CNP-B run (cnpb.json)")
-    run = RunDir(path, "cnpb.json", what="CNP-B run")
-    checkpoint = run.latest()
-    state = read_json(checkpoint / "learner.json")
-    tensors = load_tensors(checkpoint / state["weights"]["file"], state["weights"]["sha256"])
-    tensors = {k.removeprefix("network."): v for k, v in tensors.items() if k.startswith("network.")}
-    return network_from_tensors(config_from_json(read_json(run.config_path)).planner, tensors, checkpoint)
+    config, weights, _, checkpoint = _latest_network(path)
+    return network_from_tensors(config.planner, weights, checkpoint)
 
 
 def evaluate_planner(network: CnpbNetwork, problems: int = 512, seed: int = 123, bank_points: int = 500) -> dict:

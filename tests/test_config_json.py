@@ -42,7 +42,7 @@ CONFIGS = [TsacConfig, TrainConfig, LeagueConfig, CurriculumConfig, RewardConfig
 
 #: Strings that must stay valid names: another valid value for each.
 OTHER_STRING = {"home": "away", "away": "home", "sl-origin": "cl-line", "ray": "local", "mean": "sample",
-                "baseline": "hold", "127.0.0.1": "0.0.0.0", "tsac": "sac", "broadcast": "top"}
+                "baseline": "hold", "127.0.0.1": "0.0.0.0", "tsac": "sac", "broadcast": "top", "auto": "cpu"}
 
 
 def other_value(hint, value, name: str):
@@ -97,6 +97,9 @@ def perturbed(cls, base=None):
         changes["demos"] = dataclasses.replace(changes["demos"], steps=0)
     if cls is LeagueConfig:  # the baseline stays among the fixed opponents
         changes["fixed"] = ("baseline", "hold")
+    if cls is TsacConfig:  # offsets from the puck (the perturbed frame) need a box around zero
+        low, high = changes["option_frame"].option_box
+        changes["option_low"], changes["option_high"] = tuple(0.9 * v for v in low), tuple(0.9 * v for v in high)
     return dataclasses.replace(base, **changes)
 
 
