@@ -509,7 +509,7 @@ def _league_config(args: argparse.Namespace):
 
 def _start(args: argparse.Namespace) -> int:
     from league.pool import PoolError
-    from league.service import League, LeagueConfig, LeagueError, resume_league_config, start_ray
+    from league.service import League, LeagueError, resume_league_config, start_ray
 
     try:
         if args.resume:
