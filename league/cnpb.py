@@ -19,11 +19,12 @@ import torch
 
 from agents.config_json import from_json, to_json
 from agents.storage import CheckpointError, atomic_write_json, load_tensors, read_json, save_tensors
-from controllers.cnpb.dataset import draw_pairs
-from controllers.cnpb.losses import LOSS_TERMS
+from controllers.cnpb.bspline import SplineBasis
+from controllers.cnpb.dataset import DatasetConfig, build_bank, draw_pairs
+from controllers.cnpb.losses import LOSS_TERMS, ConstraintLosses
 from controllers.cnpb.network import CnpbNetwork
 from controllers.cnpb.shipped import PLANNER_JSON, PLANNER_WEIGHTS, load_planner_folder, network_from_tensors
-from controllers.cnpb.training import TERMS_LOGGED, CnpbLearner, CnpbTrainConfig
+from controllers.cnpb.training import TERMS_LOGGED, CnpbLearner, CnpbTrainConfig, judge
 from league.csv_log import fmt
 from league.run_dir import RunDir
 
@@ -42,12 +43,8 @@ class CnpbRun:
         self.folder = RunDir(run_dir, "cnpb.json", what="CNP-B run")
         self.settings = settings
         if resume:
-            checkpoint = self.folder.latest()
-            self.config = config_from_json(read_json(self.folder.config_path))
+            self.config, state, tensors, checkpoint = _latest_state(self.folder)
             self.learner = CnpbLearner(self.config)
-            state = read_json(checkpoint / "learner.json")
-            path = checkpoint / state["weights"]["file"]
-            tensors = load_tensors(path, state["weights"]["sha256"])
             try:
                 self.learner.load_state(tensors, state)
             except (KeyError, ValueError, RuntimeError) as exc:
@@ -101,13 +98,17 @@ def config_from_json(obj: dict) -> CnpbTrainConfig:
         raise CheckpointError(f"cnpb.json holds an invalid CNP-B config ({exc})") from None
 
 
-def _latest_network(run_dir: Path) -> tuple[CnpbTrainConfig, dict[str, torch.Tensor], int, Path]:
-    """(config, the network's tensors, steps, checkpoint folder) of a run's latest checkpoint."""
-    run = RunDir(run_dir, "cnpb.json", what="CNP-B run")
+def _latest_state(run: RunDir) -> tuple[CnpbTrainConfig, dict, dict[str, torch.Tensor], Path]:
+    """(config, learner.json, its checked tensors, checkpoint folder) of a run's latest checkpoint."""
     checkpoint = run.latest()
     config = config_from_json(read_json(run.config_path))
     state = read_json(checkpoint / "learner.json")
-    tensors = load_tensors(checkpoint / state["weights"]["file"], state["weights"]["sha256"])
+    return config, state, load_tensors(checkpoint / state["weights"]["file"], state["weights"]["sha256"]), checkpoint
+
+
+def _latest_network(run_dir: Path) -> tuple[CnpbTrainConfig, dict[str, torch.Tensor], int, Path]:
+    """(config, the network's tensors, steps, checkpoint folder) of a run's latest checkpoint."""
+    config, state, tensors, checkpoint = _latest_state(RunDir(run_dir, "cnpb.json", what="CNP-B run"))
     weights = {k.removeprefix("network."): v for k, v in tensors.items() if k.startswith("network.")}
     return config, weights, int(state["steps"]), checkpoint
 
@@ -136,12 +137,7 @@ def load_planner(path: Path) -> CnpbNetwork:
 
 def evaluate_planner(network: CnpbNetwork, problems: int = 512, seed: int = 123, bank_points: int = 500) -> dict:
     """The planner on `problems` fresh start/goal pairs (a bank of its own seed): violation
-    rate, loss terms and durations (`CnpbLearner.judge`)."""
-    from dataclasses import replace
-
-    from controllers.cnpb.dataset import DatasetConfig, build_bank
-
-    config = CnpbTrainConfig(planner=network.config, dataset=replace(DatasetConfig(), points=bank_points, seed=seed))
-    learner = CnpbLearner(config, bank=build_bank(config.dataset))
-    learner.network = network
-    return learner.judge(draw_pairs(learner.bank, problems, np.random.default_rng(seed)))
+    rate, loss terms and durations (`training.judge`)."""
+    bank = build_bank(DatasetConfig(points=bank_points, seed=seed))
+    return judge(network, SplineBasis(network.config.spline), ConstraintLosses(),
+                 draw_pairs(bank, problems, np.random.default_rng(seed)))

@@ -14,12 +14,12 @@ rest. Commands are clipped to 0.95 × the limits as a last safety net.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import torch
 
-from controllers.cnpb.bspline import SplineBasis, SplineConfig, control_points, evaluate
+from controllers.cnpb.bspline import SplineBasis, control_points, evaluate
 from controllers.cnpb.network import CnpbNetwork
 from controllers.hitting import HittingLPError, max_hitting_velocity
 from controllers.kinematics import ArmKinematics, IKError
@@ -57,9 +57,7 @@ class CnpbController:
                  kinematics: ArmKinematics | None = None) -> None:
         self.network = network.eval()
         self.config = config
-        spline = network.config.spline
-        self.basis = SplineBasis(SplineConfig(spline.degree, spline.n_ctrl, spline.time_degree, spline.time_n_ctrl,
-                                              config.follow_samples), dtype=torch.float64)
+        self.basis = SplineBasis(replace(network.config.spline, samples=config.follow_samples), dtype=torch.float64)
         self.kinematics = kinematics or ArmKinematics()
         self._limit = config.velocity_limit_scale * C.LIMIT_SCALE * C.Q_DOT_MAX
         self._plan: _Plan | None = None

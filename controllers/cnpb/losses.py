@@ -83,6 +83,10 @@ class ConstraintLosses:
 
     def terms(self, traj: Trajectory, goal_xy: torch.Tensor) -> dict[str, torch.Tensor]:
         """Each term's batch mean (a scalar each); `goal_xy` (B, 2) is the plan's target."""
+        return self.terms_and_values(traj, goal_xy)[0]
+
+    def terms_and_values(self, traj: Trajectory, goal_xy: torch.Tensor) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
+        """`terms`, and the constraint values (B, S, 35) they were computed from."""
         cfg = self.config
         c, sites = self.constraint_values(traj)
         ds = torch.diff(traj.t, dim=1)
@@ -106,7 +110,7 @@ class ConstraintLosses:
             "link_loss": integral(relu(group("elbow_z_lower", "wrist_z_lower"))),
             "t_loss": traj.duration.mean(),
             "obstacle": integral((relu(cfg.obstacle_radius_m - distance) * before_tail)[..., None]),
-        }
+        }, c
 
 
 class LossWeights:

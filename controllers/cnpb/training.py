@@ -103,16 +103,8 @@ class CnpbLearner:
         self.steps += 1
         return {"total": float(total.detach()), **{k: float(v.detach()) for k, v in terms.items()}}
 
-    @torch.no_grad()
     def judge(self, pairs: Pairs) -> dict[str, float]:
-        """violation_rate (plans breaking any env constraint at any sample), each term's
-        mean, the duration's mean and max."""
-        traj = plan(self.network, self.basis, *pairs[:5])
-        c, _ = self.losses.constraint_values(traj)
-        terms = self.losses.terms(traj, pairs.goal_xy)
-        return {"violation_rate": float((c > 0).any(dim=2).any(dim=1).float().mean()),
-                "duration_mean_s": float(traj.duration.mean()), "duration_max_s": float(traj.duration.max()),
-                **{k: float(v) for k, v in terms.items()}}
+        return judge(self.network, self.basis, self.losses, pairs)
 
     # ------------------------------------------------------------------ state
     def state_tensors(self) -> tuple[dict[str, torch.Tensor], dict]:
@@ -135,6 +127,17 @@ class CnpbLearner:
         self.weights = LossWeights(self.config.losses, meta["alpha"])
         self.rng.bit_generator.state = meta["rng"]
         self.steps = int(meta["steps"])
+
+
+@torch.no_grad()
+def judge(network: CnpbNetwork, basis: SplineBasis, losses: ConstraintLosses, pairs: Pairs) -> dict[str, float]:
+    """violation_rate (plans breaking any env constraint at any sample), each term's mean,
+    the duration's mean and max."""
+    traj = plan(network, basis, *pairs[:5])
+    terms, c = losses.terms_and_values(traj, pairs.goal_xy)
+    return {"violation_rate": float((c > 0).any(dim=2).any(dim=1).float().mean()),
+            "duration_mean_s": float(traj.duration.mean()), "duration_max_s": float(traj.duration.max()),
+            **{k: float(v) for k, v in terms.items()}}
 
 
 TERMS_LOGGED = ("total", *LOSS_TERMS)
