@@ -11,6 +11,7 @@ from agents.baseline.planner import shot_directions
 from envs import AirHockeyParallelEnv
 from envs import constants as C
 from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
+from league.episode import AttackTally
 
 
 def _run_task(task: Task, episodes: int, agent: BaselineAgent | None = None):
@@ -155,6 +156,30 @@ def test_hits_leave_along_the_planned_shot():
     bias = agent.config.bank_launch_bias_deg
     assert abs(np.mean(steeper_deg) - bias) <= 0.7 and np.std(steeper_deg) <= 1.2, steeper_deg
     assert np.max(np.abs(np.array(steeper_deg) - bias)) <= 2.5, steeper_deg
+
+
+def test_strikes_at_a_resting_puck_are_at_the_arms_speed():
+    """20 seeded serves of a resting puck on the `challenge` profile: the mallet meets the puck
+    at a median >= 1.4 m/s and the puck leaves at a median >= 2.0 m/s (0.1 s after contact, the
+    match report's measure), with no constraint violation."""
+    env = AirHockeyTaskEnv(TaskConfig(task=Task.HIT), HoldAgent())
+    agent = BaselineAgent()
+    mallet, out = [], []
+    for seed in range(20):
+        obs, _ = env.reset(seed=seed)
+        agent.reset(seed=seed)
+        attack = AttackTally("home")
+        for _ in range(300):
+            obs, _, terminated, truncated, info = env.step(agent.act(obs))
+            assert not info["violation"]
+            attack.add_step(info)
+            if attack.strike_out_speeds or terminated or truncated:
+                break
+        assert attack.strike_out_speeds, seed  # every serve is struck
+        mallet.append(attack.strike_mallet_speeds[0])
+        out.append(attack.strike_out_speeds[0])
+    assert np.median(mallet) >= 1.4, sorted(mallet)
+    assert np.median(out) >= 2.0, sorted(out)
 
 
 def test_skill_knob_and_registry():

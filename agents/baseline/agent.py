@@ -45,9 +45,10 @@ class Mode(enum.Enum):
 class BaselineSkill:
     """How strong the baseline is; the defaults are the strongest."""
 
-    max_hit_speed: float = 1.5
-    """Cap (m/s) of the end-effector speed at a hit (DESIGN: ~1.2); the hitting LP with the
-    height held and the run-up (`BaselineConfig.hit_acceleration`) usually bind first."""
+    max_hit_speed: float = 2.2
+    """Cap (m/s) of the end-effector speed at a hit; the hitting LP with the height held
+    (1.2-2.2 m/s at typical hitting points) and the run-up (`BaselineConfig.hit_acceleration`)
+    usually bind first."""
     hit_speed_fraction: float = 1.0
     """Fraction of the LP's maximum speed along the shot actually used."""
     reaction_delay_steps: int = 0
@@ -96,10 +97,10 @@ class BaselineConfig:
     """Within this distance (m) along the shot of the line-up point the hit starts ..."""
     line_up_lateral_tolerance: float = 0.01
     """... and within this distance (m) across it: a mallet off the line curves into the hit."""
-    bank_launch_bias_deg: float = 1.2
-    """A bank shot's puck leaves this much steeper than the mallet moves (1.2 +- 0.7 degrees over
-    60 seeded serves on the `challenge` profile, `tests/test_baseline.py`); the mallet aims that
-    much shallower."""
+    bank_launch_bias_deg: float = 0.4
+    """A bank shot's puck leaves this much steeper than the mallet moves (0.4 +- 0.5 degrees over
+    20 seeded serves on the `challenge` profile, `tests/test_baseline.py`; 1.2 +- 0.7 at the
+    slower hits before the coasting run-up); the mallet aims that much shallower."""
     move_speed_scale: float = 0.85
     """Joint speed box of every move but a hit, as a fraction of the QP's."""
     hit_joint_speed_fraction: float = 0.8
@@ -110,8 +111,15 @@ class BaselineConfig:
     corner_clear_speed: float = 1.2
     """Mallet speed (m/s) of a hit that clears a puck out of our own corner (`planner.CORNER_*`):
     after the end rim and the long rim it leaves at ~0.5 of the puck's speed."""
-    hit_acceleration: float = 10.0
+    typical_hit_speed: float = 1.4
+    """Mallet speed (m/s) shots are aimed and timed for before the hit's own speed is known
+    (the median at contact over 20 seeded serves), or the skill's cap where that is lower."""
+    hit_acceleration: float = 14.0
     """Acceleration (m/s^2) of the run-up from the line-up point to the hit."""
+    hit_coast_distance: float = 0.06
+    """The run-up reaches the hitting speed this far (m) before the contact point and holds it
+    from there: the mallet lags its path by about a control step, and one still accelerating at
+    contact met the puck ~10 % slower than planned."""
     follow_through_s: float = 0.25
     """After a hit's planned contact time the mallet keeps moving along the shot this long
     (unless the puck is hit before) before it gives up on the hit."""
@@ -232,7 +240,7 @@ class BaselineAgent:
             if strike is None or float(np.hypot(*puck_vel)) < 0.02 + 13.0 * cfg.skill.observation_noise:
                 return strike
             lead_s = (self._travel_time(ee_pos, strike.pre_hit, cfg.travel_speed)
-                      + 1.5 * cfg.pre_hit_distance / cfg.skill.max_hit_speed)
+                      + 1.5 * cfg.pre_hit_distance / self._aim_speed)
         puck_then, _ = predict_position(tuple(puck), tuple(puck_vel), lead_s, cfg.tracker)
         # An estimate a hair beyond a rim, moving outward, slides on past it in the model.
         return self._strike_at(clip_to_workspace(puck_then, (-np.inf, np.inf), cfg.tracker.wall_y))
@@ -241,8 +249,12 @@ class BaselineAgent:
         cfg = self.config
         # A hit sends the puck off at about 1.5x the mallet's speed (measured on this table).
         return plan_strike(puck, cfg.skill.bank_shots, cfg.workspace_x, cfg.workspace_y_abs, cfg.pre_hit_distance,
-                           puck_speed=1.5 * cfg.skill.max_hit_speed, tracker=cfg.tracker,
+                           puck_speed=1.5 * self._aim_speed, tracker=cfg.tracker,
                            bank_launch_bias_rad=math.radians(cfg.bank_launch_bias_deg), defender=self._defender)
+
+    @property
+    def _aim_speed(self) -> float:
+        return min(self.config.skill.max_hit_speed, self.config.typical_hit_speed)
 
     def _enter(self, mode: Mode) -> None:
         self.mode = mode
@@ -298,8 +310,10 @@ class BaselineAgent:
                 # From rest to the hitting speed at a constant acceleration (a Hermite with
                 # T = 2 L / v is exactly that), no more than the arm can follow.
                 run_up = float(np.linalg.norm(hit - ee_pos))
-                speed = min(self._hit_speed(hit, direction, speed_cap), math.sqrt(2 * cfg.hit_acceleration * run_up))
-                duration = max(0.12, 2.0 * run_up / max(speed, 0.1))
+                coast = self._coast_distance(strike, run_up)
+                speed = min(self._hit_speed(hit, direction, speed_cap),
+                            math.sqrt(2 * cfg.hit_acceleration * (run_up - coast)))
+                duration = max(0.12, (2.0 * (run_up - coast) + coast) / max(speed, 0.1))
                 self._arrival_step = self._step + round(duration / C.CONTROL_DT_S)
                 self._hit_velocity_scale = speed
             else:
@@ -309,13 +323,21 @@ class BaselineAgent:
                 self._new_path(ee_pos, ee_vel, pre, np.zeros(2), self._travel_time(ee_pos, pre, cfg.travel_speed))
                 return
         # Re-aim at the latest estimate, keeping the committed arrival time.
-        remaining = (self._arrival_step - self._step) * C.CONTROL_DT_S
+        # The path reaches the hitting speed `coast` before the contact point and holds it.
+        speed = self._hit_velocity_scale
+        coast = self._coast_distance(strike, float(np.linalg.norm(hit - ee_pos)))
+        remaining = (self._arrival_step - self._step) * C.CONTROL_DT_S - coast / speed
         if remaining < 0.04:
-            self._hit_done = True  # contact time: the path's follow-through takes over
+            self._hit_done = True  # the path's coast and follow-through take over
             return
         corner = strike.kind == "corner"  # no follow-through into the corner: the puck must get out
-        self._new_path(ee_pos, ee_vel, hit, direction * self._hit_velocity_scale, remaining,
-                       settle_s=0.05 if corner else 0.15, coast_s=0.0 if corner else 0.06)
+        self._new_path(ee_pos, ee_vel, hit - coast * direction, direction * speed, remaining,
+                       settle_s=0.05 if corner else 0.15, coast_s=coast / speed + (0.0 if corner else 0.06))
+
+    def _coast_distance(self, strike: Strike, run_up: float) -> float:
+        """How far before contact a hit is at speed: none for a corner clear (it must stop
+        short), at most a third of the run-up."""
+        return 0.0 if strike.kind == "corner" else min(self.config.hit_coast_distance, run_up / 3.0)
 
     def _hit_posture(self, hit: np.ndarray, direction: np.ndarray) -> np.ndarray:
         """The table's fastest posture for this hit, put exactly on the hitting point by IK
