@@ -218,8 +218,8 @@ def test_bad_observation_is_a_value_error():
 def test_a_puck_resting_in_its_own_corner_is_hit_into_the_corner_and_gets_out():
     """10 seeded resting pucks in its corners (behind the planner's near edge, by a long rim),
     where no smash is reachable: a hit into the corner sends the puck back out off the end and
-    long rims. 6 of 10 reach the opponent's half within 5 s (4 before; the attack issue's
-    target is 9: the hit toward the corner is slow, ~0.5 m/s, where the arm is)."""
+    long rims, fast enough (`BaselineConfig.corner_clear_speed`) to cross the unreachable middle
+    band: 9 of 10 reach the opponent's half within 5 s (all 10 here; 6 at 1.2 m/s)."""
     g = C.GEOMETRY
     env, agent, hold = AirHockeyParallelEnv(), BaselineAgent(), HoldAgent()
     cleared, kinds = 0, set()
@@ -240,7 +240,7 @@ def test_a_puck_resting_in_its_own_corner_is_hit_into_the_corner_and_gets_out():
                 break
         cleared += bool(env.sim.puck_pos_world[0] > 0)
     assert "corner" in kinds
-    assert cleared >= 6, cleared
+    assert cleared >= 9, cleared
 
 
 class _HeldAt:

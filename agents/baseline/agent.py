@@ -108,9 +108,11 @@ class BaselineConfig:
     the QP's 0.9 when it brakes after a hit, and the constraint is at 0.95."""
     defend_meet_speed: float = 0.3
     """Speed (m/s, toward the opponent) at which the mallet meets a puck at the defend line."""
-    corner_clear_speed: float = 1.2
+    corner_clear_speed: float = 1.8
     """Mallet speed (m/s) of a hit that clears a puck out of our own corner (`planner.CORNER_*`):
-    after the end rim and the long rim it leaves at ~0.5 of the puck's speed."""
+    after the end rim and the long rim it leaves at ~0.5 of the puck's speed, so a slower one
+    dies in the middle band (cleared into the opponent's half from 30 seeded corner spots: 19
+    at 1.2 m/s, 24 at 1.5, 26 at 1.8, 25 at 2.0; no own goal)."""
     typical_hit_speed: float = 1.4
     """Mallet speed (m/s) shots are aimed and timed for before the hit's own speed is known
     (the median at contact over 20 seeded serves), or the skill's cap where that is lower."""
