@@ -161,7 +161,7 @@ def build_parser() -> argparse.ArgumentParser:
     from agents.tsac import ActingMode
     from envs.constants import VIDEO_CAMERAS
     from envs.physics import PhysicsProfile
-    from league.pool import Sampling
+    from league.pool import Sampling, WinBy
 
     acting_choices = tuple(m.value for m in ActingMode)
     physics_choices = tuple(p.value for p in PhysicsProfile)
@@ -255,6 +255,9 @@ def build_parser() -> argparse.ArgumentParser:
                             "--preset fast: that ladder)")
     start.add_argument("--sampling", choices=tuple(s.value for s in Sampling), default=None,
                        help="opponent sampling (default uniform, thesis; --preset fast: pfsp-hard)")
+    start.add_argument("--win-by", choices=tuple(w.value for w in WinBy), default=None,
+                       help="what beats an opponent in the win rates PFSP samples by: result (default: a goal or "
+                            "its fault, a draw half) or goals (only more goals than conceded)")
     _add_learner_flags(start)
     start.add_argument("--eval-episodes", type=_non_negative_int, default=4, help="evaluation episodes per epoch (default 4)")
     start.add_argument("--learner-threads", type=_positive_int, default=2,
@@ -487,7 +490,7 @@ def _league_config(args: argparse.Namespace):
     """The `LeagueConfig` of a new run: the preset's recipe (`league.service.RECIPES`) where
     a flag is absent, the thesis defaults where the recipe is silent too."""
     from agents.tsac import ActingMode
-    from league.pool import Sampling
+    from league.pool import Sampling, WinBy
     from league.service import RECIPES, LeagueConfig
 
     recipe = RECIPES.get(args.preset, {})
@@ -499,6 +502,7 @@ def _league_config(args: argparse.Namespace):
                           steps_per_epoch=args.steps_per_epoch or recipe.get("steps_per_epoch", 20_000),
                           workers=args.workers, local=args.local,
                           address=args.address, sampling=Sampling(args.sampling or recipe.get("sampling", "uniform")),
+                          win_by=WinBy(args.win_by or recipe.get("win_by", "result")),
                           learner=learner, fixed=tuple(n.strip() for n in fixed if n.strip()),
                           eval_episodes=args.eval_episodes, seed=args.seed, pretrain_epochs=pretrain,
                           dashboard_host=args.dashboard_host, torch_threads=args.learner_threads,

@@ -45,6 +45,29 @@ class Sampling(enum.Enum):
     PFSP_VAR = "pfsp-var"
 
 
+class WinBy(enum.Enum):
+    """What counts as beating an opponent in an episode, for the win rates PFSP reads."""
+
+    RESULT = "result"
+    """A goal or the opponent's fault wins, a conceded goal or our fault loses, else a draw
+    (half a win; AlphaStar's)."""
+    GOALS = "goals"
+    """Only more goals scored than conceded win; draws, faults and losses count 0. An
+    opponent the learner only pushes the puck past (`hold` faults) or plays 0:0 keeps its
+    weight until the learner scores against it."""
+
+
+def episode_score(goals: int, concedes: int, faults: int, opponent_faults: int, win_by: WinBy) -> float:
+    """An episode's score for the win-rate table (1 win, 0.5 draw, 0 loss)."""
+    if win_by is WinBy.GOALS:
+        return 1.0 if goals > concedes else 0.0
+    if goals > concedes or opponent_faults > faults:
+        return 1.0
+    if concedes > goals or faults > opponent_faults:
+        return 0.0
+    return 0.5
+
+
 @dataclass(frozen=True)
 class PoolEntry:
     id: str

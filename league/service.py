@@ -45,7 +45,7 @@ from agents.tsac.policy import EVAL_MODE, ActingMode, save_policy
 from league.curriculum import Curriculum, CurriculumConfig, CurriculumKind
 from league.episode import EpochTotals
 from league.metrics import LeagueMetrics
-from league.pool import BASELINE_ID, OpponentPool, PoolError, PoolState, Sampling
+from league.pool import BASELINE_ID, OpponentPool, PoolError, PoolState, Sampling, WinBy
 from league.ray_runtime import RayAddressError, init_ray
 from league.run_dir import RunDir
 from league.workers import EpisodeStats, LocalExecutor, OpponentSpec, RayExecutor
@@ -114,6 +114,8 @@ class LeagueConfig:
     """The permanent opponents (agent names, the baseline always among them): an opponent
     ladder, e.g. ("baseline", "baseline-weak", "hold"), which PFSP sampling lets fade as the
     learner beats them."""
+    win_by: WinBy = WinBy.RESULT
+    """What beats an opponent in the win rates PFSP reads (`league.pool.WinBy`)."""
     win_rate_decay: float = 0.99
     publish_every: int = 50
     """Updates between weight publications to the workers."""
@@ -379,7 +381,7 @@ class League:
                     self._publish()
         for ep in result.episodes:
             self.totals.add_episode(ep.row, opponent=ep.opponent)
-            self.pool.record(ep.opponent, ep.score, cfg.win_rate_decay)
+            self.pool.record(ep.opponent, ep.score(cfg.win_by), cfg.win_rate_decay)
             self.curriculum.record(ep.crossed)
             if self.metrics is not None:
                 self.metrics.episode(ep.opponent, ep.row)

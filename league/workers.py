@@ -21,6 +21,7 @@ import torch
 from agents.rl.replay import Batch
 from agents.tsac.policy import EVAL_MODE, ActingMode
 from league.episode import episode_row, play_episode
+from league.pool import WinBy, episode_score
 from envs.rewards import RewardConfig
 
 
@@ -56,15 +57,9 @@ class EpisodeStats:
     def faults(self) -> int:
         return self.row["faults"]
 
-    @property
-    def score(self) -> float:
-        """For the win-rate table: 1 a goal scored (or the opponent's fault), 0 a goal
-        conceded (or our fault), 0.5 otherwise."""
-        if self.goals > self.concedes or self.opponent_faults > self.faults:
-            return 1.0
-        if self.concedes > self.goals or self.faults > self.opponent_faults:
-            return 0.0
-        return 0.5
+    def score(self, win_by: WinBy) -> float:
+        """For the win-rate table (`league.pool.episode_score`)."""
+        return episode_score(self.goals, self.concedes, self.faults, self.opponent_faults, win_by)
 
 
 class WorkerResult(NamedTuple):

@@ -19,7 +19,7 @@ from agents.storage import sha256_file
 from agents.tsac import TsacConfig, TsacLearner
 from league.cli import main
 from league.curriculum import Curriculum, CurriculumConfig, CurriculumKind
-from league.pool import OpponentPool, PoolError, Sampling, pfsp_weight, sampling_probabilities
+from league.pool import OpponentPool, PoolError, Sampling, WinBy, episode_score, pfsp_weight, sampling_probabilities
 from league.service import League, LeagueConfig
 
 TINY = TsacConfig(hidden=(32, 32), batch_size=32, buffer_size=20_000, critic_warmup=200, actor_warmup=200,
@@ -74,6 +74,24 @@ def test_pfsp_weights_equal_hand_computed_values(tmp_path):
     # wins 1 -> 0.5 * 1 + 1 = 1.5 -> 0.5 * 1.5 + 0 = 0.75; games 1 -> 1.5 -> 1.75
     assert (wr.wins, wr.games) == (0.75, 1.75)
     assert pool.win_rate("baseline") == pytest.approx(0.75 / 1.75)
+
+
+def test_episode_scores_by_result_and_by_goals():
+    """(goals, concedes, faults, opponent's faults) -> score under each `WinBy`."""
+    cases = {  # result, goals
+        (1, 0, 0, 0): (1.0, 1.0),
+        (0, 1, 0, 0): (0.0, 0.0),
+        (0, 0, 0, 0): (0.5, 0.0),  # a 0:0 draw: half a win, or not beaten
+        (0, 0, 0, 1): (1.0, 0.0),  # hold faulted: a win, or not beaten
+        (0, 0, 1, 0): (0.0, 0.0),
+        (1, 1, 0, 0): (0.5, 0.0),
+    }
+    for (goals, concedes, faults, opponent_faults), expected in cases.items():
+        got = tuple(episode_score(goals, concedes, faults, opponent_faults, w) for w in (WinBy.RESULT, WinBy.GOALS))
+        assert got == expected, (goals, concedes, faults, opponent_faults)
+    assert _parsed_league_config().win_by is WinBy.RESULT
+    assert _parsed_league_config("--win-by", "goals").win_by is WinBy.GOALS
+    assert LeagueConfig.from_json(_parsed_league_config("--win-by", "goals").to_json()).win_by is WinBy.GOALS
 
 
 def test_pool_sampling_is_reproducible_under_a_seed(tmp_path):
