@@ -185,6 +185,9 @@ def build_parser() -> argparse.ArgumentParser:
     play.add_argument("--snapshot-step", type=_non_negative_int, default=None,
                       help="the step --snapshot shows (default: the match's middle)")
     play.add_argument("--json", action="store_true", help="print the result as JSON")
+    play.add_argument("--opponent-ee", action="store_true",
+                      help="observations carry the opponent's end-effector (23 floats, as the 2023 challenge's): "
+                           "the baseline aims past the defender; other agents see the 20 floats as always")
     play.add_argument("--physics", choices=physics_choices, default=PhysicsProfile.CHALLENGE.value,
                       help="the table's physics profile (default challenge: the 2023 challenge simulator's)")
     play.add_argument("--acting", choices=acting_choices, default=None,
@@ -328,7 +331,7 @@ def _play(args: argparse.Namespace) -> int:
         return 2
     width, height = args.video_size
     env = EnvConfig(physics=PhysicsProfile(args.physics), render_width=width, render_height=height,
-                    render_camera=args.camera)
+                    render_camera=args.camera, opponent_ee_in_obs=args.opponent_ee)
     try:
         config = MatchConfig(steps=args.steps, seed=args.seed, video_path=args.video, snapshot_path=args.snapshot,
                              snapshot_step=args.snapshot_step, env=env)
@@ -340,7 +343,8 @@ def _play(args: argparse.Namespace) -> int:
     switches = {side: agent.policy.switches for side, agent in (("home", home), ("away", away))
                 if hasattr(getattr(agent, "policy", None), "switches")}
     if args.json:
-        extra = {"steps_per_s": result.steps_per_s, "physics": args.physics, "acting": acting.value if switches else None,
+        extra = {"steps_per_s": result.steps_per_s, "physics": args.physics, "opponent_ee": args.opponent_ee,
+                 "acting": acting.value if switches else None,
                  "option_switches": switches}
         print(json.dumps(asdict(result) | extra, indent=2))
     else:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.base import Agent
+from agents.base import Agent, observation_for
 from envs import constants as C
 from envs.parallel_env import AirHockeyParallelEnv, EnvConfig
 from league.episode import AttackTally, EpisodeTally
@@ -127,6 +127,7 @@ class TimedAgent:
 
     def __init__(self, agent: Agent) -> None:
         self.agent, self.name, self.times = agent, agent.name, []
+        self.observes_opponent_ee = getattr(agent, "observes_opponent_ee", False)
 
     def reset(self, seed: int | None = None) -> None:
         self.agent.reset(seed)
@@ -165,7 +166,7 @@ def play_match(home: Agent, away: Agent, config: MatchConfig) -> MatchResult:
                     recorder.add(picture)
                 if snapshot_frame:
                     save_snapshot(Path(config.snapshot_path), picture)
-            actions = {side: agents[side].act(observations[side]) for side in C.ROBOTS}
+            actions = {side: agents[side].act(observation_for(agents[side], observations[side])) for side in C.ROBOTS}
             observations, _, terminations, truncations, infos = env.step(actions)
             for side in C.ROBOTS:
                 tallies[side].add_step(infos[side])

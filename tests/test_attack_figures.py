@@ -51,3 +51,31 @@ def test_a_match_reports_the_baselines_strikes_against_hold():
     # A strike at a resting puck sends it off faster than the mallet (the profile's ~1.48).
     assert 1.2 < home.strike_speed_median / home.mallet_speed_median < 1.8
     assert "attack" in result.summary() and "strikes" in result.summary()
+
+
+class _WidthRecorder(HoldAgent):
+    """A held mallet that records the observation widths it is given."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.widths: set[int] = set()
+
+    def act(self, obs):
+        self.widths.add(len(obs))
+        return super().act(obs)
+
+
+def test_with_the_opponent_ee_in_view_each_agent_gets_the_width_it_takes(monkeypatch):
+    """`league play --opponent-ee`: the baseline sees 23 floats (and aims past the defender),
+    an agent without `observes_opponent_ee` the 20 it always had."""
+    from envs import EnvConfig
+
+    seen = []
+    act = BaselineAgent.act
+    monkeypatch.setattr(BaselineAgent, "act", lambda self, obs: seen.append(len(obs)) or act(self, obs))
+    other = _WidthRecorder()
+    play_match(BaselineAgent(), other, MatchConfig(steps=100, env=EnvConfig(opponent_ee_in_obs=True)))
+    assert set(seen) == {23} and other.widths == {20}
+    seen.clear()
+    play_match(BaselineAgent(), HoldAgent(), MatchConfig(steps=50))
+    assert set(seen) == {20}

@@ -39,8 +39,12 @@ def test_play_passes_the_physics_profile_to_the_match(capsys, monkeypatch):
     real_play_match = league.match.play_match
     monkeypatch.setattr(league.match, "play_match", lambda h, a, config: configs.append(config) or real_play_match(h, a, config))
     assert main(["play", "baseline", "hold", "--steps", "100", "--json", "--physics", "real-table"]) == 0
-    assert json.loads(capsys.readouterr().out)["physics"] == "real-table"
-    assert configs[0].env.physics is PhysicsProfile.REAL_TABLE
+    out = json.loads(capsys.readouterr().out)
+    assert out["physics"] == "real-table" and out["opponent_ee"] is False
+    assert configs[0].env.physics is PhysicsProfile.REAL_TABLE and not configs[0].env.opponent_ee_in_obs
+    assert main(["play", "baseline", "hold", "--steps", "100", "--json", "--opponent-ee"]) == 0
+    assert json.loads(capsys.readouterr().out)["opponent_ee"] is True
+    assert configs[1].env.opponent_ee_in_obs
 
 
 @pytest.mark.parametrize(

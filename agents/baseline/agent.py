@@ -142,6 +142,8 @@ class BaselineAgent:
     """The league's permanent scripted opponent, with the agent interface."""
 
     name = "baseline"
+    observes_opponent_ee = True
+    """It aims past the opponent's mallet where the observation carries it."""
 
     def __init__(self, config: BaselineConfig | None = None, kinematics: ArmKinematics | None = None) -> None:
         self.config = config or BaselineConfig()
