@@ -330,13 +330,13 @@ class BaselineAgent:
         # The path reaches the hitting speed `coast` before the contact point and holds it.
         speed = self._hit_velocity_scale
         coast = self._coast_distance(strike, float(np.linalg.norm(hit - ee_pos)))
-        remaining = (self._arrival_step - self._step) * C.CONTROL_DT_S - coast / speed
+        remaining = (self._arrival_step - self._step) * C.CONTROL_DT_S - coast / max(speed, 0.1)
         if remaining < 0.04:
             self._hit_done = True  # the path's coast and follow-through take over
             return
         corner = strike.kind == "corner"  # no follow-through into the corner: the puck must get out
         self._new_path(ee_pos, ee_vel, hit - coast * direction, direction * speed, remaining,
-                       settle_s=0.05 if corner else 0.15, coast_s=coast / speed + (0.0 if corner else 0.06))
+                       settle_s=0.05 if corner else 0.15, coast_s=coast / max(speed, 0.1) + (0.0 if corner else 0.06))
 
     def _coast_distance(self, strike: Strike, run_up: float) -> float:
         """How far before contact a hit is at speed: none for a corner clear (it must stop
