@@ -490,6 +490,14 @@ def _plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def expected_total_steps(steps_seen: int, epoch_steps: int, epochs_done: int, epochs: int, steps_per_epoch: int) -> int:
+    """The env steps a league run will have seen at its end, as far as known now: the
+    finished epochs' actual steps (each overshoots its budget) plus a budget per epoch left,
+    and never less than the steps already seen."""
+    finished = steps_seen - epoch_steps
+    return max(finished + max(epochs - epochs_done, 0) * steps_per_epoch, steps_seen)
+
+
 def _league_config(args: argparse.Namespace):
     """The `LeagueConfig` of a new run: the preset's recipe (`league.service.RECIPES`) where
     a flag is absent, the thesis defaults where the recipe is silent too."""
@@ -546,17 +554,20 @@ def _start(args: argparse.Namespace) -> int:
             print(f"dashboard {dashboard}  (token authentication: the browser asks for the token in ~/.ray/auth_token)")
         from tqdm import tqdm
 
-        # The bar counts the learner's env steps, which only grow (an epoch's last episodes
-        # overshoot its step budget), and advances by update() so that tqdm's smoothed rate,
-        # not the warm-up's speed, sets the remaining time.
-        total = config.epochs * config.steps_per_epoch
-        bar = tqdm(total=total, initial=min(league.learner.steps_seen, total), unit="step", mininterval=1.0,
+        # The bar counts the learner's env steps, which only grow, and advances by update() so
+        # that tqdm's smoothed rate, not the warm-up's speed, sets the remaining time. Its total
+        # grows by each epoch's overshoot (an epoch's last episodes run past its budget).
+        def total(lg) -> int:
+            return expected_total_steps(lg.learner.steps_seen, lg.epoch_steps, lg.epoch, config.epochs,
+                                        config.steps_per_epoch)
+
+        bar = tqdm(total=total(league), initial=league.learner.steps_seen, unit="step", mininterval=1.0,
                    smoothing=0.05, dynamic_ncols=True, desc="league")
 
         def progress(lg) -> None:
-            steps = min(lg.learner.steps_seen, bar.total)
-            if steps > bar.n:
-                bar.update(steps - bar.n)
+            bar.total = total(lg)
+            if lg.learner.steps_seen > bar.n:
+                bar.update(lg.learner.steps_seen - bar.n)
             t = lg.totals.s
             bar.set_postfix(epoch=lg.epoch + 1, upd=lg.learner.updates, goals=f"{t['goals']}:{t['concedes']}",
                             pool=len(lg.pool.entries), refresh=False)

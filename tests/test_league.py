@@ -94,6 +94,19 @@ def test_episode_scores_by_result_and_by_goals():
     assert LeagueConfig.from_json(_parsed_league_config("--win-by", "goals").to_json()).win_by is WinBy.GOALS
 
 
+def test_the_progress_bars_total_grows_by_each_epochs_overshoot():
+    from league.cli import expected_total_steps
+
+    # 3 epochs of 10,000: at the start; 2,000 into epoch 1; epoch 1 ended at 10,307;
+    # 500 steps into the last epoch's overshoot.
+    assert expected_total_steps(0, 0, 0, 3, 10_000) == 30_000
+    assert expected_total_steps(2_000, 2_000, 0, 3, 10_000) == 30_000
+    assert expected_total_steps(10_307, 0, 1, 3, 10_000) == 30_307
+    assert expected_total_steps(30_807, 10_500, 2, 3, 10_000) == 30_807
+    # A finished run (epochs done = epochs) is its steps.
+    assert expected_total_steps(31_000, 0, 3, 3, 10_000) == 31_000
+
+
 def test_pool_sampling_is_reproducible_under_a_seed(tmp_path):
     pool = OpponentPool.create(tmp_path / "pool", pool_size=4)
     for epoch in (1, 2, 3):
