@@ -352,7 +352,8 @@ class AirHockeyParallelEnv(ParallelEnv):
             and puck_vel_robot[0] > 0.0
             and self._last_toucher == agent
         )
-        if not (first_hit or entered_own_zone or crossed_line or events.scorer is not None):
+        faulted = events.faulter == agent and config.fault != 0.0
+        if not (first_hit or entered_own_zone or crossed_line or faulted or events.scorer is not None):
             return None
         return RewardEvents(
             first_hit=first_hit,
@@ -361,4 +362,5 @@ class AirHockeyParallelEnv(ParallelEnv):
             scored=events.scorer == agent,
             conceded=events.scorer is not None and events.scorer != agent,
             crossed_line=crossed_line,
+            faulted=faulted,
         )

@@ -16,6 +16,8 @@ goal               `goal` when the player scores
 concede            `concede` when the player concedes
 line_crossing      `line_crossing` each time the puck, last touched by the player, crosses
                    the line x = `line_x_robot` moving toward the opponent (curriculum line)
+fault              `fault` when the player faults (the puck stayed in its half for the rules'
+                   fault time); 0 in the thesis, where a fault only ends the episode
 =================  =========================================================================
 
 The thesis variants are weight settings: "origin" is the default; the curriculum line sets
@@ -30,7 +32,7 @@ from typing import NamedTuple
 
 from envs import constants as C
 
-REWARD_TERMS: tuple[str, ...] = ("hit", "hit_velocity", "own_zone", "goal", "concede", "line_crossing")
+REWARD_TERMS: tuple[str, ...] = ("hit", "hit_velocity", "own_zone", "goal", "concede", "line_crossing", "fault")
 
 
 @dataclass(frozen=True)
@@ -51,6 +53,10 @@ class RewardConfig:
     """Bonus for a crossing of the curriculum line; 0 disables the term."""
     line_x_robot: float = field(default_factory=lambda: C.GEOMETRY.x_robot(0.3))
     """The curriculum line, robot-frame x (m): 0.3 m into the opponent's half (1.81)."""
+    fault: float = 0.0
+    """Added when the player faults. The thesis has no such term: a fault only ends the
+    episode, at a value of 0, which a learner whose values run negative finds better than
+    playing on. The 2023 challenge counts three faults as a goal against (-goal / 3)."""
 
     def curriculum(self, eta: float, line_bonus: float) -> RewardConfig:
         """Thesis curriculum reward: eta * base reward + (1 - eta) * line bonus."""
@@ -74,6 +80,7 @@ class RewardEvents(NamedTuple):
     scored: bool = False
     conceded: bool = False
     crossed_line: bool = False
+    faulted: bool = False
 
 
 def reward_terms(config: RewardConfig, events: RewardEvents) -> dict[str, float]:
@@ -88,6 +95,7 @@ def reward_terms(config: RewardConfig, events: RewardEvents) -> dict[str, float]
         "goal": config.goal if events.scored else 0.0,
         "concede": config.concede if events.conceded else 0.0,
         "line_crossing": config.line_crossing if events.crossed_line else 0.0,
+        "fault": config.fault if events.faulted else 0.0,
     }
 
 

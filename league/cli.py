@@ -96,6 +96,33 @@ def _ratio(text: str) -> float:
     return value
 
 
+def _penalty(text: str) -> float:
+    """A finite reward weight <= 0 (a penalty)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not -1e4 <= value <= 0.0:
+        raise argparse.ArgumentTypeError(f"expected a penalty in [-10000, 0], got {text!r}")
+    return value
+
+
+def _add_reward_flags(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--fault-reward", type=_penalty, default=None,
+                        help="reward when the learner faults, e.g. -66.7 (a third of a goal, the 2023 "
+                             "challenge's rule); default 0, the thesis: a fault only ends the episode")
+
+
+def _reward_config(args: argparse.Namespace, base: dict | None = None):
+    """The `RewardConfig` of a new run: `base` (a recipe's reward fields), else the thesis
+    reward, with the reward flags on top."""
+    from agents.config_json import from_json
+    from envs.rewards import RewardConfig
+
+    reward = from_json(RewardConfig, base or {})
+    return reward if args.fault_reward is None else replace(reward, fault=args.fault_reward)
+
+
 def _widths(text: str) -> tuple[int, ...]:
     try:
         widths = tuple(int(w) for w in text.split(","))
@@ -221,6 +248,7 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--seed", type=int, default=0, help="seed of the run (default 0)")
     train.add_argument("--epoch-steps", type=_positive_int, default=20_000, help="env steps per epoch (default 20000)")
     _add_learner_flags(train)
+    _add_reward_flags(train)
     train.add_argument("--threads", type=_positive_int, default=2, help="torch threads (default 2)")
     train.add_argument("--demos", type=_non_negative_int, default=0,
                        help="TSAC: transitions of the baseline's play of the task turned into options and mixed "
@@ -262,6 +290,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="what beats an opponent in the win rates PFSP samples by: result (default: a goal or "
                             "its fault, a draw half) or goals (only more goals than conceded)")
     _add_learner_flags(start)
+    _add_reward_flags(start)
     start.add_argument("--eval-episodes", type=_non_negative_int, default=4, help="evaluation episodes per epoch (default 4)")
     start.add_argument("--learner-threads", type=_positive_int, default=2,
                        help="torch threads of the learner in the driver (default 2: at the thesis settings the "
@@ -458,7 +487,7 @@ def _train(args: argparse.Namespace) -> int:
             config = TrainConfig(run_dir=run_dir, task=Task(args.task), opponent=args.opponent, algo=args.algo,
                                  steps=args.steps or 100_000, seed=args.seed, epoch_steps=args.epoch_steps,
                                  learner=learner, torch_threads=args.threads, device=args.device or "auto",
-                                 demos=DemoConfig(args.demos, args.demo_fraction))
+                                 demos=DemoConfig(args.demos, args.demo_fraction), reward=_reward_config(args))
         trainer = Trainer(config, resume=args.resume is not None)
     except (ValueError, FileExistsError, CheckpointError) as error:
         print(f"league train: error: {error}", file=sys.stderr)
@@ -502,6 +531,7 @@ def _league_config(args: argparse.Namespace):
     """The `LeagueConfig` of a new run: the preset's recipe (`league.service.RECIPES`) where
     a flag is absent, the thesis defaults where the recipe is silent too."""
     from agents.tsac import ActingMode
+    from league.curriculum import CurriculumConfig
     from league.pool import Sampling, WinBy
     from league.service import RECIPES, LeagueConfig
 
@@ -519,6 +549,7 @@ def _league_config(args: argparse.Namespace):
                           eval_episodes=args.eval_episodes, seed=args.seed, pretrain_epochs=pretrain,
                           dashboard_host=args.dashboard_host, torch_threads=args.learner_threads,
                           device=args.device or "auto",
+                          curriculum=CurriculumConfig(base_reward=_reward_config(args, recipe.get("reward"))),
                           **({"eval_mode": ActingMode(args.eval_mode)} if args.eval_mode else {}))
     return config
 

@@ -99,6 +99,23 @@ def test_goal_and_hit_rewards_go_to_the_right_players():
     assert env.sim.puck_vel_world[0] > 0.0  # it left toward the opponent
 
 
+def test_the_fault_term_goes_to_the_player_who_faults():
+    # Both hold: the served puck rests in the server's half until the server faults (5 s).
+    env = AirHockeyParallelEnv(EnvConfig(reward=RewardConfig(fault=-50.0)))
+    observations, _ = env.reset(seed=0, options={"server": "away"})
+    hold = {side: HoldAgent().act(None) for side in C.ROBOTS}
+    totals = dict.fromkeys(C.ROBOTS, 0.0)
+    for _ in range(400):
+        _, rewards, terminations, _, infos = env.step(hold)
+        for side in C.ROBOTS:
+            totals[side] += infos[side]["reward_terms"]["fault"]
+            assert rewards[side] == sum(infos[side]["reward_terms"].values())
+        if terminations["home"]:
+            break
+    assert infos["home"]["outcome"] == "fault" and infos["home"]["events"].faulter == "away"
+    assert totals == {"home": 0.0, "away": -50.0}
+
+
 def test_mirrored_state_gives_identical_observations():
     env = AirHockeyParallelEnv(EnvConfig(opponent_ee_in_obs=True))
     env.reset(seed=0)

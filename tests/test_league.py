@@ -17,6 +17,7 @@ import torch
 
 from agents.storage import sha256_file
 from agents.tsac import TsacConfig, TsacLearner
+from envs.rewards import RewardConfig
 from league.cli import main
 from league.curriculum import Curriculum, CurriculumConfig, CurriculumKind
 from league.pool import OpponentPool, PoolError, Sampling, WinBy, episode_score, pfsp_weight, sampling_probabilities
@@ -257,6 +258,8 @@ def _tree(path: Path) -> list:
     (["--preset", "champion"], "invalid choice"),
     (["--pool-size", "0"], "positive integer"),
     (["--workers", "-2"], "positive integer"),
+    (["--fault-reward", "5"], "penalty"),
+    (["--fault-reward", "nan"], "penalty"),
 ])
 def test_start_rejects_bad_flags(args, message, tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:
@@ -448,6 +451,11 @@ def test_the_fast_preset_sets_its_recipe_and_given_flags_win():
     thesis = _parsed_league_config("--preset", "sl-origin")
     assert thesis.learner == TsacConfig() and thesis.fixed == ("baseline",) and thesis.sampling is Sampling.UNIFORM
     assert thesis.epochs == 10 and thesis.steps_per_epoch == 20_000
+    # The reward: the thesis's, unless the fault is weighted; the workers play with that reward.
+    assert thesis.curriculum_config().base_reward == RewardConfig()
+    faulty = _parsed_league_config("--preset", "fast", "--fault-reward", "-66.7")
+    assert faulty.curriculum_config().base_reward == RewardConfig(fault=-66.7)
+    assert Curriculum(faulty.curriculum_config()).reward_config().fault == -66.7
 
 
 def test_a_puck_frame_league_runs_and_its_snapshots_act_in_that_frame(tmp_path):

@@ -49,10 +49,13 @@ def test_reward_terms_by_hand():
     config = RewardConfig(line_crossing=7.0)
     terms = reward_terms(config, RewardEvents(first_hit=True, puck_vel_robot=(1.5, -0.4), crossed_line=True))
     assert terms == {"hit": 10.0, "hit_velocity": 30 * 1.5 + 5 * 0.4, "own_zone": 0.0, "goal": 0.0,
-                     "concede": 0.0, "line_crossing": 7.0}
+                     "concede": 0.0, "line_crossing": 7.0, "fault": 0.0}
     assert total_reward(terms) == pytest.approx(10 + 47 + 7)
     conceded = reward_terms(config, RewardEvents(conceded=True, entered_own_zone=True))
     assert total_reward(conceded) == -220.0
+    # The fault term is 0 unless weighted (the thesis), its weight when the player faults.
+    assert reward_terms(config, RewardEvents(faulted=True))["fault"] == 0.0
+    assert total_reward(reward_terms(RewardConfig(fault=-66.0), RewardEvents(faulted=True))) == -66.0
     assert tuple(terms) == REWARD_TERMS
 
 

@@ -195,6 +195,7 @@ def test_cli_train_resume_and_plot(tmp_path, capsys):
     (["--steps", "0"], "positive integer"),
     (["--utd", "-1"], "ratio"),
     (["--task", "juggle"], "invalid choice"),
+    (["--fault-reward", "10"], "penalty"),
 ])
 def test_cli_train_rejects_bad_flags(bad, message, capsys, tmp_path):
     with pytest.raises(SystemExit) as exit_info:
@@ -202,6 +203,16 @@ def test_cli_train_rejects_bad_flags(bad, message, capsys, tmp_path):
     assert exit_info.value.code == 2
     assert message in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_the_fault_reward_reaches_the_training_env_and_survives_resume(tmp_path):
+    from league.cli import _reward_config, build_parser
+
+    args = build_parser().parse_args(["train", "--fault-reward", "-66.7"])
+    config = TrainConfig(run_dir=tmp_path / "run", task=Task.GAME, opponent="hold", steps=10, reward=_reward_config(args))
+    trainer = Trainer(config)
+    assert trainer.env.env.config.reward.fault == -66.7
+    assert resume_config(tmp_path / "run").reward == config.reward
 
 
 def test_cli_train_unknown_opponent_and_missing_resume(capsys, tmp_path):

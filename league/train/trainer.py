@@ -42,7 +42,8 @@ from agents.storage import CheckpointError, atomic_write_json, read_json
 from agents.tsac import TsacConfig
 from agents.tsac.demos import DemoConfig, collect_demos
 from agents.tsac.learner import LEGACY_FIELDS
-from envs.rewards import REWARD_TERMS
+from envs.parallel_env import EnvConfig
+from envs.rewards import REWARD_TERMS, RewardConfig
 from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
 from league.csv_log import fmt
 from league.episode import EPISODE_FIELDS, UPDATE_FIELDS, EpochTotals, episode_row, play_episode
@@ -73,6 +74,8 @@ class TrainConfig:
     """Demonstrations mixed into every minibatch (`agents.tsac.demos`; TSAC only): the
     demonstrator's play of this task against this opponent, collected at the start (and
     again, identically, on resume)."""
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    """The learner's reward (the thesis's unless a term is reweighted, e.g. `fault`)."""
     success_window: int = 50
     """Episodes in the running success rate of the progress bar."""
 
@@ -140,9 +143,10 @@ class Trainer:
             self.totals = EpochTotals()
         self.episode_log = self.run_folder.log("episodes.csv", EPISODE_FIELDS, keep_rows=self.episodes if resume else None)
         self.epoch_log = self.run_folder.log("epochs.csv", EPOCH_FIELDS, keep_rows=self.epoch if resume else None)
-        self.env = AirHockeyTaskEnv(TaskConfig(task=config.task), self.opponent)
+        task = TaskConfig(task=config.task, env=EnvConfig(reward=config.reward))
+        self.env = AirHockeyTaskEnv(task, self.opponent)
         if config.demos.steps:
-            demo_env = AirHockeyTaskEnv(TaskConfig(task=config.task), make_agent(config.opponent))
+            demo_env = AirHockeyTaskEnv(task, make_agent(config.opponent))
             self.learner.add_demos(collect_demos(config.demos, demo_env, self.learner.config.option_frame,
                                                  seed=config.seed + DEMO_SEED_OFFSET), config.demos.fraction)
         self.agent = self._make_agent()
