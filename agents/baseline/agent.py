@@ -327,7 +327,9 @@ class BaselineAgent:
                 self._new_path(ee_pos, ee_vel, pre, np.zeros(2), self._travel_time(ee_pos, pre, cfg.travel_speed))
                 return
         # Re-aim at the latest estimate, keeping the committed arrival time.
-        # The path reaches the hitting speed `coast` before the contact point and holds it.
+        # The path reaches the hitting speed `coast` before the contact point and holds it. The
+        # coast shrinks with the distance left (a third of it), which keeps the path's end ahead
+        # of the mallet: fixed at the line-up, a re-plan behind the mallet broke a joint limit.
         speed = self._hit_velocity_scale
         coast = self._coast_distance(strike, float(np.linalg.norm(hit - ee_pos)))
         remaining = (self._arrival_step - self._step) * C.CONTROL_DT_S - coast / max(speed, 0.1)
