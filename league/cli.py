@@ -96,6 +96,16 @@ def _ratio(text: str) -> float:
     return value
 
 
+def _learning_rate(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0.0 < value <= 1.0:
+        raise argparse.ArgumentTypeError(f"expected a learning rate in (0, 1], got {text!r}")
+    return value
+
+
 def _penalty(text: str) -> float:
     """A finite reward weight <= 0 (a penalty)."""
     try:
@@ -145,6 +155,8 @@ def _add_learner_flags(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--utd", type=_ratio, default=None, help="learner updates per env step (default 1)")
     parser.add_argument("--mc-samples", type=_positive_int, default=None,
                         help="Monte Carlo samples of the termination's V (default 50)")
+    parser.add_argument("--alpha-lr", type=_learning_rate, default=None,
+                        help="learning rate of the entropy temperature alpha (default 1e-5, thesis; SAC's is 3e-4)")
     parser.add_argument("--form", choices=tuple(f.value for f in TsacForm), default=None,
                         help="TSAC's value estimates: the thesis code's (default) or its literal equations")
     parser.add_argument("--option-frame", choices=tuple(f.value for f in OptionFrame), default=None,
@@ -170,6 +182,8 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
         overrides["updates_per_step"] = args.utd
     if args.mc_samples is not None:
         overrides["mc_samples"] = args.mc_samples
+    if args.alpha_lr is not None:
+        overrides["alpha_lr"] = args.alpha_lr
     if args.form is not None:
         overrides["form"] = TsacForm(args.form)
     if args.option_frame is not None:

@@ -260,6 +260,7 @@ def _tree(path: Path) -> list:
     (["--workers", "-2"], "positive integer"),
     (["--fault-reward", "5"], "penalty"),
     (["--fault-reward", "nan"], "penalty"),
+    (["--alpha-lr", "0"], "learning rate"),
 ])
 def test_start_rejects_bad_flags(args, message, tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:
@@ -456,6 +457,7 @@ def test_the_fast_preset_sets_its_recipe_and_given_flags_win():
     faulty = _parsed_league_config("--preset", "fast", "--fault-reward", "-66.7")
     assert faulty.curriculum_config().base_reward == RewardConfig(fault=-66.7)
     assert Curriculum(faulty.curriculum_config()).reward_config().fault == -66.7
+    assert _parsed_league_config("--preset", "fast", "--alpha-lr", "3e-4").learner.alpha_lr == 3e-4
 
 
 def test_a_puck_frame_league_runs_and_its_snapshots_act_in_that_frame(tmp_path):
