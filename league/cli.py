@@ -86,35 +86,23 @@ def _beta(text: str) -> float | None:
     return beta
 
 
-def _ratio(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not 0.0 < value <= 64.0:
-        raise argparse.ArgumentTypeError(f"expected a ratio in (0, 64], got {text!r}")
-    return value
+def _float_in(inside, expected: str):
+    """An argparse type: a float for which `inside(value)` holds (NaN never does)."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = float("nan")
+        if not inside(value):
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
+        return value
+
+    return parse
 
 
-def _learning_rate(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not 0.0 < value <= 1.0:
-        raise argparse.ArgumentTypeError(f"expected a learning rate in (0, 1], got {text!r}")
-    return value
-
-
-def _penalty(text: str) -> float:
-    """A finite reward weight <= 0 (a penalty)."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not -1e4 <= value <= 0.0:
-        raise argparse.ArgumentTypeError(f"expected a penalty in [-10000, 0], got {text!r}")
-    return value
+_ratio = _float_in(lambda v: 0.0 < v <= 64.0, "a ratio in (0, 64]")
+_learning_rate = _float_in(lambda v: 0.0 < v <= 1.0, "a learning rate in (0, 1]")
+_penalty = _float_in(lambda v: -1e4 <= v <= 0.0, "a penalty in [-10000, 0]")
 
 
 def _add_reward_flags(parser: argparse.ArgumentParser) -> None:
