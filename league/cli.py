@@ -269,7 +269,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="thesis recipe: SL = self-learning, CL = curriculum line / reward (default sl-origin); "
                             "fast: the best recipe measured here (README), flags given still win")
     start.add_argument("--epochs", type=_positive_int, default=None,
-                       help="epochs to train (default 10, --preset fast 15; with --resume: the run's own total unless given)")
+                       help="epochs to train (default 10, --preset fast 25; with --resume: the run's own total unless given)")
     start.add_argument("--steps-per-epoch", type=_positive_int, default=None,
                        help="env steps per epoch (default 20000, thesis; --preset fast: 10000)")
     start.add_argument("--workers", type=_positive_int, default=2, help="match workers (default 2)")
@@ -281,7 +281,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="interface of the embedded Ray's dashboard (default 127.0.0.1; 0.0.0.0 exposes it)")
     start.add_argument("--pretrain-epochs", type=_non_negative_int, default=None,
                        help="SL presets: epochs against the baseline only before the pool joins "
-                            "(default: the thesis's 100, or half of --epochs when that is less)")
+                            "(default: the thesis's 100, or half of --epochs when that is less; --preset fast: 7)")
     start.add_argument("--fixed", default=None,
                        help="permanent opponents, comma-separated agent names with the baseline among them "
                             "(default baseline; a ladder: baseline,baseline-weak,hold, best with --sampling pfsp-hard; "
@@ -540,7 +540,8 @@ def _league_config(args: argparse.Namespace):
     recipe = RECIPES.get(args.preset, {})
     learner = _learner_config(args, recipe.get("learner"))
     epochs = args.epochs or recipe.get("epochs", 10)
-    pretrain = min(100, epochs // 2) if args.pretrain_epochs is None else args.pretrain_epochs
+    pretrain = (recipe.get("pretrain_epochs", min(100, epochs // 2)) if args.pretrain_epochs is None
+                else args.pretrain_epochs)
     fixed = args.fixed.split(",") if args.fixed is not None else recipe.get("fixed", ["baseline"])
     config = LeagueConfig(run_dir=args.run_dir, pool_size=args.pool_size, preset=args.preset, epochs=epochs,
                           steps_per_epoch=args.steps_per_epoch or recipe.get("steps_per_epoch", 20_000),

@@ -67,13 +67,15 @@ PRESETS: dict[str, tuple[bool, CurriculumKind]] = {
 #: on this 2-core machine (README, "A recipe").
 RECIPES: dict[str, dict] = {
     "fast": {
-        "epochs": 15,
+        "epochs": 25,
+        "pretrain_epochs": 7,
         "steps_per_epoch": 10_000,
         "fixed": ["baseline", "baseline-weak", "hold"],
         "sampling": "pfsp-hard",
         "learner": {"fixed_beta": 0.5, "critic_warmup": 10_000, "actor_warmup": 10_000, "termination_warmup": 10_000,
                     "option_frame": OptionFrame.PUCK.value, "option_low": list(OptionFrame.PUCK.option_box[0]),
                     "option_high": list(OptionFrame.PUCK.option_box[1])},
+        "reward": {"fault": -66.7},
     },
 }
 

@@ -443,6 +443,8 @@ def test_the_fast_preset_sets_its_recipe_and_given_flags_win():
     assert fast.learner.fixed_beta == 0.5 and fast.learner.critic_warmup == 10_000
     assert fast.learner.option_frame is OptionFrame.PUCK
     assert (fast.learner.option_low, fast.learner.option_high) == OptionFrame.PUCK.option_box
+    assert fast.curriculum_config().base_reward == RewardConfig(fault=-66.7)
+    assert fast.pretrain_epochs == RECIPES["fast"]["pretrain_epochs"] == 7
     mine = _parsed_league_config("--preset", "fast", "--beta", "learned", "--sampling", "uniform", "--fixed", "baseline",
                                  "--option-frame", "table", "--epochs", "3", "--warmup", "500")
     assert mine.learner.fixed_beta is None and mine.sampling is Sampling.UNIFORM and mine.fixed == ("baseline",)
@@ -454,9 +456,10 @@ def test_the_fast_preset_sets_its_recipe_and_given_flags_win():
     assert thesis.epochs == 10 and thesis.steps_per_epoch == 20_000
     # The reward: the thesis's, unless the fault is weighted; the workers play with that reward.
     assert thesis.curriculum_config().base_reward == RewardConfig()
-    faulty = _parsed_league_config("--preset", "fast", "--fault-reward", "-66.7")
-    assert faulty.curriculum_config().base_reward == RewardConfig(fault=-66.7)
-    assert Curriculum(faulty.curriculum_config()).reward_config().fault == -66.7
+    faulty = _parsed_league_config("--preset", "sl-origin", "--fault-reward", "-50")
+    assert faulty.curriculum_config().base_reward == RewardConfig(fault=-50.0)
+    assert Curriculum(faulty.curriculum_config()).reward_config().fault == -50.0
+    assert _parsed_league_config("--preset", "fast", "--fault-reward", "0").curriculum_config().base_reward == RewardConfig()
     assert _parsed_league_config("--preset", "fast", "--alpha-lr", "3e-4").learner.alpha_lr == 3e-4
 
 
