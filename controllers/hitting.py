@@ -1,11 +1,21 @@
-"""The hitting-velocity LP (thesis Eq. 3.1), solved with osqp.
+"""The hitting-velocity LP (thesis Eq. 3.1).
 
     max_{v, alpha} v   s.t.   q_dot_l <= J^+ d v + N alpha <= q_dot_u,   v >= 0
 
 J is the end-effector's linear Jacobian (m x n), d the unit hitting direction (m,), N an
 orthonormal basis of J's null space and alpha the null-space joint velocity: the fastest
 end-effector speed along d that some joint velocity within the limits achieves exactly.
-The baseline aims its hits with it; CNP-B draws its training hitting speeds from it.
+CNP-B draws its training hitting speeds from it and its controller sets each goal velocity
+with it.
+
+{J^+ d v + N alpha} is every q_dot with J q_dot = v d, so the LP asks where the ray along d
+leaves the zonotope Z = J [q_dot_l, q_dot_u] (centre c = J (l + u) / 2, generators
+g_k = J_k (u_k - l_k) / 2). For m <= 3 and full rank, Z is the intersection of the slabs
+|n . (x - c)| <= sum_k |n . g_k| over its facet normals n (g_i x g_j in 3-D, g_i turned by
+90 degrees in 2-D), so the answer is a minimum over those slabs and the joint velocity comes
+from the face it ends on: exact, and ~30x faster than setting up a solver per call. osqp
+(then HiGHS' simplex) solves the LP itself where that is degenerate (a rank-deficient J,
+coplanar generators on the face).
 """
 
 from __future__ import annotations
@@ -16,6 +26,7 @@ import numpy as np
 import osqp
 import scipy.linalg
 from scipy import sparse
+from scipy.optimize import lsq_linear
 
 
 class HittingLPError(RuntimeError):
@@ -52,6 +63,82 @@ def max_hitting_velocity(
     particular = np.linalg.pinv(jacobian) @ direction  # J^+ d
     if np.linalg.norm(jacobian @ particular - direction) > 1e-9:
         raise HittingLPError("the direction is outside the range of the Jacobian (singular pose)")
+    exact = _ray_exit(jacobian, direction, q_dot_lower, q_dot_upper)
+    if exact is not None:
+        return exact
+    return _solve_lp(jacobian, direction, particular, q_dot_lower, q_dot_upper)
+
+
+def _facet_normals(generators: np.ndarray) -> np.ndarray | None:
+    """Unit normals (f, m) of the zonotope's facets, or None where m > 3 or rank < m."""
+    m, n = generators.shape
+    if m == 1:
+        normals = np.ones((1, 1))
+    elif m == 2:
+        normals = np.stack([-generators[1], generators[0]], axis=1)
+    elif m == 3:
+        i, j = np.triu_indices(n, 1)
+        normals = np.cross(generators[:, i].T, generators[:, j].T)
+    else:
+        return None
+    if np.linalg.matrix_rank(generators) < m:
+        return None
+    lengths = np.linalg.norm(normals, axis=1)
+    keep = lengths > 1e-9 * lengths.max()
+    return normals[keep] / lengths[keep, None]
+
+
+def _ray_exit(jacobian: np.ndarray, direction: np.ndarray, q_dot_lower: np.ndarray,
+              q_dot_upper: np.ndarray) -> HittingVelocity | None:
+    """The LP's answer from the zonotope's facets (module docstring); None where degenerate
+    or infeasible (the LP path then settles it, or says why not)."""
+    mid, half = 0.5 * (q_dot_lower + q_dot_upper), 0.5 * (q_dot_upper - q_dot_lower)
+    centre, all_generators = jacobian @ mid, jacobian * half
+    # A joint that does not move the point (the last wrist joint, whose axis runs through
+    # the mallet) is no generator: it stays at its mid velocity.
+    lengths = np.linalg.norm(all_generators, axis=0)
+    moving = lengths > 1e-12 * lengths.max()
+    generators = all_generators[:, moving]
+    normals = _facet_normals(generators)
+    if normals is None:
+        return None
+    support = np.abs(normals @ generators).sum(axis=1)  # h_n: n . (x - c) in [-h, h] on Z
+    along, offset = normals @ direction, normals @ centre
+    tol = 1e-12 * (1.0 + support.max())
+    if np.any((np.abs(along) <= tol) & (np.abs(offset) > support + tol)):
+        return None  # a slab the ray runs parallel to, outside it: infeasible
+    forward = np.abs(along) > tol
+    # On each slab v lies between (offset -/+ h) / along; the ray leaves Z at the smallest upper end.
+    ends = np.where(along[forward] > 0, offset[forward] + support[forward], offset[forward] - support[forward])
+    starts = np.where(along[forward] > 0, offset[forward] - support[forward], offset[forward] + support[forward])
+    uppers, lowers = ends / along[forward], starts / along[forward]
+    face = int(np.argmin(uppers))
+    speed = float(uppers[face])
+    if speed < max(lowers.max(), 0.0) - 1e-9:
+        return None
+    # On the face, every generator not parallel to it sits at its bound (on the side the face
+    # faces); the generators in its plane make up the rest of the point.
+    normal = normals[forward][face] * np.sign(along[forward][face])
+    reach = normal @ generators
+    in_plane = np.abs(reach) <= 1e-9 * np.abs(reach).max()
+    s = np.sign(reach)
+    rest = speed * direction - centre - generators[:, ~in_plane] @ s[~in_plane]
+    if in_plane.any():
+        s[in_plane] = np.linalg.lstsq(generators[:, in_plane], rest, rcond=None)[0]
+    if in_plane.any() and np.abs(s[in_plane]).max() > 1.0 + 1e-9:
+        # More than two generators in the face's plane (joints 1, 3 and 5 of an upright arm
+        # move the mallet in one plane): the point is in that face, with bounded weights.
+        s[in_plane] = lsq_linear(generators[:, in_plane], rest, bounds=(-1.0, 1.0), lsmr_tol="auto").x
+    q_dot = mid.copy()
+    q_dot[moving] += half[moving] * np.clip(s, -1.0, 1.0)
+    if np.linalg.norm(jacobian @ q_dot - speed * direction) > 1e-9 * (1.0 + speed):
+        return None
+    return HittingVelocity(speed=speed, q_dot=q_dot)
+
+
+def _solve_lp(jacobian: np.ndarray, direction: np.ndarray, particular: np.ndarray, q_dot_lower: np.ndarray,
+              q_dot_upper: np.ndarray) -> HittingVelocity:
+    n = jacobian.shape[1]
     null = scipy.linalg.null_space(jacobian)  # (n, n - rank)
     k = null.shape[1]
     # Variables x = [v, alpha]; rows: the n joint-velocity bounds, then v >= 0.

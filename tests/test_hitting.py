@@ -75,3 +75,39 @@ def test_lp_matches_an_exact_simplex_solve_on_random_table_poses():
         np.testing.assert_allclose(jac.ee @ result.q_dot, result.speed * direction, atol=1e-6)
         checked += 1
     assert checked >= 20
+
+
+def test_facet_solution_equals_the_simplex_on_random_boxes_and_is_the_path_taken():
+    """The zonotope-facet answer (`_ray_exit`) against HiGHS on random 1-, 2- and 3-row
+    Jacobians with asymmetric limits (the box's centre off zero); it must be what
+    `max_hitting_velocity` returns for generic problems, not a silent fallback."""
+    from scipy.optimize import linprog
+
+    from controllers.hitting import _ray_exit
+
+    rng, solved = np.random.default_rng(3), 0
+    for trial in range(90):
+        m = 1 + trial % 3
+        jac = rng.normal(size=(m, 7))
+        lower = -rng.uniform(0.5, 2.0, 7)
+        upper = rng.uniform(0.5, 2.0, 7)
+        direction = rng.normal(size=m)
+        direction /= np.linalg.norm(direction)
+        fast = _ray_exit(jac, direction, lower, upper)
+        # The LP in q_dot directly: max v s.t. J q_dot = v d, l <= q_dot <= u, v >= 0.
+        exact = linprog(np.r_[-1.0, np.zeros(7)], A_eq=np.hstack([-direction[:, None], jac]), b_eq=np.zeros(m),
+                        bounds=[(0, None)] + list(zip(lower, upper)), method="highs")
+        assert fast is not None, f"trial {trial}: generic problem fell back to the LP"
+        assert fast.speed == pytest.approx(exact.x[0], rel=1e-9, abs=1e-12)
+        assert np.all(fast.q_dot >= lower - 1e-12) and np.all(fast.q_dot <= upper + 1e-12)
+        np.testing.assert_allclose(jac @ fast.q_dot, fast.speed * direction, atol=1e-9)
+        assert max_hitting_velocity(jac, direction, lower, upper).speed == pytest.approx(fast.speed, rel=1e-12)
+        solved += 1
+    assert solved == 90
+
+
+def test_rank_deficient_jacobians_still_get_the_lp_answer():
+    # Rows 1 and 2 equal: the facet form does not apply (rank 1 < 2), osqp/HiGHS answer.
+    jac = np.array([[1.0, 1.0, 0.0], [1.0, 1.0, 0.0]])
+    result = max_hitting_velocity(jac, [1.0, 1.0], [-1.0, -2.0, -1.0], [1.0, 2.0, 1.0])
+    assert result.speed == pytest.approx(3.0 * np.sqrt(2.0), abs=1e-6)
