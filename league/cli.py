@@ -317,9 +317,9 @@ def build_parser() -> argparse.ArgumentParser:
     cnpb_commands = cnpb.add_subparsers(dest="cnpb_command", required=True)
     cnpb_train = cnpb_commands.add_parser("train", help="train the planner on the constraint losses")
     cnpb_train.add_argument("--steps", type=_positive_int, default=None, help="gradient steps (default 3000)")
-    cnpb_train.add_argument("--strategy", choices=("fixed", "paired", "pretrained"), default="pretrained",
+    cnpb_train.add_argument("--strategy", choices=("fixed", "paired", "pretrained", "failures"), default="pretrained",
                             help="thesis Table 3.3: fixed start/goal pairs (1), bank points paired afresh (2), half "
-                                 "the starts mid-motion on the planner's own plans (3, default)")
+                                 "the starts mid-motion on the planner's own plans (3, default), 3 with failed problems fed back (4)")
     cnpb_train.add_argument("--points", type=_positive_int, default=2000, help="table points in the bank (default 2000)")
     cnpb_train.add_argument("--batch-size", type=_positive_int, default=128, help="problems per step (default 128)")
     cnpb_train.add_argument("--hidden", type=_widths, default=None, help="hidden layers (default 256,256,256)")

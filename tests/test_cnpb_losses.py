@@ -67,16 +67,35 @@ def test_losses_differentiate_to_the_control_points():
 
 
 def test_the_schedule_raises_a_weight_only_while_its_term_is_above_threshold():
-    config = LossConfig(alpha_step=0.5)
+    # gamma 0.5: a step moves alpha by 0.5 * clip(log(L / threshold), -10, 10).
+    config = LossConfig(alpha_rate=0.5)
     weights = LossWeights(config)
     zero = {name: torch.tensor(0.0) for name in LOSS_TERMS}
     assert weights.step({**zero, "t_loss": torch.tensor(3.0)}) == []  # time is never bounded
+    assert weights.alpha == LossWeights(config).alpha  # all at their floors: nothing moved
+    at = config.thresholds["q_loss"]
+    assert weights.step({**zero, "q_loss": torch.tensor(at)}) == []  # at the threshold: not above, not moved
+    assert weights.alpha == LossWeights(config).alpha
     before = dict(weights.alpha)
     assert weights.step({**zero, "q_dot_loss": torch.tensor(1.0)}) == ["q_dot_loss"]
-    assert weights.alpha["q_dot_loss"] == before["q_dot_loss"] + 0.5
+    assert weights.alpha["q_dot_loss"] == pytest.approx(before["q_dot_loss"] + 0.5 * 10.0)  # log(1e6) = 13.8, clipped
     assert all(weights.alpha[n] == before[n] for n in LOSS_TERMS if n != "q_dot_loss")
-    at = config.thresholds["q_loss"]
-    assert weights.step({**zero, "q_loss": torch.tensor(at)}) == []  # at the threshold: not above
+    raised = weights.alpha["q_dot_loss"]
+    e = np.e  # a term e times its threshold: alpha + 0.5 exactly
+    assert weights.step({**zero, "q_dot_loss": torch.tensor(e * config.thresholds["q_dot_loss"])}) == ["q_dot_loss"]
+    assert weights.alpha["q_dot_loss"] == pytest.approx(raised + 0.5)
+    # Below its threshold a raised weight falls back, to its start and no further.
+    weights.step({**zero, "q_dot_loss": torch.tensor(config.thresholds["q_dot_loss"] / e)})
+    assert weights.alpha["q_dot_loss"] == pytest.approx(raised)
+    for _ in range(5):
+        weights.step(zero)
+    assert weights.alpha["q_dot_loss"] == before["q_dot_loss"]
+    # ... and never rises past alpha_max.
+    capped = LossWeights(LossConfig(alpha_rate=0.5, alpha_max=3.0))
+    for _ in range(5):
+        capped.step({**zero, "x_loss": torch.tensor(1.0)})
+    assert capped.alpha["x_loss"] == 3.0
+    weights.alpha["q_dot_loss"] = before["q_dot_loss"] + 0.5
     terms = {**zero, "q_dot_loss": torch.tensor(2.0), "t_loss": torch.tensor(1.0)}
     expected = np.exp(before["q_dot_loss"] + 0.5) * 2.0 + np.exp(before["t_loss"]) * 1.0
     assert float(weights.total(terms)) == pytest.approx(expected, rel=1e-6)

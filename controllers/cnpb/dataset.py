@@ -5,12 +5,14 @@ from IK at the table's height started from the home pose plus Gaussian noise ("n
 optimal configurations"), a hitting direction within `max_angle_deg` of +x, and the joint
 velocity of the hitting LP (`controllers.hitting`, thesis Eq. 3.1) at that posture — the
 fastest end-effector speed along the direction within the joint limits. A goal is a bank
-point with its LP velocity scaled by ζ ∈ [0, 1]; a start is a bank point at rest.
+point with its LP velocity scaled by ζ ∈ [0, 1], and a share `rest_goal_fraction` of goals
+with ζ = 0 exactly (arrive at rest: what the controller asks for an [x, y] option and after
+every hit; a continuous ζ never draws it); a start is a bank point at rest.
 
 Strategies (Table 3.3): FIXED (1) draws the start/goal pairs once; PAIRED (2) pairs bank
 points afresh in every minibatch; PRETRAINED (3) starts half of them mid-motion on a
-pre-trained planner's plans (`training.CnpbLearner`). Strategy 4 (failures fed back) is not
-built.
+pre-trained planner's plans; FAILURES (4) is 3 with the problems whose plans broke a
+constraint kept and fed back into later minibatches (`training.CnpbLearner`).
 """
 
 from __future__ import annotations
@@ -34,6 +36,9 @@ class Strategy(enum.Enum):
     """Table 3.3's strategy 3: half the problems start at rest at bank points, half at a random
     phase of a plan made by a pre-trained planner (moving: q̇ and q̈ of that plan), so the
     planner learns to re-plan mid-motion — what a switch of option asks of it."""
+    FAILURES = "failures"
+    """Table 3.3's strategy 4: strategy 3, and every problem whose plan broke a constraint is
+    added to a failure set that a share of each later minibatch is drawn from."""
 
 
 @dataclass(frozen=True)
@@ -45,11 +50,15 @@ class DatasetConfig:
     max_angle_deg: float = 60.0
     velocity_limit_scale: float = 0.8
     """The LP's joint-velocity bounds: this × 0.95 q̇_max (room to spare for the plan)."""
+    rest_goal_fraction: float = 0.25
+    """Share of goals at rest (ζ = 0) in training minibatches."""
     seed: int = 0
 
     def __post_init__(self) -> None:
         if self.points < 2:
             raise ValueError(f"the bank needs >= 2 points, got {self.points}")
+        if not 0 <= self.rest_goal_fraction <= 1:
+            raise ValueError(f"rest_goal_fraction must be in [0, 1], got {self.rest_goal_fraction}")
         if not 0 < self.velocity_limit_scale <= 1:
             raise ValueError(f"velocity_limit_scale must be in (0, 1], got {self.velocity_limit_scale}")
 
@@ -97,11 +106,14 @@ class Pairs(NamedTuple):
     goal_xy: torch.Tensor
 
 
-def draw_pairs(bank: PointBank, n: int, rng: np.random.Generator) -> Pairs:
-    """n problems from the bank: a start at rest, a goal with ζ × its LP velocity, ζ ~ U[0, 1]."""
+def draw_pairs(bank: PointBank, n: int, rng: np.random.Generator, rest_goal_fraction: float = 0.0) -> Pairs:
+    """n problems from the bank: a start at rest, a goal with ζ × its LP velocity, ζ ~ U[0, 1],
+    or ζ = 0 with probability `rest_goal_fraction`."""
     start = rng.integers(len(bank.xy), size=n)
     goal = (start + rng.integers(1, len(bank.xy), size=n)) % len(bank.xy)  # never the start itself
     zeta = rng.uniform(0.0, 1.0, size=(n, 1))
+    if rest_goal_fraction > 0:
+        zeta[rng.random(n) < rest_goal_fraction] = 0.0
     f = lambda a: torch.as_tensor(np.asarray(a), dtype=torch.float32)  # noqa: E731
     zeros = np.zeros((n, C.N_JOINTS))
     return Pairs(f(bank.q[start]), f(zeros), f(zeros), f(bank.q[goal]), f(zeta * bank.q_dot_hit[goal]),

@@ -18,15 +18,19 @@ match), so a plan with zero loss keeps every rule the env checks:
                  last `obstacle_tail` of the phase ("intermediate points do not include the
                  target point": a strike must arrive at the puck, not brush it on the way)
 
-Total loss Σ_i exp(α_i) L_i; α_i grows by `alpha_step` after each step in which L_i stays
-above its threshold (and never falls), so a constraint the planner keeps breaking weighs
-more and more — thesis Fig. 4.3's rising loss under strict thresholds.
+Total loss Σ_i exp(α_i) L_i, and after each step α_i += γ clip(log(L_i / ε_i), ±10) (Kicki
+et al.'s schedule, pkicki/cnp-b `alpha_update`, there once per epoch with γ = 0.01): a term
+above its threshold ε_i weighs more and more, one below it falls back — never below its
+start, never above `alpha_max`. (A first version only ever raised α by a fixed step: the
+weights reached e^20–e^24 in 2,000 steps and would overflow float32 in a long run — thesis
+Fig. 4.3's rising loss under strict thresholds.)
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
 import torch
 
 from controllers.cnpb.bspline import Trajectory
@@ -47,16 +51,19 @@ class LossConfig:
         "x_loss": 1e-6, "y_loss": 1e-6, "z_loss": 1e-5, "q_loss": 1e-6, "q_dot_loss": 1e-6, "link_loss": 1e-6,
         "t_loss": float("inf"), "obstacle": 1e-6})
     """Above its threshold a term's weight grows; t_loss never (time is minimised, not bounded)."""
-    alpha_step: float = 0.02
+    alpha_rate: float = 1e-2
+    """γ: the log-weights' step per unit of log(L / ε) (clipped to ±`alpha_log_clip`)."""
+    alpha_log_clip: float = 10.0
+    alpha_max: float = 30.0
     initial_alpha: dict[str, float] = field(default_factory=lambda: {"t_loss": -5.0})
-    """log-weights at the start (0 where not given)."""
+    """log-weights at the start (0 where not given), also their floor."""
 
     def __post_init__(self) -> None:
         unknown = sorted((set(self.thresholds) | set(self.initial_alpha)) - set(LOSS_TERMS))
         if unknown:
             raise ValueError(f"unknown CNP-B loss terms {unknown}; terms: {', '.join(LOSS_TERMS)}")
-        if self.huber_delta <= 0 or self.alpha_step < 0 or not 0 <= self.obstacle_tail < 1:
-            raise ValueError("huber_delta must be > 0, alpha_step >= 0 and obstacle_tail in [0, 1)")
+        if self.huber_delta <= 0 or self.alpha_rate < 0 or self.alpha_log_clip <= 0 or not 0 <= self.obstacle_tail < 1:
+            raise ValueError("huber_delta and alpha_log_clip must be > 0, alpha_rate >= 0 and obstacle_tail in [0, 1)")
 
 
 def huber(x: torch.Tensor, delta: float) -> torch.Tensor:
@@ -126,10 +133,15 @@ class LossWeights:
         return sum(torch.exp(torch.tensor(self.alpha[n], dtype=terms[n].dtype)) * terms[n] for n in LOSS_TERMS)
 
     def step(self, terms: dict[str, torch.Tensor]) -> list[str]:
-        """Raise α of every term above its threshold; returns their names."""
-        raised = []
+        """Move every α by γ log(L / ε) within [its start, alpha_max]; returns the names of
+        the terms above their threshold (those whose α rose, unless at the cap)."""
+        cfg, raised = self.config, []
         for name in LOSS_TERMS:
-            if float(terms[name].detach()) > self.config.thresholds.get(name, float("inf")):
-                self.alpha[name] += self.config.alpha_step
+            value, threshold = float(terms[name].detach()), cfg.thresholds.get(name, float("inf"))
+            with np.errstate(divide="ignore"):
+                log_ratio = float(np.clip(np.log(value / threshold), -cfg.alpha_log_clip, cfg.alpha_log_clip))
+            floor = float(cfg.initial_alpha.get(name, 0.0))
+            self.alpha[name] = float(np.clip(self.alpha[name] + cfg.alpha_rate * log_ratio, floor, max(cfg.alpha_max, floor)))
+            if value > threshold:
                 raised.append(name)
         return raised

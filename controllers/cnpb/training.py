@@ -37,15 +37,26 @@ class CnpbTrainConfig:
     lr: float = 3e-4
     seed: int = 0
     pretrained_refresh: int = 200
-    """`Strategy.PRETRAINED` without a given planner: the mid-motion starts come from a frozen
+    """Strategies 3 and 4 without a given planner: the mid-motion starts come from a frozen
     copy of the network being trained, refreshed every this many steps."""
+    arrival_fraction: float = 0.25
+    """Strategies 3 and 4: the share of mid-motion starts taken at the end of a plan that
+    arrives moving, with that plan's own goal at rest as the new goal — the stop after a hit
+    that the controller plans whenever a plan ends moving."""
+    failure_fraction: float = 0.25
+    """Strategy 4: the share of each minibatch drawn from the failure set (once it has any)."""
+    failure_capacity: int = 20_000
+    """Strategy 4: the failure set keeps the latest this many failed problems."""
 
     def __post_init__(self) -> None:
-        for name in ("fixed_pairs", "steps", "batch_size"):
+        for name in ("fixed_pairs", "steps", "batch_size", "failure_capacity"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
         if not self.lr > 0:
             raise ValueError(f"lr must be > 0, got {self.lr}")
+        for name in ("arrival_fraction", "failure_fraction"):
+            if not 0 <= getattr(self, name) <= 1:
+                raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)}")
 
 
 class CnpbLearner:
@@ -64,36 +75,60 @@ class CnpbLearner:
         self.fixed = draw_pairs(self.bank, config.fixed_pairs, np.random.default_rng(config.seed + 1)) \
             if config.strategy is Strategy.FIXED else None
         self.pretrained = pretrained
-        """Where strategy 3's mid-motion starts come from (None: a refreshed frozen copy)."""
+        """Where strategies 3-4's mid-motion starts come from (None: a refreshed frozen copy)."""
         self._given_pretrained = pretrained is not None
+        self.failures: Pairs | None = None
+        """Strategy 4's failure set: the latest `failure_capacity` problems whose plans broke a constraint."""
+
+    def _draw(self, n: int) -> Pairs:
+        return draw_pairs(self.bank, n, self.rng, self.config.dataset.rest_goal_fraction)
 
     def minibatch(self) -> Pairs:
         n = self.config.batch_size
         if self.fixed is not None:
             return take(self.fixed, torch.as_tensor(self.rng.integers(len(self.fixed.q0), size=n)))
-        if self.config.strategy is Strategy.PRETRAINED:
-            return cat_pairs(draw_pairs(self.bank, n - n // 2, self.rng), self._moving_starts(n // 2))
-        return draw_pairs(self.bank, n, self.rng)
+        if self.config.strategy not in (Strategy.PRETRAINED, Strategy.FAILURES):
+            return self._draw(n)
+        replayed = 0 if self.failures is None else int(round(self.config.failure_fraction * n))
+        fresh = n - replayed
+        parts = [self._draw(fresh - fresh // 2), self._moving_starts(fresh // 2)]
+        if replayed:
+            parts.append(take(self.failures, torch.as_tensor(self.rng.integers(len(self.failures.q0), size=replayed))))
+        return cat_pairs(*parts)
 
     @torch.no_grad()
     def _moving_starts(self, n: int) -> Pairs:
-        """n problems starting at a random phase of the pre-trained planner's plans of bank
-        problems, toward fresh bank goals."""
+        """n problems starting mid-motion on the pre-trained planner's plans of bank problems:
+        at a random phase toward a fresh bank goal, or (`arrival_fraction`) at the end of a
+        plan that arrives moving, back to its own goal at rest."""
         if not self._given_pretrained and (self.pretrained is None or self.steps % self.config.pretrained_refresh == 0):
             self.pretrained = copy.deepcopy(self.network).eval()
-        carrier = draw_pairs(self.bank, n, self.rng)
+        carrier = self._draw(n)
         traj = plan(self.pretrained, self.basis, *carrier[:5])
-        phase = torch.as_tensor(self.rng.integers(1, traj.q.shape[1] - 1, size=n))
+        last = traj.q.shape[1] - 1
+        arrival = torch.as_tensor(self.rng.random(n) < self.config.arrival_fraction) & (carrier.q_dotd.abs().amax(1) > 0)
+        phase = torch.where(arrival, last, torch.as_tensor(self.rng.integers(1, last, size=n)))
         rows = torch.arange(n)
-        goals = draw_pairs(self.bank, n, self.rng)
-        return Pairs(traj.q[rows, phase], traj.q_dot[rows, phase], traj.q_ddot[rows, phase], goals.qd, goals.q_dotd,
-                     goals.goal_xy)
+        goals = self._draw(n)
+        at_rest = arrival[:, None]
+        return Pairs(traj.q[rows, phase], traj.q_dot[rows, phase], traj.q_ddot[rows, phase],
+                     torch.where(at_rest, carrier.qd, goals.qd), torch.where(at_rest, 0.0, goals.q_dotd),
+                     torch.where(at_rest, carrier.goal_xy, goals.goal_xy))
+
+    def _remember_failures(self, pairs: Pairs, failed: torch.Tensor) -> None:
+        if not failed.any():
+            return
+        new = take(pairs, failed.nonzero()[:, 0])
+        kept = new if self.failures is None else cat_pairs(self.failures, new)
+        self.failures = take(kept, torch.arange(max(len(kept.q0) - self.config.failure_capacity, 0), len(kept.q0)))
 
     def step(self) -> dict[str, float]:
         """One gradient step; returns each term, the weighted total and the terms raised."""
         pairs = self.minibatch()
         traj = plan(self.network, self.basis, *pairs[:5])
-        terms = self.losses.terms(traj, pairs.goal_xy)
+        terms, values = self.losses.terms_and_values(traj, pairs.goal_xy)
+        if self.config.strategy is Strategy.FAILURES:
+            self._remember_failures(pairs, (values.detach() > 0).any(dim=2).any(dim=1))
         total = self.weights.total(terms)
         self.optimizer.zero_grad(set_to_none=True)
         total.backward()
@@ -111,6 +146,8 @@ class CnpbLearner:
         tensors = {f"network.{k}": v for k, v in self.network.state_dict().items()}
         if self.pretrained is not None:  # strategy 3's planner: resuming must draw the same starts
             tensors.update({f"pretrained.{k}": v for k, v in self.pretrained.state_dict().items()})
+        if self.failures is not None:
+            tensors.update({f"failures.{k}": v for k, v in self.failures._asdict().items()})
         opt_tensors, opt_meta = optimizer_state("optimizer", self.optimizer)
         tensors.update(opt_tensors)
         meta = {"steps": self.steps, "alpha": dict(self.weights.alpha), "optimizer": opt_meta,
@@ -123,6 +160,8 @@ class CnpbLearner:
         if f"pretrained.{next(iter(own))}" in tensors:
             self.pretrained = copy.deepcopy(self.network).eval()
             self.pretrained.load_state_dict({k: tensors[f"pretrained.{k}"] for k in own})
+        if "failures.q0" in tensors:
+            self.failures = Pairs(*(tensors[f"failures.{k}"] for k in Pairs._fields))
         load_optimizer_state("optimizer", self.optimizer, tensors, meta["optimizer"])
         self.weights = LossWeights(self.config.losses, meta["alpha"])
         self.rng.bit_generator.state = meta["rng"]
