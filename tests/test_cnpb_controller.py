@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from controllers.base import Controller
-from controllers.cnpb.controller import CnpbController
+from controllers.cnpb.controller import CnpbController, CnpbControllerConfig
 from controllers.cnpb.network import CnpbNetwork, PlannerConfig
 from envs import constants as C
 
@@ -16,7 +16,8 @@ def _obs(q):
 
 
 def test_replanning_on_a_switch_starts_at_the_commanded_state_and_stays_within_limits():
-    controller = CnpbController(CnpbNetwork(PlannerConfig(hidden=(32, 32))))
+    # Unverified: an untrained network's plans are followed whatever they do, so every switch re-plans.
+    controller = CnpbController(CnpbNetwork(PlannerConfig(hidden=(32, 32))), CnpbControllerConfig(verify=False))
     assert isinstance(controller, Controller)
     controller.reset(C.Q_HOME)
     rng = np.random.default_rng(0)

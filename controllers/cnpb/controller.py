@@ -1,16 +1,25 @@
 """CNP-B as a low-level `Controller`: plan on a new option, follow the spline, re-plan from
-the commanded state on a switch.
+the commanded state on a switch, adopt only plans that keep the rules.
 
 The option is the thesis's [x, y, ρ, η] (target on the table, robot frame; hit direction ρ
 in rad from +x; speed scale η ∈ [0, 1]: the goal velocity is η × the hitting LP's along ρ)
 or ATACOM's [x, y] (arrive at rest). The goal posture comes from IK at the table's height
 started from the home posture, as the training bank's goals are (a warm start from the last
 goal drifts toward the joint limits and failed 3 % of the option box in 200 iterations; from
-home none fail, in 0.2 ms mean). A new option re-plans from the state the previous plan
+home none fail, in 0.2 ms mean). A new option re-plans from the state the current plan
 commands at that instant — (q, q̇, q̈) — so a switch never breaks continuity of the command
 (the thesis's CNP-B re-planned from elsewhere and broke the velocity limits under frequent
-terminations, §4.2.1). When a plan ends it is followed by one from its end to the target at
-rest. Commands are clipped to 0.95 × the limits as a last safety net.
+terminations, §4.2.1). A plan that arrives moving is followed by one from its end back to
+its target at rest, planned with it.
+
+Verification (`verify`, on by default): a plan is adopted only if every one of its samples
+keeps the env's constraints (`envs.constraints`) with a margin, and so does the stop that
+follows it. Otherwise the option is tried at rest (η = 0), and if that fails too it is
+refused: the arm goes on with the plan it has, which was verified, and the option is tried
+again once that plan has come to rest. So what the arm is commanded was always checked;
+`refusals` counts the options turned down. With `verify=False` the controller follows
+whatever the network plans — the thesis's CNP-B, for the comparison. Commands are clipped
+to the limits as a last safety net.
 """
 
 from __future__ import annotations
@@ -22,10 +31,12 @@ import numpy as np
 import torch
 
 from controllers.cnpb.bspline import SplineBasis, control_points, evaluate
+from controllers.cnpb.kinematics_torch import TorchArmKinematics
 from controllers.cnpb.network import CnpbNetwork
 from controllers.hitting import HittingLPError, max_hitting_velocity
 from controllers.kinematics import ArmKinematics, IKConfig, IKError
 from envs import constants as C
+from envs.constraints import constraint_slices, constraint_values_from_state
 
 Q_PART = slice(6, 6 + C.N_JOINTS)
 _GOAL_IK = IKConfig(max_iterations=60)
@@ -34,9 +45,35 @@ _GOAL_IK = IKConfig(max_iterations=60)
 @dataclass(frozen=True)
 class CnpbControllerConfig:
     follow_samples: int = 256
-    """Phases at which a plan is evaluated for following (interpolated in time between)."""
+    """Phases at which a plan is evaluated for following (interpolated in time between) and checked."""
     velocity_limit_scale: float = 0.8
     """The hitting LP's bounds: this × 0.95 q̇_max (as in training)."""
+    verify: bool = True
+    """Adopt only plans whose samples keep the constraints with the margins below."""
+    margin_m: float = 0.005
+    """Margin on the end-effector's x, y, z and the links' heights (m): room for tracking error."""
+    margin_joint_fraction: float = 0.03
+    """Margin on joint positions and velocities, as a fraction of their limits."""
+    acceleration_factor: float = 10.0
+    """|q̈| of a verified plan within this × q̇_max per second (ATACOM's bound): the arm's
+    tracking lags faster plans by centimetres, off the table's height."""
+
+    def __post_init__(self) -> None:
+        if self.follow_samples < 2 or not 0 < self.velocity_limit_scale <= 1:
+            raise ValueError("follow_samples must be >= 2 and velocity_limit_scale in (0, 1]")
+        if self.margin_m < 0 or not 0 <= self.margin_joint_fraction < 0.5:
+            raise ValueError("margin_m must be >= 0 and margin_joint_fraction in [0, 0.5)")
+
+
+def constraint_margins(config: CnpbControllerConfig) -> np.ndarray:
+    """(35,) per env constraint the margin a verified plan keeps from it."""
+    margins = np.full(sum(sl.stop - sl.start for sl in constraint_slices().values()), config.margin_m)
+    for name, sl in constraint_slices().items():
+        if name.startswith("joint_pos"):
+            margins[sl] = config.margin_joint_fraction * C.Q_MAX
+        elif name.startswith("joint_vel"):
+            margins[sl] = config.margin_joint_fraction * C.Q_DOT_MAX
+    return margins
 
 
 class _Plan:
@@ -62,20 +99,26 @@ class CnpbController:
         self.config = config
         self.basis = SplineBasis(replace(network.config.spline, samples=config.follow_samples), dtype=torch.float64)
         self.kinematics = kinematics or ArmKinematics()
+        self._fk = TorchArmKinematics(self.kinematics, dtype=torch.float64)
+        self._margins = constraint_margins(config)
+        self._q_ddot_max = config.acceleration_factor * C.Q_DOT_MAX
         self._limit = config.velocity_limit_scale * C.LIMIT_SCALE * C.Q_DOT_MAX
         self._plan: _Plan | None = None
+        self._then: _Plan | None = None
+        """The stop planned with a plan that arrives moving, followed when it ends."""
         self._option: np.ndarray | None = None
+        self._pending: np.ndarray | None = None
+        """A refused option, tried once more when the current plan has come to rest."""
         self._t = 0.0
-        self._q_goal: np.ndarray | None = None
         self.plans = 0
+        self.refusals = 0
         self.planning_s: list[float] = []
-        """Wall time of every plan (IK, LP, network, spline), for the benchmark."""
+        """Wall time of every new option's planning (IK, LP, network, spline, checks), for the benchmark."""
 
     def reset(self, q: np.ndarray) -> None:
-        q = np.asarray(q, dtype=float)
-        zero = np.zeros(C.N_JOINTS)
-        self._plan = _Plan(np.array([0.0, 1e-9]), np.stack([q, q]), np.stack([zero, zero]), np.stack([zero, zero]))
-        self._option, self._t, self._q_goal = None, 0.0, q
+        self._plan = _hold(np.asarray(q, dtype=float))
+        self._then = self._option = self._pending = None
+        self._t = 0.0
 
     def command(self, obs: np.ndarray, option: np.ndarray) -> np.ndarray:
         option = np.asarray(option, dtype=float)
@@ -84,10 +127,14 @@ class CnpbController:
         if self._plan is None:
             self.reset(np.asarray(obs)[Q_PART])
         if self._option is None or not np.array_equal(option, self._option):
-            self._replan(option, rest=option.shape == (2,))
             self._option = option.copy()
-        elif self._t >= self._plan.duration and np.abs(self._plan.q_dot[-1]).max() > 0:
-            self._replan(self._option[:2], rest=True)  # the plan arrived moving: come to rest at the target
+            self._new_option(option)
+        elif self._t >= self._plan.duration:
+            if self._then is not None:  # the plan arrived moving: its stop follows
+                self._plan, self._then, self._t = self._then, None, 0.0
+            elif self._pending is not None:  # at rest now: a refused option gets its second try
+                pending, self._pending = self._pending, None
+                self._new_option(pending, retry=True)
         self._t += C.CONTROL_DT_S
         q, q_dot, _ = self._plan.state(self._t)
         q = np.clip(q, -C.LIMIT_SCALE * C.Q_MAX, C.LIMIT_SCALE * C.Q_MAX)
@@ -99,14 +146,15 @@ class CnpbController:
         return self._plan.state(self._t)
 
     # ------------------------------------------------------------------ planning
-    def _goal(self, option: np.ndarray, q_start: np.ndarray, rest: bool) -> tuple[np.ndarray, np.ndarray]:
+    def _goal(self, option: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """(q_goal, q̇_goal) of an option, or None where the target has no IK solution."""
         xy = np.clip(option[:2], C.GEOMETRY.option_low, C.GEOMETRY.option_high)
         try:
             q_goal = self.kinematics.ik_table_point(xy, q_init=C.Q_HOME, config=_GOAL_IK)
         except IKError:
-            q_goal = self._q_goal if self._q_goal is not None else q_start  # unreachable: stay on the last goal
+            return None
         q_dot_goal = np.zeros(C.N_JOINTS)
-        if not rest:
+        if option.shape == (4,):
             rho, eta = float(option[2]), float(np.clip(option[3], 0.0, 1.0))
             try:
                 jac = self.kinematics.jacobians(q_goal)[1].ee
@@ -116,17 +164,50 @@ class CnpbController:
                 pass
         return q_goal, q_dot_goal
 
-    @torch.no_grad()
-    def _replan(self, option: np.ndarray, rest: bool) -> None:
+    def _new_option(self, option: np.ndarray, retry: bool = False) -> None:
         start = time.perf_counter()
-        q0, q_dot0, q_ddot0 = self.commanded_state()
-        q_goal, q_dot_goal = self._goal(option, q0, rest)
-        args = tuple(torch.as_tensor(np.asarray(a, dtype=np.float64))[None] for a in (q0, q_dot0, q_ddot0, q_goal, q_dot_goal))
+        goal = self._goal(option)
+        adopted = goal is not None and self._try_plans(self.commanded_state(), *goal)
+        if not adopted:
+            self.refusals += 1
+            self._pending = None if retry else option.copy()
+        self.planning_s.append(time.perf_counter() - start)
+
+    def _try_plans(self, start: tuple, q_goal: np.ndarray, q_dot_goal: np.ndarray) -> bool:
+        """Plan to the goal (then its stop), else to the goal at rest; adopt the first that
+        passes the checks. False: nothing adopted, the current plan goes on."""
+        for velocity in ((q_dot_goal, np.zeros(C.N_JOINTS)) if np.any(q_dot_goal) else (q_dot_goal,)):
+            plan = self._plan_between(start, q_goal, velocity)
+            stop = None
+            if np.any(velocity):
+                stop = self._plan_between((plan.q[-1], plan.q_dot[-1], plan.q_ddot[-1]), q_goal, np.zeros(C.N_JOINTS))
+            if not self.config.verify or (self._keeps_rules(plan) and (stop is None or self._keeps_rules(stop))):
+                self._plan, self._then, self._t, self._pending = plan, stop, 0.0, None
+                return True
+        return False
+
+    @torch.no_grad()
+    def _plan_between(self, start: tuple, q_goal: np.ndarray, q_dot_goal: np.ndarray) -> _Plan:
+        args = tuple(torch.as_tensor(np.asarray(a, dtype=np.float64))[None] for a in (*start, q_goal, q_dot_goal))
         free, r_ctrl = self.network(*(a.float() for a in args))
         # The boundary solve and the samples in float64: the plan starts at the commanded state
         # to ~1e-12, whatever the network's float32 rounding.
         traj = evaluate(self.basis, control_points(self.basis, *args, free.double(), r_ctrl.double()), r_ctrl.double())
-        self._plan = _Plan(*(x[0].numpy() for x in (traj.t, traj.q, traj.q_dot, traj.q_ddot)))
-        self._t, self._q_goal = 0.0, q_goal
         self.plans += 1
-        self.planning_s.append(time.perf_counter() - start)
+        return _Plan(*(x[0].numpy() for x in (traj.t, traj.q, traj.q_dot, traj.q_ddot)))
+
+    @torch.no_grad()
+    def _keeps_rules(self, plan: _Plan) -> bool:
+        """Every sample within the env's constraints less the margins."""
+        sites = self._fk.forward(torch.as_tensor(plan.q))
+        state = np.concatenate([plan.q, plan.q_dot, sites["ee"].numpy(), sites["elbow"][:, 2:3].numpy(),
+                                sites["wrist"][:, 2:3].numpy()], axis=1)
+        if (np.abs(plan.q_ddot) > self._q_ddot_max).any():
+            return False
+        return bool((constraint_values_from_state(state) + self._margins <= 0.0).all())
+
+
+def _hold(q: np.ndarray) -> _Plan:
+    """Standing still at q."""
+    zero = np.zeros(C.N_JOINTS)
+    return _Plan(np.array([0.0, 1e-9]), np.stack([q, q]), np.stack([zero, zero]), np.stack([zero, zero]))

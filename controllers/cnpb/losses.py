@@ -11,6 +11,10 @@ match), so a plan with zero loss keeps every rule the env checks:
                  beyond `z_slack_m` (the env tolerates ±2 cm; the plan aims for the surface)
     q_loss       joint positions beyond 0.95 q_max (joint_pos_upper/lower)
     q_dot_loss   joint velocities beyond 0.95 q̇_max (joint_vel_upper/lower)
+    q_ddot_loss  joint accelerations beyond `q_ddot_factor` × q̇_max per second (ATACOM's
+                 bound; not a row of Table 3.2 nor a rule of the env, but Kicki et al. have
+                 it: without it the plans start with spikes of ~100 q̇_max/s, which the arm
+                 tracks centimetres off the table's height)
     link_loss    elbow and wrist below 0.25 m (elbow/wrist_z_lower; not a row of Table 3.2,
                  but a rule of the env)
     t_loss       the duration T (shorter plans are better)
@@ -38,7 +42,8 @@ from controllers.cnpb.kinematics_torch import TorchArmKinematics
 from envs import constants as C
 from envs.constraints import CONSTRAINT_MATRIX, CONSTRAINT_OFFSET, constraint_slices
 
-LOSS_TERMS: tuple[str, ...] = ("x_loss", "y_loss", "z_loss", "q_loss", "q_dot_loss", "link_loss", "t_loss", "obstacle")
+LOSS_TERMS: tuple[str, ...] = ("x_loss", "y_loss", "z_loss", "q_loss", "q_dot_loss", "q_ddot_loss", "link_loss", "t_loss",
+                               "obstacle")
 
 
 @dataclass(frozen=True)
@@ -47,9 +52,10 @@ class LossConfig:
     z_slack_m: float = 0.0
     obstacle_radius_m: float = 0.05
     obstacle_tail: float = 0.15
+    q_ddot_factor: float = 10.0
     thresholds: dict[str, float] = field(default_factory=lambda: {
-        "x_loss": 1e-6, "y_loss": 1e-6, "z_loss": 1e-5, "q_loss": 1e-6, "q_dot_loss": 1e-6, "link_loss": 1e-6,
-        "t_loss": float("inf"), "obstacle": 1e-6})
+        "x_loss": 1e-6, "y_loss": 1e-6, "z_loss": 1e-5, "q_loss": 1e-6, "q_dot_loss": 1e-6, "q_ddot_loss": 1e-5,
+        "link_loss": 1e-6, "t_loss": float("inf"), "obstacle": 1e-6})
     """Above its threshold a term's weight grows; t_loss never (time is minimised, not bounded)."""
     alpha_rate: float = 1e-2
     """γ: the log-weights' step per unit of log(L / ε) (clipped to ±`alpha_log_clip`)."""
@@ -81,6 +87,7 @@ class ConstraintLosses:
         self._a = torch.tensor(CONSTRAINT_MATRIX, dtype=dtype)
         self._b = torch.tensor(CONSTRAINT_OFFSET, dtype=dtype)
         self._slices = constraint_slices()
+        self._q_ddot_max = torch.as_tensor(config.q_ddot_factor * C.Q_DOT_MAX, dtype=dtype)
 
     def constraint_values(self, traj: Trajectory) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         """The env's 35 constraint values at each sample (B, S, 35), and the sites' positions."""
@@ -105,6 +112,7 @@ class ConstraintLosses:
         relu = torch.relu
         group = lambda *names: torch.cat([c[..., self._slices[n]] for n in names], dim=-1)  # noqa: E731
         z_off = (sites["ee"][..., 2:3] - C.EE_Z_DESIRED).abs() - cfg.z_slack_m
+        q_ddot_over = traj.q_ddot.abs() - self._q_ddot_max
         s = torch.linspace(0.0, 1.0, traj.t.shape[1], dtype=traj.t.dtype)
         before_tail = (s < 1.0 - cfg.obstacle_tail).to(traj.t.dtype)
         distance = torch.linalg.norm(sites["ee"][..., :2] - goal_xy[:, None, :], dim=-1)
@@ -114,6 +122,7 @@ class ConstraintLosses:
             "z_loss": integral(relu(z_off)),
             "q_loss": integral(relu(group("joint_pos_upper", "joint_pos_lower"))),
             "q_dot_loss": integral(relu(group("joint_vel_upper", "joint_vel_lower"))),
+            "q_ddot_loss": integral(relu(q_ddot_over)),
             "link_loss": integral(relu(group("elbow_z_lower", "wrist_z_lower"))),
             "t_loss": traj.duration.mean(),
             "obstacle": integral((relu(cfg.obstacle_radius_m - distance) * before_tail)[..., None]),
