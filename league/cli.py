@@ -133,6 +133,7 @@ def _widths(text: str) -> tuple[int, ...]:
 
 def _add_learner_flags(parser: argparse.ArgumentParser) -> None:
     """The TSAC learner's settings, shared by `league train` and `league start`."""
+    from agents.hierarchical.low_level import LowLevel
     from agents.tsac import TsacForm
     from agents.tsac.option_frame import OptionFrame
 
@@ -149,6 +150,9 @@ def _add_learner_flags(parser: argparse.ArgumentParser) -> None:
                         help="TSAC's value estimates: the thesis code's (default) or its literal equations")
     parser.add_argument("--option-frame", choices=tuple(f.value for f in OptionFrame), default=None,
                         help="what an option names: the target point (table: thesis, default) or an offset from the puck")
+    parser.add_argument("--low-level", choices=tuple(k.value for k in LowLevel), default=None,
+                        help="what the options drive: atacom (default, options [x, y]) or cnpb (the shipped CNP-B "
+                             "planner, options [x, y, rho, eta]; thesis Table 3.1)")
     parser.add_argument("--hidden", type=_widths, default=None, help="hidden layer widths, e.g. 256,256,256 (default, thesis)")
     parser.add_argument("--batch-size", type=_positive_int, default=None, help="learner minibatch (default 256)")
     parser.add_argument("--device", default=None,
@@ -160,6 +164,7 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
     """The `TsacConfig` the learner flags ask for: `base` (a recipe's settings, JSON values),
     else the thesis defaults, where a flag is absent."""
     from agents.config_json import from_json
+    from agents.hierarchical.low_level import LowLevel
     from agents.tsac import TsacConfig, TsacForm
     from agents.tsac.option_frame import OptionFrame
 
@@ -177,6 +182,9 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
     if args.option_frame is not None:
         frame = OptionFrame(args.option_frame)
         overrides |= {"option_frame": frame, "option_low": frame.option_box[0], "option_high": frame.option_box[1]}
+    if getattr(args, "low_level", None) is not None:
+        low_level = LowLevel(args.low_level)
+        overrides |= {"low_level": low_level, "option_low": low_level.option_box[0], "option_high": low_level.option_box[1]}
     if args.hidden is not None:
         overrides["hidden"] = args.hidden
     if args.batch_size is not None:

@@ -66,3 +66,24 @@ def test_a_constant_time_spline_gives_duration_one_over_r():
     traj = evaluate(basis, points, r_ctrl)
     torch.testing.assert_close(traj.duration, torch.tensor([0.4], dtype=torch.float64))
     torch.testing.assert_close(traj.r, torch.full_like(traj.r, 2.5))
+
+
+def test_jittered_phases_are_stratified_and_keep_the_boundary_conditions():
+    basis = SplineBasis(SplineConfig(samples=34), dtype=torch.float64)
+    jittered = basis.jittered(np.random.default_rng(0))
+    s = jittered.s.numpy()
+    assert s[0] == 0.0 and s[-1] == 1.0 and np.all(np.diff(s) > 0)
+    strata = np.floor(s[1:-1] * 32).astype(int)
+    assert strata.tolist() == list(range(32))  # one phase in each of the 32 strata
+    assert not np.allclose(s, basis.s.numpy())
+    # The boundary rows do not depend on the phases: a plan still starts and ends exactly.
+    rng = np.random.default_rng(1)
+    q0, qd, v0, a0, vd = (torch.as_tensor(rng.normal(size=(2, 7))) for _ in range(5))
+    free = torch.as_tensor(rng.normal(size=(2, basis.config.n_free, 7)))
+    r_ctrl = torch.as_tensor(rng.uniform(0.5, 2.0, size=(2, basis.config.time_n_ctrl)))
+    traj = evaluate(jittered, control_points(jittered, q0, v0, a0, qd, vd, free, r_ctrl), r_ctrl)
+    for got, want in ((traj.q[:, 0], q0), (traj.q_dot[:, 0], v0), (traj.q_ddot[:, 0], a0), (traj.q[:, -1], qd),
+                      (traj.q_dot[:, -1], vd)):
+        np.testing.assert_allclose(got.numpy(), want.numpy(), atol=1e-8)
+    with pytest.raises(ValueError, match="phases must be"):
+        SplineBasis(SplineConfig(samples=4), phases=np.array([0.0, 0.5, 0.4, 1.0]))

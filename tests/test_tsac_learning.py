@@ -12,27 +12,10 @@ import pandas as pd
 import pytest
 
 from agents.learned import load_learned_agent
-from agents.simple import HoldAgent
 from agents.tsac import ActingMode, TsacConfig
-from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
+from envs.tasks import Task
 from league.train import TrainConfig, Trainer
-
-EVAL_SEEDS = range(1000, 1030)
-
-
-def success_rate(agent, seeds=EVAL_SEEDS) -> float:
-    env = AirHockeyTaskEnv(TaskConfig(task=Task.HIT), HoldAgent())
-    wins = 0
-    for i, seed in enumerate(seeds):
-        obs, _ = env.reset(seed=seed)
-        agent.reset(seed=i)
-        done = False
-        while not done:
-            obs, _, terminated, truncated, info = env.step(agent.act(obs))
-            done = terminated or truncated
-        wins += bool(info["success"])
-    return wins / len(seeds)
-
+from league.train.serve_eval import serve_success_rate
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=False, reason=(
@@ -57,7 +40,7 @@ def test_tsac_learns_the_serve_within_30000_steps(tmp_path: Path):
     # measured in the same run on the same serves' distribution.
     random_rate = float(episodes["success"][episodes["env_steps"] <= 10_000].mean())
     final_rate = float(episodes["success"].tail(40).mean())
-    trained_eval = success_rate(load_learned_agent(tmp_path / "serve", mode=ActingMode.SAMPLE, seed=0))
+    trained_eval = serve_success_rate(load_learned_agent(tmp_path / "serve", mode=ActingMode.SAMPLE, seed=0))
     beta_late = float(episodes["beta_mean"][episodes["env_steps"] > 20_000].mean())
     print(f"serve success: 40-episode training rate first >= 0.8 at {reached.head(1).tolist()} steps, "
           f"last 40 episodes {final_rate:.2f}; random options {random_rate:.2f}; "

@@ -262,3 +262,35 @@ def test_sigterm_stops_league_train_after_saving_a_checkpoint(tmp_path):
     assert proc.returncode == 130, err.decode()[-500:]
     assert (run / "checkpoints" / "latest").is_file()
     assert "league train --resume" in err.decode()
+
+
+def test_a_cnpb_low_level_run_trains_saves_and_plays_over_cnpb(tmp_path, capsys):
+    """`--low-level cnpb`: 4-D options [x, y, rho, eta] in the box, the CNP-B controller in
+    training and in the saved agent, the run's config surviving the round trip."""
+    from agents.hierarchical.low_level import LowLevel
+    from controllers.cnpb.controller import CnpbController
+
+    run = tmp_path / "cnpb"
+    assert main(["train", "--task", "hit", "--opponent", "hold", "--steps", "300", "--run-dir", str(run), "--warmup",
+                 "100", "--mc-samples", "4", "--epoch-steps", "300", "--threads", "1", "--no-progress", "--hidden",
+                 "32,32", "--batch-size", "32", "--low-level", "cnpb"]) == 0
+    config = resume_config(run)
+    assert config.learner.low_level is LowLevel.CNPB
+    assert (config.learner.option_low, config.learner.option_high) == LowLevel.CNPB.option_box
+    agent = load_learned_agent(run)
+    assert isinstance(agent.controller, CnpbController)
+    from envs import constants as C
+
+    obs = np.zeros(20)
+    obs[6:13] = C.Q_HOME
+    agent.reset(seed=0)
+    agent.act(obs)
+    low, high = (np.array(b) for b in LowLevel.CNPB.option_box)
+    assert agent.last_option.shape == (4,) and np.all(agent.last_option >= low) and np.all(agent.last_option <= high)
+    result = play_match(agent, make_agent("hold"), MatchConfig(steps=300, seed=1))
+    assert result.players["home"].violation_steps == 0  # the verified controller
+    # Demonstrations are ATACOM's (x, y) targets: refused for CNP-B, clearly.
+    assert main(["train", "--low-level", "cnpb", "--demos", "100", "--run-dir", str(tmp_path / "d")]) == 2
+    assert "CNP-B low level takes none" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="CNP-B low level takes table-frame options"):
+        TsacConfig(low_level=LowLevel.CNPB)

@@ -13,20 +13,20 @@ from agents.tsac.policy import ActingMode, load_policy_tensors, new_policy
 
 def acting(config: TsacConfig, mode: ActingMode | None = None, seed: int | None = None, name: str = "tsac",
            learner: TsacLearner | None = None, controller=None) -> Acting:
-    """A `HierarchicalAgent`: the option policy over `controller` (default ATACOM), on fresh
+    """A `HierarchicalAgent`: the option policy over `controller` (default: a fresh one of the
+    config's `low_level`), on fresh
     networks, or on a CPU `learner`'s own actor and termination (single-process training:
     every update acts at once; a learner on an accelerator acts through CPU copies that the
     trainer refreshes with `load`)."""
     from agents.hierarchical import HierarchicalAgent
     from agents.tsac.policy import TsacOptionPolicy
-    from controllers.atacom import AtacomController
 
     mode = mode or ActingMode.SAMPLE
     if learner is None or learner.device.type != "cpu":  # an accelerator's learner publishes copies (`load`)
         policy = new_policy(config, mode=mode, seed=seed)
     else:
         policy = TsacOptionPolicy(config, learner.actor, learner.termination, mode=mode, seed=seed)
-    agent = HierarchicalAgent(policy, controller or AtacomController(), name=name)
+    agent = HierarchicalAgent(policy, controller or config.low_level.controller(), name=name)
 
     def load(tensors, source: Path = Path("<published weights>")) -> None:
         load_policy_tensors(source, tensors, policy.actor, policy.termination)
@@ -36,7 +36,7 @@ def acting(config: TsacConfig, mode: ActingMode | None = None, seed: int | None 
 
 ALGORITHM = Algorithm(
     kind="tsac",
-    summary="TSAC options (target points) over ATACOM, the thesis's hierarchical agent",
+    summary="TSAC options over ATACOM (target points) or CNP-B, the thesis's hierarchical agent",
     make_config=lambda settings: settings,
     new_learner=lambda config, seed, device="cpu": TsacLearner(config, seed=seed, kind="tsac", device=device),
     load_learner=TsacLearner.load,

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import torch
 
+from agents.hierarchical.low_level import LowLevel
 from agents.tsac.option_frame import OptionFrame
 from envs import constants as C
 from envs.parallel_env import OBS_SIZE
@@ -84,6 +85,9 @@ class TsacConfig:
     option_frame: OptionFrame = OptionFrame.TABLE
     """What an option names (`OptionFrame`): the target itself (thesis), or an offset from the
     puck (then option_low/high are the offset box, `OptionFrame.PUCK.option_box`)."""
+    low_level: LowLevel = LowLevel.ATACOM
+    """The controller the options drive (`agents.hierarchical.low_level`): ATACOM with (x, y)
+    options, or CNP-B with [x, y, ρ, η] (then option_low/high are `LowLevel.CNPB.option_box`)."""
     hidden: tuple[int, ...] = (256, 256, 256)
     """Hidden layers of the critics, the actor and the termination network (Table 4.4)."""
     gamma: float = 0.995
@@ -153,6 +157,10 @@ class TsacConfig:
         if self.option_frame is OptionFrame.PUCK and not all(l < 0 < h for l, h in zip(self.option_low, self.option_high)):
             raise ValueError(f"an option box of offsets from the puck must contain 0, got {self.option_low}, {self.option_high} "
                              "(OptionFrame.PUCK.option_box is the default offset box)")
+        if self.low_level is LowLevel.CNPB and (self.option_frame is not OptionFrame.TABLE or self.option_dim != 4):
+            raise ValueError("the CNP-B low level takes table-frame options [x, y, rho, eta]: option_frame table and a "
+                             f"4-D option box (LowLevel.CNPB.option_box), got {self.option_frame.value} and "
+                             f"{self.option_dim}-D")
         if self.initial_alpha <= 0:
             raise ValueError(f"initial_alpha must be > 0, got {self.initial_alpha}")
         if not self.hidden or any(h <= 0 for h in self.hidden):

@@ -69,9 +69,12 @@ class SplineBasis:
     """The constant matrices of one `SplineConfig`: basis values and derivatives at the sample
     phases for both splines, and the boundary rows."""
 
-    def __init__(self, config: SplineConfig = SplineConfig(), dtype: torch.dtype = torch.float32) -> None:
+    def __init__(self, config: SplineConfig = SplineConfig(), dtype: torch.dtype = torch.float32,
+                 phases: np.ndarray | None = None) -> None:
         self.config = config
-        s = np.linspace(0.0, 1.0, config.samples)
+        s = np.linspace(0.0, 1.0, config.samples) if phases is None else np.asarray(phases, dtype=float)
+        if s.shape != (config.samples,) or s[0] != 0.0 or s[-1] != 1.0 or np.any(np.diff(s) <= 0):
+            raise ValueError(f"phases must be {config.samples} increasing values from 0 to 1")
         self.s = torch.as_tensor(s, dtype=dtype)
         n, dn, ddn = basis_matrices(config.n_ctrl, config.degree, s)
         self.n, self.dn, self.ddn = (torch.as_tensor(m, dtype=dtype) for m in (n, dn, ddn))
@@ -82,6 +85,15 @@ class SplineBasis:
         self.start_rows = np.stack([ends[0][0, :3], ends[1][0, :3], ends[2][0, :3]])
         self.goal_rows = np.stack([ends[0][1, -2:], ends[1][1, -2:]])
         self.dtype = dtype
+
+    def jittered(self, rng: np.random.Generator) -> SplineBasis:
+        """The same splines sampled at 0, 1 and one random phase in each of the `samples` − 2
+        equal strata between: a stratified Monte Carlo estimate of the losses' integrals, so
+        a plan cannot hide a spike between fixed samples (on a fixed grid of 64, a trained
+        planner put accelerations of ~30 q̇_max/s inside the first interval)."""
+        strata = self.config.samples - 2
+        interior = (np.arange(strata) + rng.uniform(1e-6, 1.0 - 1e-6, strata)) / strata
+        return SplineBasis(self.config, self.dtype, np.concatenate([[0.0], interior, [1.0]]))
 
     @cached_property
     def _start_inverse(self) -> torch.Tensor:

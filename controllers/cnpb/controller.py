@@ -176,25 +176,32 @@ class CnpbController:
     def _try_plans(self, start: tuple, q_goal: np.ndarray, q_dot_goal: np.ndarray) -> bool:
         """Plan to the goal (then its stop), else to the goal at rest; adopt the first that
         passes the checks. False: nothing adopted, the current plan goes on."""
-        for velocity in ((q_dot_goal, np.zeros(C.N_JOINTS)) if np.any(q_dot_goal) else (q_dot_goal,)):
-            plan = self._plan_between(start, q_goal, velocity)
+        rest = np.zeros(C.N_JOINTS)
+        velocities = [q_dot_goal, rest] if self.config.verify and np.any(q_dot_goal) else [q_dot_goal]
+        for velocity, plan in zip(velocities, self._plans_between(start, q_goal, velocities)):  # one network call
+            if self.config.verify and not self._keeps_rules(plan):
+                continue
             stop = None
             if np.any(velocity):
-                stop = self._plan_between((plan.q[-1], plan.q_dot[-1], plan.q_ddot[-1]), q_goal, np.zeros(C.N_JOINTS))
-            if not self.config.verify or (self._keeps_rules(plan) and (stop is None or self._keeps_rules(stop))):
-                self._plan, self._then, self._t, self._pending = plan, stop, 0.0, None
-                return True
+                stop = self._plans_between((plan.q[-1], plan.q_dot[-1], plan.q_ddot[-1]), q_goal, [rest])[0]
+                if self.config.verify and not self._keeps_rules(stop):
+                    continue
+            self._plan, self._then, self._t, self._pending = plan, stop, 0.0, None
+            return True
         return False
 
     @torch.no_grad()
-    def _plan_between(self, start: tuple, q_goal: np.ndarray, q_dot_goal: np.ndarray) -> _Plan:
-        args = tuple(torch.as_tensor(np.asarray(a, dtype=np.float64))[None] for a in (*start, q_goal, q_dot_goal))
+    def _plans_between(self, start: tuple, q_goal: np.ndarray, velocities: list[np.ndarray]) -> list[_Plan]:
+        """One plan from the start state to q_goal per goal velocity, in one batch."""
+        n = len(velocities)
+        as_rows = lambda a: torch.as_tensor(np.asarray(a, dtype=np.float64)).expand(n, C.N_JOINTS)  # noqa: E731
+        args = (*(as_rows(a) for a in start), as_rows(q_goal), torch.as_tensor(np.stack(velocities)))
         free, r_ctrl = self.network(*(a.float() for a in args))
         # The boundary solve and the samples in float64: the plan starts at the commanded state
         # to ~1e-12, whatever the network's float32 rounding.
         traj = evaluate(self.basis, control_points(self.basis, *args, free.double(), r_ctrl.double()), r_ctrl.double())
-        self.plans += 1
-        return _Plan(*(x[0].numpy() for x in (traj.t, traj.q, traj.q_dot, traj.q_ddot)))
+        self.plans += n
+        return [_Plan(*(x[k].numpy() for x in (traj.t, traj.q, traj.q_dot, traj.q_ddot))) for k in range(n)]
 
     @torch.no_grad()
     def _keeps_rules(self, plan: _Plan) -> bool:

@@ -52,7 +52,7 @@ class LossConfig:
     z_slack_m: float = 0.0
     obstacle_radius_m: float = 0.05
     obstacle_tail: float = 0.15
-    q_ddot_factor: float = 10.0
+    q_ddot_factor: float = 8.0
     thresholds: dict[str, float] = field(default_factory=lambda: {
         "x_loss": 1e-6, "y_loss": 1e-6, "z_loss": 1e-5, "q_loss": 1e-6, "q_dot_loss": 1e-6, "q_ddot_loss": 1e-5,
         "link_loss": 1e-6, "t_loss": float("inf"), "obstacle": 1e-6})
@@ -99,8 +99,10 @@ class ConstraintLosses:
         """Each term's batch mean (a scalar each); `goal_xy` (B, 2) is the plan's target."""
         return self.terms_and_values(traj, goal_xy)[0]
 
-    def terms_and_values(self, traj: Trajectory, goal_xy: torch.Tensor) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
-        """`terms`, and the constraint values (B, S, 35) they were computed from."""
+    def terms_and_values(self, traj: Trajectory, goal_xy: torch.Tensor,
+                         phases: torch.Tensor | None = None) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
+        """`terms`, and the constraint values (B, S, 35) they were computed from; `phases`
+        (S,) are the samples' phases (default uniform from 0 to 1)."""
         cfg = self.config
         c, sites = self.constraint_values(traj)
         ds = torch.diff(traj.t, dim=1)
@@ -113,7 +115,7 @@ class ConstraintLosses:
         group = lambda *names: torch.cat([c[..., self._slices[n]] for n in names], dim=-1)  # noqa: E731
         z_off = (sites["ee"][..., 2:3] - C.EE_Z_DESIRED).abs() - cfg.z_slack_m
         q_ddot_over = traj.q_ddot.abs() - self._q_ddot_max
-        s = torch.linspace(0.0, 1.0, traj.t.shape[1], dtype=traj.t.dtype)
+        s = torch.linspace(0.0, 1.0, traj.t.shape[1], dtype=traj.t.dtype) if phases is None else phases.to(traj.t.dtype)
         before_tail = (s < 1.0 - cfg.obstacle_tail).to(traj.t.dtype)
         distance = torch.linalg.norm(sites["ee"][..., :2] - goal_xy[:, None, :], dim=-1)
         return {

@@ -48,6 +48,9 @@ class CnpbTrainConfig:
     """Strategy 4: the share of each minibatch drawn from the failure set (once it has any)."""
     failure_capacity: int = 20_000
     """Strategy 4: the failure set keeps the latest this many failed problems."""
+    jitter_phases: bool = True
+    """Sample each step's plans at fresh stratified random phases (`SplineBasis.jittered`)
+    instead of the fixed uniform grid."""
 
     def __post_init__(self) -> None:
         for name in ("fixed_pairs", "steps", "batch_size", "failure_capacity"):
@@ -126,8 +129,9 @@ class CnpbLearner:
     def step(self) -> dict[str, float]:
         """One gradient step; returns each term, the weighted total and the terms raised."""
         pairs = self.minibatch()
-        traj = plan(self.network, self.basis, *pairs[:5])
-        terms, values = self.losses.terms_and_values(traj, pairs.goal_xy)
+        basis = self.basis.jittered(self.rng) if self.config.jitter_phases else self.basis
+        traj = plan(self.network, basis, *pairs[:5])
+        terms, values = self.losses.terms_and_values(traj, pairs.goal_xy, basis.s)
         if self.config.strategy is Strategy.FAILURES:
             self._remember_failures(pairs, (values.detach() > 0).any(dim=2).any(dim=1))
         total = self.weights.total(terms)

@@ -40,6 +40,7 @@ from agents.registry import make_agent
 from agents.rl.runtime import resolve_device
 from agents.storage import CheckpointError, atomic_write_json, read_json
 from agents.tsac import TsacConfig
+from agents.hierarchical.low_level import LowLevel
 from agents.tsac.demos import DemoConfig, collect_demos
 from agents.tsac.learner import LEGACY_FIELDS
 from envs.parallel_env import EnvConfig
@@ -90,6 +91,8 @@ class TrainConfig:
         resolve_device(self.device)  # an unknown or absent device too
         if self.demos.steps and self.algo != "tsac":
             raise ValueError(f"demonstrations are options for TSAC; algo {self.algo!r} takes none")
+        if self.demos.steps and self.learner.low_level is not LowLevel.ATACOM:
+            raise ValueError("demonstrations are (x, y) target options for ATACOM; the CNP-B low level takes none")
 
     def algorithm(self):
         return algorithm(self.algo)
