@@ -47,17 +47,17 @@ def test_bad_options_are_errors():
             controller.command(_obs(C.Q_HOME), np.array(bad))
 
 
-def _play_episode(seed: int, switches_per_s: float) -> tuple[int, int]:
-    """(violation steps, steps) of one episode of the game against hold with the shipped
-    planner under random [x, y, rho, eta] options switching at `switches_per_s`."""
+def _play_episode(seed: int, switches_per_s: float, verify: bool = True) -> tuple[int, int, int, int]:
+    """(violating steps, steps, options refused, options planned) of one episode of the game
+    against hold with the shipped planner under random [x, y, rho, eta] options switching at
+    `switches_per_s`."""
     from agents import HoldAgent
     from controllers.cnpb.shipped import load_shipped_planner
+    from envs.parallel_env import EnvConfig
     from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
 
-    from envs.parallel_env import EnvConfig
-
     env = AirHockeyTaskEnv(TaskConfig(task=Task.GAME, env=EnvConfig(horizon=300)), HoldAgent())
-    controller = CnpbController(load_shipped_planner())
+    controller = CnpbController(load_shipped_planner(), CnpbControllerConfig(verify=verify))
     rng = np.random.default_rng(seed)
     draw = lambda: np.array([*rng.uniform(C.GEOMETRY.option_low, C.GEOMETRY.option_high),  # noqa: E731
                              rng.uniform(-1.0, 1.0), rng.uniform(0.0, 1.0)])
@@ -71,13 +71,48 @@ def _play_episode(seed: int, switches_per_s: float) -> tuple[int, int]:
         violations += bool(info["violation"])
         steps += 1
         done = terminated or truncated
-    return violations, steps
+    return violations, steps, controller.refusals, len(controller.planning_s)
 
 
-@pytest.mark.xfail(strict=True, reason="the shipped planner (2,000 steps, strategy 3) still breaks a constraint in "
-                   "~18 % of control steps of these episodes (the end-effector's height and x edge, README CNP-B); "
-                   "issue 17 stays open until it plays them clean")
 def test_the_shipped_planner_plays_episodes_without_violations():
     results = [_play_episode(seed, switches_per_s=1.0) for seed in range(10)]
-    assert sum(steps for _, steps in results) > 500
-    assert [v for v, _ in results] == [0] * 10
+    assert sum(r[1] for r in results) > 2000
+    assert [r[0] for r in results] == [0] * 10
+    # Clean because its plans keep the rules, not because it refuses to move: most options are
+    # adopted (measured: 5 of 69 refused), and the planner alone is nearly clean too.
+    refused, planned = sum(r[2] for r in results), sum(r[3] for r in results)
+    assert planned >= 50 and refused <= 0.2 * planned
+    raw = [_play_episode(seed, switches_per_s=1.0, verify=False) for seed in range(10)]
+    assert sum(r[0] for r in raw) <= 0.005 * sum(r[1] for r in raw) and sum(r[2] for r in raw) == 0
+
+
+def test_a_plan_that_arrives_moving_hands_over_to_its_stop_without_a_jerk():
+    """Position and velocity commands stay consistent (Δq = dt × mean q̇, trapezoid) through a
+    hit's arrival and the stop that follows: carrying the time past the plan's end into the
+    stop matters (holding the end's position with its velocity kicked a joint by 1 rad/s)."""
+    from controllers.cnpb.shipped import load_shipped_planner
+
+    controller = CnpbController(load_shipped_planner())
+    controller.reset(C.Q_HOME)
+    option = np.array([1.1, 0.1, 0.3, 1.0])  # a full-speed hit toward the far side
+    commands = np.array([controller.command(_obs(C.Q_HOME), option) for _ in range(120)])
+    assert controller.refusals == 0 and controller._then is None  # the hit, then its stop, both followed
+    assert np.abs(commands[:, 1]).max() > 0.5  # it moved fast
+    q, q_dot = commands[:, 0], commands[:, 1]
+    mismatch = np.abs(np.diff(q, axis=0) - C.CONTROL_DT_S * 0.5 * (q_dot[1:] + q_dot[:-1]))
+    assert mismatch.max() < 2e-3
+    np.testing.assert_allclose(q_dot[-1], 0.0, atol=1e-9)  # at rest at the end
+
+
+def test_options_whose_plans_break_the_rules_are_refused_and_the_arm_stays_safe():
+    # An untrained network plans the straight joint line to the goal in 1 s: the mallet leaves
+    # the table's height on the way, so verification refuses it and the arm holds still.
+    controller = CnpbController(CnpbNetwork(PlannerConfig(hidden=(32, 32))))
+    controller.reset(C.Q_HOME)
+    commands = [controller.command(_obs(C.Q_HOME), np.array([1.25, 0.4])) for _ in range(5)]
+    commands += [controller.command(_obs(C.Q_HOME), np.array([0.7, -0.4, 0.0, 0.5])) for _ in range(5)]
+    assert controller.refusals == 2
+    np.testing.assert_allclose(np.array(commands)[:, 0], np.broadcast_to(C.Q_HOME, (10, 7)), atol=1e-12)
+    assert np.abs(np.array(commands)[:, 1]).max() == 0.0
+    with pytest.raises(ValueError, match="margin"):
+        CnpbControllerConfig(margin_m=-0.01)

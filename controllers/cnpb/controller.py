@@ -129,13 +129,15 @@ class CnpbController:
         if self._option is None or not np.array_equal(option, self._option):
             self._option = option.copy()
             self._new_option(option)
-        elif self._t >= self._plan.duration:
-            if self._then is not None:  # the plan arrived moving: its stop follows
-                self._plan, self._then, self._t = self._then, None, 0.0
-            elif self._pending is not None:  # at rest now: a refused option gets its second try
-                pending, self._pending = self._pending, None
-                self._new_option(pending, retry=True)
+        elif self._t >= self._plan.duration and self._pending is not None:
+            pending, self._pending = self._pending, None  # at rest now: a refused option's second try
+            self._new_option(pending, retry=True)
         self._t += C.CONTROL_DT_S
+        if self._then is not None and self._t > self._plan.duration:
+            # The plan arrived moving: its stop follows, from the time already spent past the
+            # end (holding the end's position with its velocity jerked the arm by ~1 rad/s).
+            self._t -= self._plan.duration
+            self._plan, self._then = self._then, None
         q, q_dot, _ = self._plan.state(self._t)
         q = np.clip(q, -C.LIMIT_SCALE * C.Q_MAX, C.LIMIT_SCALE * C.Q_MAX)
         q_dot = np.clip(q_dot, -C.LIMIT_SCALE * C.Q_DOT_MAX, C.LIMIT_SCALE * C.Q_DOT_MAX)
@@ -170,7 +172,10 @@ class CnpbController:
         adopted = goal is not None and self._try_plans(self.commanded_state(), *goal)
         if not adopted:
             self.refusals += 1
-            self._pending = None if retry else option.copy()
+            # Tried again from where the current plan comes to rest — unless the arm is at rest
+            # already (the same start would give the same plan).
+            moving = self._then is not None or bool(np.any(self.commanded_state()[1]))
+            self._pending = option.copy() if not retry and moving else None
         self.planning_s.append(time.perf_counter() - start)
 
     def _try_plans(self, start: tuple, q_goal: np.ndarray, q_dot_goal: np.ndarray) -> bool:
