@@ -2,7 +2,7 @@
 (thesis §4.2.1, made measurable).
 
     python benchmarks/cnpb_vs_atacom.py [--steps 3000] [--planner PATH] [--seed 0] [--json]
-                                        [--serve-steps N --serve-dir DIR]
+                                        [--serve-steps N --serve-dir DIR] [--plot PNG]
 
 Each low level plays the game against `hold` on the home side, driven by random options that
 end with probability rate × dt each control step (0: one option per episode; thesis Table 3.1:
@@ -19,6 +19,9 @@ on the serve task (`hit` vs `hold`, seeded, warm-ups N / 3, one thread each, the
 parallel) over ATACOM and over CNP-B, in DIR/atacom and DIR/cnpb; reported: the random-option
 phase's success, the last 40 training episodes', the trained policy's on 30 seeded serves,
 the mean β and the learner's wall time. N = 30,000 takes ~15 minutes on 2 cores.
+
+`--plot PNG` draws the violation share against the termination rate per low level and, where
+DIR holds the serve runs, their 40-episode success rates against env steps.
 """
 
 from __future__ import annotations
@@ -124,6 +127,41 @@ def train_serve(low_level: str, steps: int, seed: int, run_dir: str) -> dict:
             "wall_s": wall_s}
 
 
+def plot(rows: list[dict], serve_dir: str | None, path: str) -> None:
+    """Violations against terminations per second; the serve runs' success curves if any."""
+    from pathlib import Path
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    runs = {kind: Path(serve_dir) / kind / "episodes.csv" for kind in ("atacom", "cnpb")} if serve_dir else {}
+    runs = {kind: p for kind, p in runs.items() if p.is_file()}
+    fig, axes = plt.subplots(1, 2 if runs else 1, figsize=(11 if runs else 5.5, 4), squeeze=False)
+    ax = axes[0, 0]
+    labels = {"atacom": "ATACOM", "cnpb-raw": "CNP-B as planned", "cnpb": "CNP-B verified"}
+    for name in LOW_LEVELS:
+        mine = [r for r in rows if r["controller"] == name]
+        ax.plot([r["terminations_per_s"] for r in mine], [100 * r["violation_rate"] for r in mine], "o-",
+                label=labels[name])
+    ax.set(xlabel="option terminations per second", ylabel="control steps violating a constraint (%)",
+           title="constraint violations, game vs hold")
+    ax.legend()
+    if runs:
+        ax = axes[0, 1]
+        for kind, p in runs.items():
+            episodes = pd.read_csv(p)
+            ax.plot(episodes["env_steps"], episodes["success"].astype(float).rolling(40, min_periods=10).mean(),
+                    label=f"TSAC over {'ATACOM' if kind == 'atacom' else 'CNP-B'}")
+        ax.set(xlabel="env steps", ylabel="serve success (40-episode mean)", ylim=(0, 1), title="serve task, seed 0")
+        ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=3000, help="control steps per low level and rate")
@@ -133,6 +171,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--serve-steps", type=int, default=0, help="also train TSAC on the serve task over each low "
                         "level for this many env steps (0: skip; 30000: ~15 minutes)")
     parser.add_argument("--serve-dir", default=None, help="where the serve runs go (required with --serve-steps)")
+    parser.add_argument("--plot", default=None, help="write the comparison's figure to this PNG")
     args = parser.parse_args(argv)
     if args.steps < 1:
         parser.error("--steps must be >= 1")
@@ -153,6 +192,8 @@ def main(argv: list[str] | None = None) -> None:
                        for kind in ("atacom", "cnpb")]
             serve = [f.result() for f in futures]
     rows = [run(name, rate, args.steps, args.seed, args.planner) for rate in RATES for name in LOW_LEVELS]
+    if args.plot:
+        plot(rows, args.serve_dir, args.plot)
     if args.json:
         print(json.dumps({"control": rows, "serve": serve}, indent=2))
         return

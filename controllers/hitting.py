@@ -26,7 +26,6 @@ import numpy as np
 import osqp
 import scipy.linalg
 from scipy import sparse
-from scipy.optimize import lsq_linear
 
 
 class HittingLPError(RuntimeError):
@@ -124,16 +123,38 @@ def _ray_exit(jacobian: np.ndarray, direction: np.ndarray, q_dot_lower: np.ndarr
     s = np.sign(reach)
     rest = speed * direction - centre - generators[:, ~in_plane] @ s[~in_plane]
     if in_plane.any():
-        s[in_plane] = np.linalg.lstsq(generators[:, in_plane], rest, rcond=None)[0]
-    if in_plane.any() and np.abs(s[in_plane]).max() > 1.0 + 1e-9:
-        # More than two generators in the face's plane (joints 1, 3 and 5 of an upright arm
-        # move the mallet in one plane): the point is in that face, with bounded weights.
-        s[in_plane] = lsq_linear(generators[:, in_plane], rest, bounds=(-1.0, 1.0), lsmr_tol="auto").x
+        face_weights = _face_weights(generators[:, in_plane], rest)
+        if face_weights is None:
+            return None
+        s[in_plane] = face_weights
     q_dot = mid.copy()
     q_dot[moving] += half[moving] * np.clip(s, -1.0, 1.0)
     if np.linalg.norm(jacobian @ q_dot - speed * direction) > 1e-9 * (1.0 + speed):
         return None
     return HittingVelocity(speed=speed, q_dot=q_dot)
+
+
+def _face_weights(face: np.ndarray, point: np.ndarray) -> np.ndarray | None:
+    """Weights s in [-1, 1] with face @ s = point for the generators in a face's plane: the
+    least-norm solution, moved along the null direction into the box where three generators
+    share the plane (joints 1, 3 and 5 of an upright arm move the mallet in one plane); None
+    where more share it or no such weights exist (the LP then decides)."""
+    weights = np.linalg.lstsq(face, point, rcond=None)[0]
+    if np.abs(weights).max() <= 1.0 + 1e-9:
+        return weights
+    if face.shape[1] != 3:
+        return None
+    null = np.linalg.svd(face)[2][-1]  # face has rank 2: one null direction
+    lo, hi = -np.inf, np.inf
+    for w, n in zip(weights, null):
+        if abs(n) > 1e-12:
+            a, b = sorted(((-1.0 - w) / n, (1.0 - w) / n))
+            lo, hi = max(lo, a), min(hi, b)
+        elif abs(w) > 1.0 + 1e-9:
+            return None
+    if lo > hi + 1e-12:
+        return None
+    return weights + float(np.clip(0.0, lo, hi)) * null
 
 
 def _solve_lp(jacobian: np.ndarray, direction: np.ndarray, particular: np.ndarray, q_dot_lower: np.ndarray,

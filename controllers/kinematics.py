@@ -99,6 +99,14 @@ class ArmKinematics:
         )
         return positions, jacobians
 
+    def ee_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The end-effector's position and linear Jacobian (3, n) at `q`: `jacobians` for
+        that site alone (what IK needs, at half its cost)."""
+        frame = self._frame["ee"]
+        jac = pin.computeFrameJacobian(self.model, self.data, np.asarray(q, dtype=float), frame,
+                                       pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        return self.data.oMf[frame].translation.copy(), jac[:3]
+
     # ------------------------------------------------------------------ inverse
     def ik_table_point(
         self,
@@ -119,11 +127,10 @@ class ArmKinematics:
         q_rest = q.copy()
         eye = np.eye(C.N_JOINTS)
         for _ in range(config.max_iterations):
-            positions, jacobians = self.jacobians(q)
-            error = target - positions.ee
+            ee, jac = self.ee_jacobian(q)
+            error = target - ee
             if np.linalg.norm(error) < config.tolerance_m:
                 return q
-            jac = jacobians.ee
             jjt = jac @ jac.T + config.damping * np.eye(3)
             pinv = jac.T @ np.linalg.solve(jjt, np.eye(3))
             step = pinv @ error

@@ -51,7 +51,7 @@ def test_lp_matches_an_exact_simplex_solve_on_random_table_poses():
     import scipy.linalg
     from scipy.optimize import linprog
 
-    from controllers.hitting import max_hitting_velocity
+    from controllers.hitting import _ray_exit, max_hitting_velocity
     from controllers.kinematics import ArmKinematics, IKError
     from envs import constants as C
 
@@ -67,6 +67,7 @@ def test_lp_matches_an_exact_simplex_solve_on_random_table_poses():
         angle = rng.uniform(-1.2, 1.2)
         direction = np.array([np.cos(angle), np.sin(angle), 0.0])
         result = max_hitting_velocity(jac.ee, direction, -limit, limit)
+        assert _ray_exit(jac.ee, direction, -limit, limit) is not None  # the exact path, not the fallback
         a = np.hstack([(np.linalg.pinv(jac.ee) @ direction)[:, None], scipy.linalg.null_space(jac.ee)])
         exact = linprog(np.r_[-1.0, np.zeros(a.shape[1] - 1)], A_ub=np.vstack([a, -a]), b_ub=np.r_[limit, limit],
                         bounds=[(0, None)] + [(None, None)] * (a.shape[1] - 1), method="highs")

@@ -182,26 +182,31 @@ class CnpbController:
         """Plan to the goal (then its stop), else to the goal at rest; adopt the first that
         passes the checks. False: nothing adopted, the current plan goes on."""
         rest = np.zeros(C.N_JOINTS)
-        velocities = [q_dot_goal, rest] if self.config.verify and np.any(q_dot_goal) else [q_dot_goal]
-        for velocity, plan in zip(velocities, self._plans_between(start, q_goal, velocities)):  # one network call
-            if self.config.verify and not self._keeps_rules(plan):
-                continue
-            stop = None
-            if np.any(velocity):
-                stop = self._plans_between((plan.q[-1], plan.q_dot[-1], plan.q_ddot[-1]), q_goal, [rest])[0]
-                if self.config.verify and not self._keeps_rules(stop):
-                    continue
-            self._plan, self._then, self._t, self._pending = plan, stop, 0.0, None
-            return True
-        return False
+        if not np.any(q_dot_goal):
+            candidates = [(self._plans_between(start, q_goal, [rest])[0], None)]
+        else:  # the hit and its rest alternative in one network call, then the hit's stop
+            hit, *at_rest = self._plans_between(start, q_goal, [q_dot_goal, rest] if self.config.verify else [q_dot_goal])
+            stop = self._plans_between((hit.q[-1], hit.q_dot[-1], hit.q_ddot[-1]), q_goal, [rest])[0]
+            candidates = [(hit, stop)] + [(p, None) for p in at_rest]
+        if self.config.verify:
+            plans = [p for pair in candidates for p in pair if p is not None]
+            clean = dict(zip(map(id, plans), self._keep_rules(plans)))  # one kinematics pass for all
+            candidates = [(p, q) for p, q in candidates if clean[id(p)] and (q is None or clean[id(q)])]
+        if not candidates:
+            return False
+        self._plan, self._then = candidates[0]
+        self._t, self._pending = 0.0, None
+        return True
 
     @torch.no_grad()
     def _plans_between(self, start: tuple, q_goal: np.ndarray, velocities: list[np.ndarray]) -> list[_Plan]:
         """One plan from the start state to q_goal per goal velocity, in one batch."""
         n = len(velocities)
-        as_rows = lambda a: torch.as_tensor(np.asarray(a, dtype=np.float64)).expand(n, C.N_JOINTS)  # noqa: E731
-        args = (*(as_rows(a) for a in start), as_rows(q_goal), torch.as_tensor(np.stack(velocities)))
-        free, r_ctrl = self.network(*(a.float() for a in args))
+        rows = np.empty((5, n, C.N_JOINTS))  # q0, q̇0, q̈0, q_d, q̇_d per plan: one tensor, one cast
+        rows[:3] = np.asarray(start, dtype=float)[:, None, :]
+        rows[3], rows[4] = q_goal, velocities
+        args = torch.from_numpy(rows)
+        free, r_ctrl = self.network(*args.float())
         # The boundary solve and the samples in float64: the plan starts at the commanded state
         # to ~1e-12, whatever the network's float32 rounding.
         traj = evaluate(self.basis, control_points(self.basis, *args, free.double(), r_ctrl.double()), r_ctrl.double())
@@ -209,14 +214,17 @@ class CnpbController:
         return [_Plan(*(x[k].numpy() for x in (traj.t, traj.q, traj.q_dot, traj.q_ddot))) for k in range(n)]
 
     @torch.no_grad()
-    def _keeps_rules(self, plan: _Plan) -> bool:
-        """Every sample within the env's constraints less the margins."""
-        sites = self._fk.forward(torch.as_tensor(plan.q))
-        state = np.concatenate([plan.q, plan.q_dot, sites["ee"].numpy(), sites["elbow"][:, 2:3].numpy(),
-                                sites["wrist"][:, 2:3].numpy()], axis=1)
-        if (np.abs(plan.q_ddot) > self._q_ddot_max).any():
-            return False
-        return bool((constraint_values_from_state(state) + self._margins <= 0.0).all())
+    def _keep_rules(self, plans: list[_Plan]) -> list[bool]:
+        """Per plan: every sample within the env's constraints less the margins, and |q̈|
+        within the bound."""
+        q = np.concatenate([p.q for p in plans])
+        sites = self._fk.forward(torch.as_tensor(q))
+        state = np.concatenate([q, np.concatenate([p.q_dot for p in plans]), sites["ee"].numpy(),
+                                sites["elbow"][:, 2:3].numpy(), sites["wrist"][:, 2:3].numpy()], axis=1)
+        within = (constraint_values_from_state(state) + self._margins <= 0.0).all(axis=1)
+        ends = np.cumsum([len(p.q) for p in plans])
+        return [bool(ok.all()) and not (np.abs(p.q_ddot) > self._q_ddot_max).any()
+                for ok, p in zip(np.split(within, ends[:-1]), plans)]
 
 
 def _hold(q: np.ndarray) -> _Plan:

@@ -3,7 +3,8 @@
 Built from pinocchio's model of the same MJCF (`controllers.kinematics.ArmKinematics`): each
 joint's placement in its parent and the sites' placements in their joints are read once; all
 seven joints turn about their local z (pinocchio: JointModelRZ — checked at construction).
-Then FK of a batch is seven 4 × 4 products, and gradients flow to q.
+Then FK of a batch is seven 4 × 4 products (each one GEMM over the batch), and gradients
+flow to q.
 """
 
 from __future__ import annotations
@@ -36,14 +37,19 @@ class TorchArmKinematics:
 
     def forward(self, q: torch.Tensor) -> dict[str, torch.Tensor]:
         """{'ee', 'elbow', 'wrist'}: positions (..., 3) in the base frame for q (..., 7)."""
-        c, s = torch.cos(q), torch.sin(q)
-        zero, one = torch.zeros_like(q), torch.ones_like(q)
-        rot = torch.stack([c, -s, zero, zero, s, c, zero, zero, zero, zero, one, zero, zero, zero, zero, one],
-                          dim=-1).reshape(*q.shape, 4, 4)
+        batch = q.shape[:-1]
+        c, s = torch.cos(q)[..., None], torch.sin(q)[..., None]
         transform = None
         at_joint = []
         for i in range(q.shape[-1]):
-            local = self.placements[i] @ rot[..., i, :, :]
-            transform = local if transform is None else transform @ local
+            # One GEMM over all samples ((B·4) x 4 by 4 x 4: a broadcast matmul would run
+            # one tiny product per sample, 3x slower at 768 samples), then Rz(q_i), which
+            # turns only the first two columns.
+            m = self.placements[i].expand(*batch, 4, 4) if transform is None else \
+                (transform.reshape(-1, 4) @ self.placements[i]).reshape(*batch, 4, 4)
+            col0, col1 = m[..., 0], m[..., 1]
+            ci, si = c[..., i, :], s[..., i, :]
+            transform = torch.stack([col0 * ci + col1 * si, col1 * ci - col0 * si, m[..., 2], m[..., 3]], dim=-1)
             at_joint.append(transform)
-        return {name: (at_joint[self._site_joint[name] - 1] @ self.sites[name])[..., :3, 3] for name in _SITES}
+        return {name: (at_joint[self._site_joint[name] - 1].reshape(-1, 4) @ self.sites[name][:, 3]).reshape(
+            *batch, 4)[..., :3] for name in _SITES}
