@@ -741,7 +741,8 @@ def _cnpb(args: argparse.Namespace) -> int:
         print(f"\ninterrupted at step {run.learner.steps}; checkpoint saved, continue with "
               f"league cnpb train --resume --run-dir {args.run_dir}", file=sys.stderr)
         return 130
-    print("  ".join(f"{k}={fmt_value:.4g}" for k, fmt_value in row.items() if not k.startswith("alpha_")))
+    print("  ".join(f"{k}={v}" if isinstance(v, int) else f"{k}={v:.4g}" for k, v in row.items()
+                    if not k.startswith("alpha_")))
     if args.export is not None:
         sha = export_planner(args.run_dir, args.export)
         print(f"wrote planner {args.export} (sha256 {sha[:12]})")
