@@ -17,6 +17,7 @@ from agents.baseline.joint_qp import JointQPConfig
 from agents.baseline.tracker import TrackerConfig
 from agents.config_json import from_json, to_json
 from agents.simple import RandomWalkConfig
+from agents.hierarchical.low_level import LowLevel
 from agents.tsac import TsacConfig
 from agents.tsac.learner import config_from_json
 from controllers.atacom import AtacomConfig
@@ -98,6 +99,9 @@ def perturbed(cls, base=None):
     if cls is LeagueConfig:  # the baseline stays among the fixed opponents
         changes["fixed"] = ("baseline", "hold")
     if cls is TsacConfig:  # offsets from the puck (the perturbed frame) need a box around zero
+        # ... and ATACOM: CNP-B takes table-frame [x, y, rho, eta] (its config's round trip:
+        # test_tsac_train's CNP-B run).
+        changes["low_level"] = LowLevel.ATACOM
         low, high = changes["option_frame"].option_box
         changes["option_low"], changes["option_high"] = tuple(0.9 * v for v in low), tuple(0.9 * v for v in high)
     return dataclasses.replace(base, **changes)
@@ -110,10 +114,16 @@ def test_every_config_round_trips_with_non_default_values_everywhere(cls):
     assert from_json(cls, json.loads(text)) == config
 
 
+ONE_OR_THE_OTHER = {TsacConfig: {"low_level"}}
+"""Fields that cannot leave their defaults together with the rest (CNP-B's options are
+table-frame, the perturbed frame is the puck's)."""
+
+
 def test_non_default_values_really_differ_from_the_defaults():
     for cls in CONFIGS:
         config, base = perturbed(cls), default_of(cls)
-        same = [f.name for f in dataclasses.fields(cls) if f.init and getattr(config, f.name) == getattr(base, f.name)]
+        same = [f.name for f in dataclasses.fields(cls) if f.init and getattr(config, f.name) == getattr(base, f.name)
+                and f.name not in ONE_OR_THE_OTHER.get(cls, ())]
         assert not same, f"{cls.__name__}: fields left at their defaults: {same}"
 
 
