@@ -63,6 +63,15 @@ def run(controller_name: str, rate: float, steps: int, seed: int, planner_path: 
         return np.array([*xy, rng.uniform(-np.pi / 3, np.pi / 3), rng.uniform(0, 1)]) if cnpb else xy
 
     env = AirHockeyTaskEnv(TaskConfig(task=Task.GAME), HoldAgent())
+    if cnpb:  # torch's first calls allocate and pick kernels: warm up before timing
+        controller.reset(C.Q_HOME)
+        obs = np.zeros(20)
+        obs[6:13] = C.Q_HOME
+        warm = np.random.default_rng(seed + 1)  # apart from the measured option sequence
+        for _ in range(10):
+            controller.command(obs, np.array([*warm.uniform(low, high), warm.uniform(-1, 1), warm.uniform(0, 1)]))
+        controller.planning_s.clear()
+        controller.refusals = 0
     violations = clipped = done_steps = 0
     call_s: list[float] = []
     episode = 0
