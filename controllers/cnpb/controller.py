@@ -36,7 +36,7 @@ from controllers.cnpb.network import CnpbNetwork
 from controllers.hitting import HittingLPError, max_hitting_velocity
 from controllers.kinematics import ArmKinematics, IKConfig, IKError
 from envs import constants as C
-from envs.constraints import constraint_slices, constraint_values_from_state
+from envs.constraints import N_CONSTRAINTS, constraint_slices, constraint_values_from_state
 
 Q_PART = slice(6, 6 + C.N_JOINTS)
 _GOAL_IK = IKConfig(max_iterations=60)
@@ -67,7 +67,7 @@ class CnpbControllerConfig:
 
 def constraint_margins(config: CnpbControllerConfig) -> np.ndarray:
     """(35,) per env constraint the margin a verified plan keeps from it."""
-    margins = np.full(sum(sl.stop - sl.start for sl in constraint_slices().values()), config.margin_m)
+    margins = np.full(N_CONSTRAINTS, config.margin_m)
     for name, sl in constraint_slices().items():
         if name.startswith("joint_pos"):
             margins[sl] = config.margin_joint_fraction * C.Q_MAX
