@@ -489,3 +489,19 @@ def test_per_opponent_cells_parse_to_counts():
     assert per_opponent(float("nan")) == {}
     with pytest.raises(ValueError, match="per_opponent entry"):
         per_opponent("baseline three 1:2 4f")
+
+
+def test_a_league_over_cnpb_plays_its_epoch_on_ray(ray_cluster, tmp_path):
+    """`--low-level cnpb` in the league: the workers build the CNP-B controller on the shipped
+    planner from the published config, play safely, and the snapshot keeps its low level."""
+    from agents.hierarchical.low_level import LowLevel
+    from agents.learned import load_learned_agent
+    from controllers.cnpb.controller import CnpbController
+
+    learner = replace(TINY, low_level=LowLevel.CNPB, option_low=LowLevel.CNPB.option_box[0],
+                      option_high=LowLevel.CNPB.option_box[1])
+    rows = League(tiny_league(tmp_path / "run", learner=learner, epochs=1)).run()
+    assert len(rows) == 1 and int(rows[0]["env_steps"]) >= 500 and int(rows[0]["violations"]) == 0
+    snapshot = OpponentPool.load(tmp_path / "run" / "pool").entry("snapshot-e0001")
+    agent = load_learned_agent(tmp_path / "run" / "pool" / snapshot.path)
+    assert isinstance(agent.controller, CnpbController)
