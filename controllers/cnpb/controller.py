@@ -159,7 +159,7 @@ class CnpbController:
         if option.shape == (4,):
             rho, eta = float(option[2]), float(np.clip(option[3], 0.0, 1.0))
             try:
-                jac = self.kinematics.jacobians(q_goal)[1].ee
+                jac = self.kinematics.ee_jacobian(q_goal)[1]
                 hit = max_hitting_velocity(jac, np.array([np.cos(rho), np.sin(rho), 0.0]), -self._limit, self._limit)
                 q_dot_goal = eta * hit.q_dot
             except HittingLPError:
@@ -198,7 +198,7 @@ class CnpbController:
         self._t, self._pending = 0.0, None
         return True
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def _plans_between(self, start: tuple, q_goal: np.ndarray, velocities: list[np.ndarray]) -> list[_Plan]:
         """One plan from the start state to q_goal per goal velocity, in one batch."""
         n = len(velocities)
@@ -213,7 +213,7 @@ class CnpbController:
         self.plans += n
         return [_Plan(*(x[k].numpy() for x in (traj.t, traj.q, traj.q_dot, traj.q_ddot))) for k in range(n)]
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def _keep_rules(self, plans: list[_Plan]) -> list[bool]:
         """Per plan: every sample within the env's constraints less the margins, and |q̈|
         within the bound."""
