@@ -40,6 +40,7 @@ LOW_LEVELS = ("atacom", "cnpb-raw", "cnpb")
 
 
 def run(controller_name: str, rate: float, steps: int, seed: int, planner_path: str | None) -> dict:
+    from agents.hierarchical.low_level import LowLevel
     from controllers.atacom import AtacomController
     from envs import constants as C
     from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
@@ -56,11 +57,10 @@ def run(controller_name: str, rate: float, steps: int, seed: int, planner_path: 
     else:
         controller = AtacomController()
     rng = np.random.default_rng(seed)
-    low, high = np.array(C.GEOMETRY.option_low), np.array(C.GEOMETRY.option_high)
+    low, high = (np.array(b) for b in (LowLevel.CNPB if cnpb else LowLevel.ATACOM).option_box)
 
-    def draw() -> np.ndarray:
-        xy = rng.uniform(low, high)
-        return np.array([*xy, rng.uniform(-np.pi / 3, np.pi / 3), rng.uniform(0, 1)]) if cnpb else xy
+    def draw(generator: np.random.Generator = rng) -> np.ndarray:
+        return generator.uniform(low, high)
 
     env = AirHockeyTaskEnv(TaskConfig(task=Task.GAME), HoldAgent())
     if cnpb:  # torch's first calls allocate and pick kernels: warm up before timing
@@ -69,7 +69,7 @@ def run(controller_name: str, rate: float, steps: int, seed: int, planner_path: 
         obs[6:13] = C.Q_HOME
         warm = np.random.default_rng(seed + 1)  # apart from the measured option sequence
         for _ in range(10):
-            controller.command(obs, np.array([*warm.uniform(low, high), warm.uniform(-1, 1), warm.uniform(0, 1)]))
+            controller.command(obs, draw(warm))
         controller.planning_s.clear()
         controller.refusals = 0
     violations = clipped = done_steps = 0

@@ -106,18 +106,18 @@ def _ray_exit(jacobian: np.ndarray, direction: np.ndarray, q_dot_lower: np.ndarr
     tol = 1e-12 * (1.0 + support.max())
     if np.any((np.abs(along) <= tol) & (np.abs(offset) > support + tol)):
         return None  # a slab the ray runs parallel to, outside it: infeasible
-    forward = np.abs(along) > tol
+    crossed = np.abs(along) > tol  # the slabs the ray crosses
+    normals, support, along, offset = normals[crossed], support[crossed], along[crossed], offset[crossed]
     # On each slab v lies between (offset -/+ h) / along; the ray leaves Z at the smallest upper end.
-    ends = np.where(along[forward] > 0, offset[forward] + support[forward], offset[forward] - support[forward])
-    starts = np.where(along[forward] > 0, offset[forward] - support[forward], offset[forward] + support[forward])
-    uppers, lowers = ends / along[forward], starts / along[forward]
+    reach_out = np.sign(along) * support
+    uppers, lowers = (offset + reach_out) / along, (offset - reach_out) / along
     face = int(np.argmin(uppers))
     speed = float(uppers[face])
     if speed < max(lowers.max(), 0.0) - 1e-9:
         return None
     # On the face, every generator not parallel to it sits at its bound (on the side the face
     # faces); the generators in its plane make up the rest of the point.
-    normal = normals[forward][face] * np.sign(along[forward][face])
+    normal = normals[face] * np.sign(along[face])
     reach = normal @ generators
     in_plane = np.abs(reach) <= 1e-9 * np.abs(reach).max()
     s = np.sign(reach)

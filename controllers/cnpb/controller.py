@@ -32,11 +32,12 @@ import torch
 
 from controllers.cnpb.bspline import SplineBasis, control_points, evaluate
 from controllers.cnpb.kinematics_torch import TorchArmKinematics
+from controllers.cnpb.losses import ConstraintLosses
 from controllers.cnpb.network import CnpbNetwork
 from controllers.hitting import HittingLPError, max_hitting_velocity
 from controllers.kinematics import ArmKinematics, IKConfig, IKError
 from envs import constants as C
-from envs.constraints import N_CONSTRAINTS, constraint_slices, constraint_values_from_state
+from envs.constraints import N_CONSTRAINTS, constraint_slices
 
 Q_PART = slice(6, 6 + C.N_JOINTS)
 _GOAL_IK = IKConfig(max_iterations=60)
@@ -99,7 +100,8 @@ class CnpbController:
         self.config = config
         self.basis = SplineBasis(replace(network.config.spline, samples=config.follow_samples), dtype=torch.float64)
         self.kinematics = kinematics or ArmKinematics()
-        self._fk = TorchArmKinematics(self.kinematics, dtype=torch.float64)
+        self._constraints = ConstraintLosses(kinematics=TorchArmKinematics(self.kinematics, dtype=torch.float64))
+        """The env's constraint values of sampled plans (the losses' own)."""
         self._margins = constraint_margins(config)
         self._q_ddot_max = config.acceleration_factor * C.Q_DOT_MAX
         self._limit = config.velocity_limit_scale * C.LIMIT_SCALE * C.Q_DOT_MAX
@@ -217,11 +219,9 @@ class CnpbController:
     def _keep_rules(self, plans: list[_Plan]) -> list[bool]:
         """Per plan: every sample within the env's constraints less the margins, and |q̈|
         within the bound."""
-        q = np.concatenate([p.q for p in plans])
-        sites = self._fk.forward(torch.as_tensor(q))
-        state = np.concatenate([q, np.concatenate([p.q_dot for p in plans]), sites["ee"].numpy(),
-                                sites["elbow"][:, 2:3].numpy(), sites["wrist"][:, 2:3].numpy()], axis=1)
-        within = (constraint_values_from_state(state) + self._margins <= 0.0).all(axis=1)
+        values, _ = self._constraints.constraint_values(torch.as_tensor(np.concatenate([p.q for p in plans])),
+                                                        torch.as_tensor(np.concatenate([p.q_dot for p in plans])))
+        within = (values.numpy() + self._margins <= 0.0).all(axis=1)
         ends = np.cumsum([len(p.q) for p in plans])
         return [bool(ok.all()) and not (np.abs(p.q_ddot) > self._q_ddot_max).any()
                 for ok, p in zip(np.split(within, ends[:-1]), plans)]

@@ -87,12 +87,14 @@ class ConstraintLosses:
         self._a = torch.tensor(CONSTRAINT_MATRIX, dtype=dtype)
         self._b = torch.tensor(CONSTRAINT_OFFSET, dtype=dtype)
         self._slices = constraint_slices()
-        self._q_ddot_max = torch.as_tensor(config.q_ddot_factor * C.Q_DOT_MAX, dtype=dtype)
+        self.q_ddot_max = torch.as_tensor(config.q_ddot_factor * C.Q_DOT_MAX, dtype=dtype)
+        """(7,) the acceleration term's bound (rad/s²)."""
 
-    def constraint_values(self, traj: Trajectory) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
-        """The env's 35 constraint values at each sample (B, S, 35), and the sites' positions."""
-        sites = self.kinematics.forward(traj.q)
-        state = torch.cat([traj.q, traj.q_dot, sites["ee"], sites["elbow"][..., 2:3], sites["wrist"][..., 2:3]], dim=-1)
+    def constraint_values(self, q: torch.Tensor, q_dot: torch.Tensor) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """The env's 35 constraint values at each sample (..., 35) of joint positions and
+        velocities (..., 7), and the sites' positions."""
+        sites = self.kinematics.forward(q)
+        state = torch.cat([q, q_dot, sites["ee"], sites["elbow"][..., 2:3], sites["wrist"][..., 2:3]], dim=-1)
         return state @ self._a.T + self._b, sites
 
     def terms(self, traj: Trajectory, goal_xy: torch.Tensor) -> dict[str, torch.Tensor]:
@@ -104,7 +106,7 @@ class ConstraintLosses:
         """`terms`, and the constraint values (B, S, 35) they were computed from; `phases`
         (S,) are the samples' phases (default uniform from 0 to 1)."""
         cfg = self.config
-        c, sites = self.constraint_values(traj)
+        c, sites = self.constraint_values(traj.q, traj.q_dot)
         ds = torch.diff(traj.t, dim=1)
         dt = torch.cat([ds[:, :1] * 0.5, 0.5 * (ds[:, 1:] + ds[:, :-1]), ds[:, -1:] * 0.5], dim=1)  # trapezoid weights
 
@@ -114,7 +116,7 @@ class ConstraintLosses:
         relu = torch.relu
         group = lambda *names: torch.cat([c[..., self._slices[n]] for n in names], dim=-1)  # noqa: E731
         z_off = (sites["ee"][..., 2:3] - C.EE_Z_DESIRED).abs() - cfg.z_slack_m
-        q_ddot_over = traj.q_ddot.abs() - self._q_ddot_max
+        q_ddot_over = traj.q_ddot.abs() - self.q_ddot_max
         s = torch.linspace(0.0, 1.0, traj.t.shape[1], dtype=traj.t.dtype) if phases is None else phases.to(traj.t.dtype)
         before_tail = (s < 1.0 - cfg.obstacle_tail).to(traj.t.dtype)
         distance = torch.linalg.norm(sites["ee"][..., :2] - goal_xy[:, None, :], dim=-1)

@@ -22,7 +22,6 @@ from controllers.cnpb.bspline import SplineBasis
 from controllers.cnpb.dataset import DatasetConfig, Pairs, PointBank, Strategy, build_bank, cat_pairs, draw_pairs, take
 from controllers.cnpb.losses import LOSS_TERMS, ConstraintLosses, LossConfig, LossWeights
 from controllers.cnpb.network import CnpbNetwork, PlannerConfig, plan
-from envs import constants as C
 
 
 @dataclass(frozen=True)
@@ -180,9 +179,8 @@ def judge(network: CnpbNetwork, basis: SplineBasis, losses: ConstraintLosses, pa
     duration's mean and max."""
     traj = plan(network, basis, *pairs[:5])
     terms, c = losses.terms_and_values(traj, pairs.goal_xy)
-    q_ddot_max = losses.config.q_ddot_factor * torch.as_tensor(C.Q_DOT_MAX, dtype=traj.q_ddot.dtype)
     return {"violation_rate": float((c > 0).any(dim=2).any(dim=1).float().mean()),
-            "accel_rate": float((traj.q_ddot.abs() > q_ddot_max).any(dim=2).any(dim=1).float().mean()),
+            "accel_rate": float((traj.q_ddot.abs() > losses.q_ddot_max).any(dim=2).any(dim=1).float().mean()),
             "duration_mean_s": float(traj.duration.mean()), "duration_max_s": float(traj.duration.max()),
             **{k: float(v) for k, v in terms.items()}}
 
