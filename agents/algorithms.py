@@ -32,7 +32,8 @@ class Learner(Protocol):
     buffer: Any
     """Its replay buffer; len() is the transitions it holds."""
 
-    def add(self, obs, option_prev, option, reward: float, next_obs, done: bool) -> None: ...
+    def add(self, obs, option_prev, option, reward: float, next_obs, done: bool, option_boot=None,
+            steps: float = 1.0) -> None: ...
 
     def add_batch(self, batch) -> None: ...
 

@@ -125,8 +125,8 @@ def project_learner(config: TsacConfig, device: str = "cpu") -> TsacLearner:
     option = low + (high - low) * torch.rand(n, config.option_dim, generator=g)
     from agents.rl.replay import Batch
 
-    learner.add_batch(Batch(torch.randn(n, OBS, generator=g), option, option, torch.randn(n, generator=g),
-                            torch.randn(n, OBS, generator=g), torch.zeros(n)))
+    learner.add_batch(Batch.one_step(torch.randn(n, OBS, generator=g), option, option, torch.randn(n, generator=g),
+                                     torch.randn(n, OBS, generator=g), torch.zeros(n)))
     return learner
 
 

@@ -144,6 +144,9 @@ def _add_learner_flags(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--utd", type=_ratio, default=None, help="learner updates per env step (default 1)")
     parser.add_argument("--mc-samples", type=_positive_int, default=None,
                         help="Monte Carlo samples of the termination's V (default 50)")
+    parser.add_argument("--n-step", type=_positive_int, default=None,
+                        help="rewards per critic target: n-step returns bootstrapped at the option held n steps "
+                             "later (default 1, thesis)")
     parser.add_argument("--alpha-lr", type=_learning_rate, default=None,
                         help="learning rate of the entropy temperature alpha (default 1e-5, thesis; SAC's is 3e-4)")
     parser.add_argument("--form", choices=tuple(f.value for f in TsacForm), default=None,
@@ -175,6 +178,8 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
         overrides["updates_per_step"] = args.utd
     if args.mc_samples is not None:
         overrides["mc_samples"] = args.mc_samples
+    if args.n_step is not None:
+        overrides["n_step"] = args.n_step
     if args.alpha_lr is not None:
         overrides["alpha_lr"] = args.alpha_lr
     if args.form is not None:

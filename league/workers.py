@@ -15,9 +15,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
-import numpy as np
 import torch
 
+from agents.rl.nstep import NStep, rows_to_batch
 from agents.rl.replay import Batch
 from agents.tsac.policy import EVAL_MODE, ActingMode
 from league.episode import episode_row, play_episode
@@ -120,22 +120,23 @@ class MatchWorker:
         self.policy.mode = ActingMode.SAMPLE if learn else ActingMode(eval_mode)
         self.policy.random_options = random_options and learn
         self.env.env.set_reward_config("home", reward)
-        rows: dict[str, list] = {k: [] for k in Batch._fields}
+        rows: list[Batch] = []
+        n_step = NStep(self.config.n_step, self.config.gamma)
 
         def collect(obs, choice, r, next_obs, terminated) -> None:
-            for name, value in zip(Batch._fields, (obs, choice.option_prev, choice.option, r, next_obs, terminated)):
-                rows[name].append(value)
+            rows.extend(n_step.push(obs, choice.option_prev, choice.option, r, next_obs, terminated))
 
         stats = []
         for spec, seed in plan:
             self.env.opponent = self._opponent(spec)
             t = play_episode(self.env, self.agent, seed, {"server": "home" if seed % 2 == 0 else "away"},
                              collect if learn else None)
+            rows.extend(n_step.end_episode())
             stats.append(EpisodeStats(opponent=spec.id, row=episode_row(t), opponent_faults=t.opponent_faults,
                                       crossed=t.line_crossed))
         batch = None
-        if learn and rows["obs"]:
-            batch = Batch(*(torch.as_tensor(np.asarray(rows[name], dtype=np.float32)) for name in Batch._fields))
+        if learn and rows:
+            batch = rows_to_batch(rows)
         return WorkerResult(self.index, batch, stats, self.version, time.perf_counter() - start)
 
 

@@ -39,8 +39,8 @@ def test_the_learner_draws_its_demo_share_of_every_minibatch():
                      mc_samples=4)
     learner = TsacLearner(cfg)
     n = 500
-    own = Batch(torch.zeros(n, 20), torch.zeros(n, 2), torch.zeros(n, 2), torch.zeros(n), torch.zeros(n, 20),
-                torch.zeros(n))
+    own = Batch.one_step(torch.zeros(n, 20), torch.zeros(n, 2), torch.zeros(n, 2), torch.zeros(n), torch.zeros(n, 20),
+                         torch.zeros(n))
     learner.add_batch(own)
     marked = own._replace(reward=torch.full((n,), 7.0))
     learner.add_demos(marked, 0.25)

@@ -46,7 +46,7 @@ def tiny_learner(**overrides) -> TsacLearner:
     return learner
 
 
-BATCH = Batch(
+BATCH = Batch.one_step(
     obs=torch.tensor([[0.2], [0.4]]),
     option_prev=torch.tensor([[0.0], [0.0]]),
     option=torch.tensor([[0.1], [-0.2]]),
@@ -173,8 +173,8 @@ def test_beta_one_and_one_sample_is_sac_target():
     config = flat_sac_config(obs_dim=3, hidden=(8, 8), gamma=GAMMA, precision=Precision.FLOAT32, buffer_size=16)
     learner = TsacLearner(config, seed=3)
     g = torch.Generator().manual_seed(0)
-    batch = Batch(torch.randn(5, 3, generator=g), torch.zeros(5, 7), torch.rand(5, 7, generator=g) * 2 - 1,
-                  torch.randn(5, generator=g), torch.randn(5, 3, generator=g), torch.tensor([0.0, 1, 0, 0, 1]))
+    batch = Batch.one_step(torch.randn(5, 3, generator=g), torch.zeros(5, 7), torch.rand(5, 7, generator=g) * 2 - 1,
+                           torch.randn(5, generator=g), torch.randn(5, 3, generator=g), torch.tensor([0.0, 1, 0, 0, 1]))
     noise = torch.randn(5, 7, generator=g)
     targets = learner.targets(batch, noise=noise)
     with torch.no_grad():
@@ -245,8 +245,9 @@ def test_fixed_beta_never_updates_the_termination_network():
                         termination_warmup=0, fixed_beta=0.5, mc_samples=5)
     learner = TsacLearner(config, seed=0)
     g = torch.Generator().manual_seed(0)
-    learner.add_batch(Batch(torch.randn(64, 4, generator=g), torch.rand(64, 2, generator=g), torch.rand(64, 2, generator=g),
-                            torch.randn(64, generator=g), torch.randn(64, 4, generator=g), torch.zeros(64)))
+    learner.add_batch(Batch.one_step(torch.randn(64, 4, generator=g), torch.rand(64, 2, generator=g),
+                                     torch.rand(64, 2, generator=g), torch.randn(64, generator=g),
+                                     torch.randn(64, 4, generator=g), torch.zeros(64)))
     before = [p.clone() for p in learner.termination.parameters()]
     critic_before = [p.clone() for p in learner.critic.parameters()]
     for _ in range(5):
@@ -263,9 +264,9 @@ def test_learned_beta_is_updated_and_bfloat16_matches_float32_closely():
     for precision in (Precision.FLOAT32, Precision.BFLOAT16):
         learner = TsacLearner(replace(config, precision=precision), seed=0)
         g = torch.Generator().manual_seed(0)
-        learner.add_batch(Batch(torch.randn(64, 4, generator=g), torch.rand(64, 2, generator=g),
-                                torch.rand(64, 2, generator=g), torch.randn(64, generator=g),
-                                torch.randn(64, 4, generator=g), torch.zeros(64)))
+        learner.add_batch(Batch.one_step(torch.randn(64, 4, generator=g), torch.rand(64, 2, generator=g),
+                                         torch.rand(64, 2, generator=g), torch.randn(64, generator=g),
+                                         torch.randn(64, 4, generator=g), torch.zeros(64)))
         before = [p.clone() for p in learner.termination.parameters()]
         results[precision] = learner.update()
         assert not all(torch.equal(a, b) for a, b in zip(before, learner.termination.parameters()))

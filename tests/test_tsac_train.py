@@ -36,8 +36,9 @@ def filled_learner(seed: int = 0) -> TsacLearner:
     learner = TsacLearner(replace(SMALL, critic_warmup=0, actor_warmup=0, termination_warmup=0), seed=seed)
     g = torch.Generator().manual_seed(seed)
     n = 200
-    learner.add_batch(Batch(torch.randn(n, 20, generator=g), torch.rand(n, 2, generator=g), torch.rand(n, 2, generator=g),
-                            torch.randn(n, generator=g), torch.randn(n, 20, generator=g), torch.zeros(n)))
+    learner.add_batch(Batch.one_step(torch.randn(n, 20, generator=g), torch.rand(n, 2, generator=g),
+                                     torch.rand(n, 2, generator=g), torch.randn(n, generator=g),
+                                     torch.randn(n, 20, generator=g), torch.zeros(n)))
     for _ in range(3):
         learner.update()
     return learner

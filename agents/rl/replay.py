@@ -1,8 +1,12 @@
-"""A ring buffer of transitions (s, w_prev, w, r, s', done) in preallocated float32 tensors.
+"""A ring buffer of transitions (s, w_prev, w, r, s', done, w_boot, steps) in preallocated
+float32 tensors.
 
 `w` is what the learner chose at s (an option for TSAC, an action for flat SAC) and `w_prev`
 what it held before. `done` is 1 only for a true termination (a goal, a fault, ...), not a
-truncation at the horizon, so the target still bootstraps there.
+truncation at the horizon, so the target still bootstraps there. An n-step row
+(`agents.rl.nstep`) carries the discounted return of its `steps` rewards in `r`, the state
+`steps` later in s' and the option held on arriving there in `w_boot`; a 1-step row has
+w_boot = w and steps = 1 (`Batch.one_step`).
 """
 
 from __future__ import annotations
@@ -23,6 +27,15 @@ class Batch(NamedTuple):
     reward: torch.Tensor
     next_obs: torch.Tensor
     done: torch.Tensor
+    option_boot: torch.Tensor
+    """The option held at s' (the bootstrap's w): w itself for a 1-step row."""
+    steps: torch.Tensor
+    """Rewards summed into `reward` (the bootstrap's discount is gamma ** steps)."""
+
+    @classmethod
+    def one_step(cls, obs, option_prev, option, reward, next_obs, done) -> Batch:
+        """1-step transitions (tensors with a leading batch dimension)."""
+        return cls(obs, option_prev, option, reward, next_obs, done, option, torch.ones_like(torch.as_tensor(reward)))
 
 
 class ReplayBuffer:
@@ -33,7 +46,7 @@ class ReplayBuffer:
         self.device = torch.device(device)
         """Where the rows live: on the learner's device, so a minibatch never crosses to it."""
         widths = {"obs": obs_dim, "option_prev": option_dim, "option": option_dim, "reward": None,
-                  "next_obs": obs_dim, "done": None}
+                  "next_obs": obs_dim, "done": None, "option_boot": option_dim, "steps": None}
         self._store = {name: torch.zeros((capacity,) if w is None else (capacity, w), device=self.device)
                        for name, w in widths.items()}
         self.size = 0
@@ -42,10 +55,12 @@ class ReplayBuffer:
     def __len__(self) -> int:
         return self.size
 
-    def add(self, obs, option_prev, option, reward: float, next_obs, done: bool) -> None:
+    def add(self, obs, option_prev, option, reward: float, next_obs, done: bool, option_boot=None,
+            steps: float = 1.0) -> None:
         row = {
             "obs": obs, "option_prev": option_prev, "option": option,
             "reward": reward, "next_obs": next_obs, "done": float(done),
+            "option_boot": option if option_boot is None else option_boot, "steps": float(steps),
         }
         for name, value in row.items():
             value = torch.as_tensor(np.asarray(value, dtype=np.float32))
@@ -83,6 +98,10 @@ class ReplayBuffer:
 
     def load(self, path: Path, meta: dict) -> None:
         tensors = load_tensors(path, meta.get("sha256"))
+        if "option_boot" not in tensors and "steps" not in tensors and "option" in tensors:
+            # a buffer written before n-step returns: its rows are 1-step ones
+            tensors["option_boot"] = tensors["option"]
+            tensors["steps"] = torch.ones(tensors["option"].shape[0])
         size, pos = int(meta["size"]), int(meta["pos"])
         if not (0 <= size <= self.capacity and 0 <= pos < max(self.capacity, 1)):
             raise CheckpointError(f"replay file {path}: size {size} / pos {pos} do not fit capacity {self.capacity}")

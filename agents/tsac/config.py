@@ -129,6 +129,9 @@ class TsacConfig:
     (1.2-1.7 x faster there), else float32."""
     updates_per_step: float = 1.0
     """Update-to-data ratio: gradient steps per env step (thesis: 1)."""
+    n_step: int = 1
+    """Rewards per critic target (`agents.rl.nstep`; thesis: 1): n > 1 sums n discounted
+    rewards and bootstraps n steps later, at the option held there."""
 
     def __post_init__(self) -> None:
         if len(self.option_low) != len(self.option_high) or any(h <= l for l, h in zip(self.option_low, self.option_high)):
@@ -139,7 +142,7 @@ class TsacConfig:
             raise ValueError(f"tau must be in (0, 1], got {self.tau}")
         if self.fixed_beta is not None and not 0.0 <= self.fixed_beta <= 1.0:
             raise ValueError(f"fixed_beta must be in [0, 1], got {self.fixed_beta}")
-        for name in ("batch_size", "buffer_size", "mc_samples", "obs_dim"):
+        for name in ("batch_size", "buffer_size", "mc_samples", "obs_dim", "n_step"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"TsacConfig.{name} must be > 0, got {getattr(self, name)}")
         for name in ("critic_warmup", "actor_warmup", "termination_warmup"):

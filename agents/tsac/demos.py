@@ -1,7 +1,7 @@
 """Demonstrations for TSAC: a scripted player's games turned into option transitions.
 
 The demonstrator (the baseline by default) plays the learner's task on the learner's side;
-each step becomes a transition (s, w_prev, w, r, s', done) whose option w is where the
+each step becomes a 1-step transition (s, w_prev, w, r, s', done) whose option w is where the
 demonstrator's end-effector is one control step later (x, y in the robot frame, clipped to
 the option box; as an offset from the puck in `OptionFrame.PUCK`) — the target ATACOM would
 have had to be given to move the mallet there.
@@ -47,19 +47,18 @@ def collect_demos(config: DemoConfig, env, frame: OptionFrame, seed: int) -> Bat
 
     demonstrator = make_agent(config.demonstrator)
     kinematics = ArmKinematics()
-    rows: dict[str, list] = {k: [] for k in Batch._fields}
+    rows: list[tuple] = []
     episode = 0
-    while len(rows["obs"]) < config.steps:
+    while len(rows) < config.steps:
         obs, _ = env.reset(seed=seed + episode)
         demonstrator.reset(seed=seed + episode)
         option_prev = None
         done = False
-        while not done and len(rows["obs"]) < config.steps:
+        while not done and len(rows) < config.steps:
             next_obs, reward, terminated, truncated, _ = env.step(demonstrator.act(obs))
             option = option_for_target(frame, obs, kinematics.ee_pos(next_obs[Q_PART])[:2])
-            for name, value in zip(Batch._fields, (obs, option if option_prev is None else option_prev, option,
-                                                   reward, next_obs, float(terminated))):
-                rows[name].append(value)
+            rows.append((obs, option if option_prev is None else option_prev, option, reward, next_obs, float(terminated)))
             obs, option_prev, done = next_obs, option, terminated or truncated
         episode += 1
-    return Batch(*(torch.as_tensor(np.asarray(rows[name], dtype=np.float32)) for name in Batch._fields))
+    # 1-step rows: valid in any learner's target, whatever its n-step setting
+    return Batch.one_step(*(torch.as_tensor(np.asarray(column, dtype=np.float32)) for column in zip(*rows)))

@@ -98,8 +98,10 @@ class TsacLearner:
         self.demo_fraction = 0.0
 
     # ------------------------------------------------------------------ data
-    def add(self, obs, option_prev, option, reward: float, next_obs, done: bool) -> None:
-        self.buffer.add(obs, option_prev, option, reward, next_obs, done)
+    def add(self, obs, option_prev, option, reward: float, next_obs, done: bool, option_boot=None,
+            steps: float = 1.0) -> None:
+        """One transition (a 1-step one, or an n-step row of `agents.rl.nstep.NStep`)."""
+        self.buffer.add(obs, option_prev, option, reward, next_obs, done, option_boot, steps)
         self.steps_seen += 1
         self._update_credit += self.config.updates_per_step
 
@@ -161,10 +163,10 @@ class TsacLearner:
         # beta(s', w) once: its value serves the target and, in the literal form, its graph
         # the termination loss (the code form's loss takes beta at the judged option w~).
         if learn_termination and literal:
-            beta_next = self.termination(batch.next_obs, batch.option)
+            beta_next = self.termination(batch.next_obs, batch.option_boot)
         else:
             with torch.no_grad():
-                beta_next = self.beta(batch.next_obs, batch.option)
+                beta_next = self.beta(batch.next_obs, batch.option_boot)
         targets = self.targets(batch, beta_next.detach(), with_advantage=learn_termination)
         q_pred = self.critic(batch.obs, batch.option)
         critic_loss = losses.critic_loss(q_pred, targets.y)
@@ -219,10 +221,14 @@ class TsacLearner:
         if with_advantage is None:
             with_advantage = self.config.fixed_beta is None  # A only serves the termination's loss
         if beta_next is None:
-            beta_next = self.beta(batch.next_obs, batch.option)
+            beta_next = self.beta(batch.next_obs, batch.option_boot)
         if self.config.form is TsacForm.CODE:
             return self._code_targets(batch, beta_next, with_advantage, noise, keep)
         return self._literal_targets(batch, beta_next, with_advantage, noise, keep)
+
+    def _discount(self, batch: Batch) -> torch.Tensor | float:
+        """gamma ** steps per row; the plain gamma while every row is a 1-step one."""
+        return self.config.gamma if self.config.n_step == 1 else torch.pow(self.config.gamma, batch.steps)
 
     def _entropy_current(self, batch: Batch, alpha: torch.Tensor) -> torch.Tensor | None:
         if self.config.entropy_bonus is EntropyBonus.CURRENT:
@@ -236,7 +242,7 @@ class TsacLearner:
         V(s'_b); keep (B,) bool: w~ keeps w. One target-critic pass over 2B (+ B M) rows."""
         cfg = self.config
         alpha = self.log_alpha.exp()
-        s2, w = batch.next_obs, batch.option
+        s2, w = batch.next_obs, batch.option_boot
         n, m = s2.shape[0], cfg.mc_samples
         mean2, log_std2 = self.actor.distribution(s2)
         if noise is None:
@@ -253,7 +259,8 @@ class TsacLearner:
         # (1 - beta') Q'(s', w) + beta' Q'(s', w') - alpha log pi(w'|s'): the entropy term is
         # not weighted by beta' (thesis code).
         u_next = losses.value_on_arrival(beta_next, q_kept, q_new) - entropy_new
-        y = losses.critic_target(batch.reward, batch.done, cfg.gamma, u_next, self._entropy_current(batch, alpha))
+        y = losses.critic_target(batch.reward, batch.done, self._discount(batch), u_next,
+                                  self._entropy_current(batch, alpha))
         if not with_advantage:
             return Targets(y, beta_next, q_new - entropy_new, None, w)
         if keep is None:
@@ -269,7 +276,7 @@ class TsacLearner:
         (K, d) draws the K = (~keep).sum() fresh ones (row-major)."""
         cfg = self.config
         alpha = self.log_alpha.exp()
-        s2, w = batch.next_obs, batch.option
+        s2, w = batch.next_obs, batch.option_boot
         n = s2.shape[0]
         if keep is None:
             keep = torch.rand((n, cfg.mc_samples), generator=self.generator, device=self.device) >= beta_next.unsqueeze(1)
@@ -284,7 +291,8 @@ class TsacLearner:
         entropy_alpha = alpha if cfg.entropy_bonus is EntropyBonus.NEXT else 0.0
         v_next = losses.mc_value(q_target[:n], keep, q_target[n:], log_prob_fresh, entropy_alpha)
         u_next = losses.value_on_arrival(beta_next, q_target[:n], v_next)
-        y = losses.critic_target(batch.reward, batch.done, cfg.gamma, u_next, self._entropy_current(batch, alpha))
+        y = losses.critic_target(batch.reward, batch.done, self._discount(batch), u_next,
+                                  self._entropy_current(batch, alpha))
         adv = None
         if with_advantage:
             q_online = twin_forward(x, self.critic.params(), 2).min(dim=0).values

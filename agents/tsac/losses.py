@@ -35,12 +35,13 @@ def value_on_arrival(beta_next: torch.Tensor, q_kept: torch.Tensor, v_next: torc
 def critic_target(
     reward: torch.Tensor,
     done: torch.Tensor,
-    gamma: float,
+    gamma: float | torch.Tensor,
     u_next: torch.Tensor,
     entropy_current: torch.Tensor | None = None,
 ) -> torch.Tensor:
     """y = r + gamma (1 - done) U(w, s') [- alpha log pi(w|s) with `entropy_current` =
-    alpha log pi(w_t|s_t), thesis Eq. 3.4 literally]."""
+    alpha log pi(w_t|s_t), thesis Eq. 3.4 literally]. For n-step rows r is the discounted
+    return and gamma the per-row gamma ** steps."""
     y = reward + gamma * (1.0 - done) * u_next
     return y if entropy_current is None else y - entropy_current
 

@@ -38,6 +38,7 @@ from agents.algorithms import algorithm
 from agents.config_json import from_json, to_json
 from agents.hierarchical.low_level import LowLevel
 from agents.registry import make_agent
+from agents.rl.nstep import NStep
 from agents.rl.runtime import resolve_device
 from agents.storage import CheckpointError, atomic_write_json, read_json
 from agents.tsac import TsacConfig
@@ -222,19 +223,26 @@ class Trainer:
         def before_act() -> None:
             self.policy.random_options = self.learner.steps_seen < random_steps
 
-        def learn(obs, choice, reward, next_obs, terminated) -> None:
-            self.learner.add(obs, choice.option_prev, choice.option, reward, next_obs, terminated)
+        n_step = NStep(self.learner.config.n_step, self.learner.config.gamma)
+
+        def add(rows) -> None:
+            for row in rows:
+                self.learner.add(*row)
             due = self.learner.due_updates()
             for _ in range(due):
                 self.totals.add_update(self.learner.update())
             if due and self._refresh_policy is not None:
                 self._refresh_policy()
+
+        def learn(obs, choice, reward, next_obs, terminated) -> None:
+            add(n_step.push(obs, choice.option_prev, choice.option, reward, next_obs, terminated))
             self.env_steps += 1
             if self.env_steps <= cfg.steps:
                 bar.update(1)
 
         start = time.perf_counter()
         tally = play_episode(self.env, self.agent, seed, options, learn, before_act)
+        add(n_step.end_episode())  # rows cut at a truncation (a termination has flushed them)
         self.next_server = self.env.env.next_server
         self.episodes += 1
         row = episode_row(tally, self.episodes, self.env_steps)
