@@ -118,3 +118,18 @@ def test_a_league_worker_returns_n_step_rows_cut_at_each_episode_end():
     # the last row of each episode is its last transition: 1 step, bootstrapped at the option it held
     for end in ends:
         assert torch.equal(batch.option_boot[end - 1], batch.option[end - 1])
+
+
+def test_a_replay_file_written_before_n_step_rows_loads_as_one_step_rows(tmp_path):
+    from agents.rl.replay import ReplayBuffer
+    from agents.storage import save_tensors
+
+    g = torch.Generator().manual_seed(3)
+    old = {"obs": torch.randn(5, 4, generator=g), "option_prev": torch.rand(5, 2, generator=g),
+           "option": torch.rand(5, 2, generator=g), "reward": torch.randn(5, generator=g),
+           "next_obs": torch.randn(5, 4, generator=g), "done": torch.zeros(5)}
+    sha = save_tensors(tmp_path / "replay.safetensors", old)
+    buffer = ReplayBuffer(8, 4, 2)
+    buffer.load(tmp_path / "replay.safetensors", {"sha256": sha, "size": 5, "pos": 5})
+    assert torch.equal(buffer._store["option_boot"][:5], old["option"])
+    assert torch.equal(buffer._store["steps"][:5], torch.ones(5))
