@@ -41,11 +41,13 @@ def learner_rate(updates: int, threads: int, overrides: dict | None = None, devi
 
     configure_torch(threads)
     learner = project_learner(replace(TsacConfig(), **(overrides or {})), device)
-    for _ in range(5):  # allocator and kernels warm
-        learner.update()
+    for _ in range(8):  # allocator and kernels warm (on CUDA: the graph's warm-ups and capture)
+        learner.update_async()
+    learner.drain_metrics()
     start = time.perf_counter()
     for _ in range(updates):
-        learner.update()  # each update returns its metrics as floats: synchronised, so the timing is real
+        learner.update_async()  # as the league calls it: no host sync per update
+    learner.drain_metrics()  # one sync at the end, so the timing is real
     return updates / (time.perf_counter() - start)
 
 

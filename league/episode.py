@@ -221,13 +221,13 @@ class EpochTotals:
         # A checkpoint from before a field existed resumes with that field at zero.
         self.s = fresh | dict(state) if state else fresh
 
-    def add_update(self, metrics) -> None:
-        self.s["updates"] += 1
+    def add_updates(self, updates: int, drained: tuple[dict[str, float], dict[str, int]]) -> None:
+        """`updates` learner steps and their metrics' (sums, counts) (`TsacLearner.drain_metrics`)."""
+        sums, counts = drained
+        self.s["updates"] += updates
         for key in UPDATE_FIELDS:
-            value = getattr(metrics, key)
-            if math.isfinite(value):
-                self.s[f"sum_{key}"] += value
-                self.s[f"n_{key}"] += 1
+            self.s[f"sum_{key}"] += sums[key]
+            self.s[f"n_{key}"] += counts[key]
 
     def add_episode(self, row: dict, opponent: str | None = None) -> None:
         """An episode's row; with `opponent`, also its episodes, goals, concedes and faults

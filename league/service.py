@@ -376,11 +376,14 @@ class League:
             n = result.batch.obs.shape[0]
             self.learner.add_batch(result.batch)
             self.epoch_steps += n
-            for _ in range(self.learner.due_updates()):
-                self.totals.add_update(self.learner.update())
+            due = self.learner.due_updates()
+            for _ in range(due):
+                self.learner.update_async()
                 if self.learner.updates % cfg.publish_every == 0:
                     self.version += 1
                     self._publish()
+            if due:
+                self.totals.add_updates(due, self.learner.drain_metrics())
         for ep in result.episodes:
             self.totals.add_episode(ep.row, opponent=ep.opponent)
             self.pool.record(ep.opponent, ep.score(cfg.win_by), cfg.win_rate_decay)

@@ -76,3 +76,52 @@ def test_single_process_training_runs_with_a_cuda_learner(tmp_path):
     assert main(["train", "--task", "hit", "--opponent", "hold", "--steps", "400", "--warmup", "100", "--epoch-steps",
                  "200", "--hidden", "32,32", "--batch-size", "32", "--mc-samples", "4", "--device", "cuda",
                  "--run-dir", str(tmp_path / "r"), "--no-progress"]) == 0
+
+
+def _stepped(learner: TsacLearner, updates: int, asynchronous: bool):
+    metrics = [learner.update_async() if asynchronous else learner.update() for _ in range(updates)]
+    return metrics, learner.drain_metrics()
+
+
+def test_async_updates_are_the_same_steps_and_their_metrics_sum_on_the_device():
+    a, b = _filled("cpu"), _filled("cpu")
+    per_update, _ = _stepped(a, 5, asynchronous=False)
+    _, (sums, counts) = _stepped(b, 5, asynchronous=True)
+    for (k, x), y in zip(a.critic.state_dict().items(), b.critic.state_dict().values()):
+        assert torch.equal(x, y), k
+    for field in per_update[0]._fields:
+        values = [getattr(m, field) for m in per_update if np.isfinite(getattr(m, field))]
+        assert counts[field] == len(values) and sums[field] == pytest.approx(sum(values), rel=1e-6), field
+    assert b.drain_metrics()[1]["critic_loss"] == 0  # drained
+
+
+def test_graphable_draws_cover_the_filled_rows_as_the_buffer_grows():
+    from agents.rl.replay import ReplayBuffer
+
+    buffer, g = ReplayBuffer(100, 1, 1), torch.Generator().manual_seed(0)
+    for i in range(10):
+        buffer.add([i], [0], [0], 0.0, [i], False)
+    first = buffer.sample(2000, g, graphable=True).obs.squeeze(1)
+    assert set(first.tolist()) == set(range(10))
+    for i in range(10, 40):
+        buffer.add([i], [0], [0], 0.0, [i], False)
+    later = buffer.sample(4000, g, graphable=True).obs.squeeze(1)
+    assert set(later.tolist()) == set(range(40))
+
+
+@CUDA
+def test_on_cuda_the_update_is_captured_once_and_replayed(tmp_path):
+    learner = _filled("cuda")
+    assert learner.cuda_graph
+    for _ in range(learner._GRAPH_WARMUPS + 20):
+        learner.update_async()
+    assert learner._graph is not None and learner.updates == learner._GRAPH_WARMUPS + 20
+    sums, counts = learner.drain_metrics()
+    assert counts["critic_loss"] == learner.updates and np.isfinite(sums["critic_loss"])
+    losses = [learner.update().critic_loss for _ in range(5)]
+    assert len(set(losses)) == 5  # each replay draws a fresh minibatch
+    learner.save(tmp_path / "ckpt")
+    again = TsacLearner.load(tmp_path / "ckpt", device="cuda")
+    torch.testing.assert_close(again.policy_tensors()["actor.net.weights.0"],
+                               learner.policy_tensors()["actor.net.weights.0"])
+    assert np.isfinite(again.update().critic_loss)

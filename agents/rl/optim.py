@@ -5,10 +5,11 @@ from __future__ import annotations
 import torch
 
 
-def adam(groups: list[dict]) -> torch.optim.Adam:
-    """Adam with the fused CPU kernel over param groups (each with its own "lr"): one
-    kernel call per step instead of one per tensor."""
-    return torch.optim.Adam(groups, fused=True)
+def adam(groups: list[dict], capturable: bool = False) -> torch.optim.Adam:
+    """Adam with the fused kernel over param groups (each with its own "lr"): one kernel
+    call per step instead of one per tensor. `capturable` (CUDA) keeps its step counters on
+    the device, so a step can be captured in a CUDA graph."""
+    return torch.optim.Adam(groups, fused=True, capturable=capturable)
 
 
 def polyak(target: list[torch.Tensor], online: list[torch.Tensor], tau: float) -> None:

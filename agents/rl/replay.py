@@ -51,6 +51,12 @@ class ReplayBuffer:
                        for name, w in widths.items()}
         self.size = 0
         self.pos = 0
+        self._size_on_device = torch.zeros((), device=self.device)
+        """`size` as a device scalar, for sampling inside a CUDA graph (`sample(..., graphable=True)`)."""
+
+    def _set_size(self, size: int) -> None:
+        self.size = size
+        self._size_on_device.fill_(size)
 
     def __len__(self) -> int:
         return self.size
@@ -68,7 +74,7 @@ class ReplayBuffer:
                 raise ValueError(f"replay: non-finite {name} {value.tolist()}")
             self._store[name][self.pos] = value
         self.pos = (self.pos + 1) % self.capacity
-        self.size = min(self.size + 1, self.capacity)
+        self._set_size(min(self.size + 1, self.capacity))
 
     def add_many(self, batch: Batch) -> None:
         """Append a batch of transitions (rows of equal length), wrapping around."""
@@ -82,12 +88,20 @@ class ReplayBuffer:
         for name, value in batch._asdict().items():
             self._store[name][idx] = value.to(self.device, torch.float32)
         self.pos = (self.pos + n) % self.capacity
-        self.size = min(self.size + n, self.capacity)
+        self._set_size(min(self.size + n, self.capacity))
 
-    def sample(self, batch_size: int, generator: torch.Generator) -> Batch:
+    def sample(self, batch_size: int, generator: torch.Generator | None, graphable: bool = False) -> Batch:
+        """Uniform rows. `graphable` draws them from the device copy of the size (no host
+        value baked in), so a CUDA graph that captured the draw keeps sampling the whole,
+        growing buffer on replay."""
         if self.size == 0:
             raise RuntimeError("replay: sample() from an empty buffer")
-        idx = torch.randint(self.size, (batch_size,), generator=generator, device=self.device)
+        if graphable:
+            u = torch.rand(batch_size, generator=generator, device=self.device)
+            size = self._size_on_device
+            idx = torch.minimum((u * size).long(), size.long() - 1)  # u * size may round up to size
+        else:
+            idx = torch.randint(self.size, (batch_size,), generator=generator, device=self.device)
         return Batch(*(self._store[name].index_select(0, idx) for name in Batch._fields))
 
     # ------------------------------------------------------------------ persistence
@@ -110,4 +124,5 @@ class ReplayBuffer:
         for name, t in self._store.items():
             t.zero_()
             t[:size] = tensors[name]
-        self.size, self.pos = size, pos
+        self._set_size(size)
+        self.pos = pos

@@ -12,12 +12,18 @@ this CPU (DESIGN.md: overhead, not arithmetic, dominates):
     Q(s', w), computed once per row, `losses.mc_value`);
   * targets, V and the advantage are computed under `no_grad`, the actor's loss runs
     through detached critic weights (no graph into the critics), fused Adam, one foreach
-    lerp for the Polyak update.
+    lerp for the Polyak update;
+  * no host sync: the step's metrics stay on the device, summed there until
+    `drain_metrics`; on CUDA, once the warm-ups are over, the whole step (minibatch draw,
+    targets, three losses, two Adam steps, Polyak) is captured in a CUDA graph and replayed
+    (`update_async`), so a step costs one graph launch from Python.
 """
 
 from __future__ import annotations
 
 import copy
+import warnings
+from contextlib import contextmanager
 from pathlib import Path
 from typing import NamedTuple
 
@@ -80,12 +86,13 @@ class TsacLearner:
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.termination = TerminationNet(cfg.obs_dim, cfg.option_dim, cfg.hidden, cfg.termination_bias_init).to(dev)
         self.log_alpha = torch.nn.Parameter(torch.tensor(float(np.log(cfg.initial_alpha)), device=dev))
-        self.critic_opt = adam([{"params": self.critic.parameters(), "lr": cfg.critic_lr}])
+        on_cuda = dev.type == "cuda"
+        self.critic_opt = adam([{"params": self.critic.parameters(), "lr": cfg.critic_lr}], capturable=on_cuda)
         self.policy_opt = adam([
             {"params": self.actor.parameters(), "lr": cfg.actor_lr},
             {"params": [self.log_alpha], "lr": cfg.alpha_lr},
             {"params": self.termination.parameters(), "lr": cfg.termination_lr},
-        ])
+        ], capturable=on_cuda)
         self.buffer = ReplayBuffer(cfg.buffer_size, cfg.obs_dim, cfg.option_dim, dev)
         self.generator = torch.Generator(device=dev).manual_seed(seed + 1)
         self.steps_seen = 0
@@ -96,6 +103,15 @@ class TsacLearner:
         """Demonstrations (`add_demos`), kept apart from the replay buffer; not checkpointed
         (the trainer collects them again, deterministically, on resume)."""
         self.demo_fraction = 0.0
+        self.cuda_graph = on_cuda and cfg.form is TsacForm.CODE
+        """Capture the update in a CUDA graph once the warm-ups are over (CUDA, the code
+        form: the literal form's Monte Carlo draw has a data-dependent shape)."""
+        self._graph: torch.cuda.CUDAGraph | None = None
+        self._graph_metrics: torch.Tensor | None = None
+        self._graph_warmups = 0
+        self._capturing = False
+        self._metric_sums = torch.zeros(len(TsacMetrics._fields), dtype=torch.float64, device=dev)
+        self._metric_counts = torch.zeros(len(TsacMetrics._fields), dtype=torch.int64, device=dev)
 
     # ------------------------------------------------------------------ data
     def add(self, obs, option_prev, option, reward: float, next_obs, done: bool, option_boot=None,
@@ -118,15 +134,16 @@ class TsacLearner:
         self.demos = ReplayBuffer(batch.obs.shape[0], self.config.obs_dim, self.config.option_dim, self.device)
         self.demos.add_many(batch)
         self.demo_fraction = fraction
+        self._graph, self._graph_warmups = None, 0  # the minibatch's make-up changed: capture anew
 
     def sample_batch(self) -> Batch:
         """A minibatch: from the replay buffer, with its demo share from the demo buffer."""
         cfg = self.config
         n_demo = round(cfg.batch_size * self.demo_fraction) if self.demos is not None else 0
-        own = self.buffer.sample(cfg.batch_size - n_demo, self.generator)
+        own = self.buffer.sample(cfg.batch_size - n_demo, self.generator, graphable=self._capturing)
         if n_demo == 0:
             return own
-        demo = self.demos.sample(n_demo, self.generator)
+        demo = self.demos.sample(n_demo, self.generator, graphable=self._capturing)
         return Batch(*(torch.cat([a, b]) for a, b in zip(own, demo)))
 
     def due_updates(self) -> int:
@@ -144,17 +161,87 @@ class TsacLearner:
 
     # ------------------------------------------------------------------ update
     def update(self) -> TsacMetrics:
-        """One gradient step on a minibatch (after the critic warm-up)."""
+        """One gradient step on a minibatch (after the critic warm-up), its metrics as floats
+        (a host sync: the trainer and the league call `update_async`)."""
+        return TsacMetrics(*self.update_async().tolist())
+
+    def update_async(self) -> torch.Tensor:
+        """One gradient step without a host sync. Its metrics — a vector in `TsacMetrics`'
+        order on the learner's device, NaN where a loss was not computed — are returned and
+        added to the sums `drain_metrics` hands out."""
+        with self._matmul_precision():
+            if self._graph_due():
+                metrics = self._graph_step()
+            else:
+                metrics = self._update()
+        self.updates += 1
+        finite = torch.isfinite(metrics)
+        self._metric_sums += torch.where(finite, metrics, 0.0).double()
+        self._metric_counts += finite
+        return metrics
+
+    def drain_metrics(self) -> tuple[dict[str, float], dict[str, int]]:
+        """(sums, counts) of each metric over the updates since the last call (NaNs left
+        out): one host sync for any number of updates."""
+        sums, counts = self._metric_sums.tolist(), self._metric_counts.tolist()
+        self._metric_sums.zero_()
+        self._metric_counts.zero_()
+        return dict(zip(TsacMetrics._fields, sums)), dict(zip(TsacMetrics._fields, counts))
+
+    @contextmanager
+    def _matmul_precision(self):
         if self.config.precision is Precision.FLOAT32:
-            return self._update()
+            yield
+            return
         previous = torch.get_float32_matmul_precision()
         torch.set_float32_matmul_precision("medium")  # oneDNN: bfloat16 matmuls on AMX
         try:
-            return self._update()
+            yield
         finally:
             torch.set_float32_matmul_precision(previous)
 
-    def _update(self) -> TsacMetrics:
+    # ------------------------------------------------------------------ CUDA graph
+    _GRAPH_WARMUPS = 3
+    """Eager steps on a side stream before the capture (PyTorch's recipe: lazy state such as
+    cuBLAS workspaces and the optimisers' buffers must exist before it)."""
+
+    def _graph_due(self) -> bool:
+        """The step's shape is fixed once every warm-up is over: from then on it is graphed."""
+        cfg = self.config
+        learned_beta = cfg.fixed_beta is None
+        return (self.cuda_graph and self.steps_seen >= cfg.actor_warmup
+                and (not learned_beta or self.steps_seen >= cfg.termination_warmup))
+
+    def _graph_step(self) -> torch.Tensor:
+        if self._graph is not None:
+            self._graph.replay()
+            return self._graph_metrics.clone()
+        if self._graph_warmups < self._GRAPH_WARMUPS:
+            side = torch.cuda.Stream(self.device)
+            side.wait_stream(torch.cuda.current_stream(self.device))
+            with torch.cuda.stream(side):
+                metrics = self._update()
+            torch.cuda.current_stream(self.device).wait_stream(side)
+            self._graph_warmups += 1
+            return metrics
+        graph = torch.cuda.CUDAGraph()
+        try:
+            if hasattr(graph, "register_generator_state"):
+                graph.register_generator_state(self.generator)  # replays advance our generator
+            self._capturing = True
+            with torch.cuda.graph(graph):
+                self._graph_metrics = self._update()
+        except RuntimeError as exc:
+            self.cuda_graph = False
+            warnings.warn(f"TSAC: CUDA graph capture failed ({exc}); updating eagerly on {self.device}", stacklevel=2)
+            return self._update()
+        finally:
+            self._capturing = False
+        self._graph = graph
+        graph.replay()  # the capture recorded the step without running it
+        return self._graph_metrics.clone()
+
+    def _update(self) -> torch.Tensor:
         cfg = self.config
         batch = self.sample_batch()
         learn_actor = self.steps_seen >= cfg.actor_warmup
@@ -179,7 +266,7 @@ class TsacLearner:
         # keep their learning rates; a parameter without a gradient is left alone).
         policy_loss = torch.zeros((), device=self.device)
         actor_loss = alpha_loss = termination_loss = policy_loss
-        entropy = float("nan")
+        entropy = torch.full((), float("nan"), device=self.device)
         if learn_actor:
             option_new, log_prob = self.actor.sample(batch.obs, self.generator)
             frozen = [p.detach() for p in self.critic.params()]
@@ -187,7 +274,7 @@ class TsacLearner:
             actor_loss = losses.actor_loss(self.log_alpha.exp().detach(), log_prob, q_new)
             alpha_loss = losses.alpha_loss(self.log_alpha, log_prob, cfg.target_entropy)
             policy_loss = actor_loss + alpha_loss
-            entropy = float(-log_prob.detach().mean())
+            entropy = -log_prob.detach().mean()
         if learn_termination:
             beta_judged = beta_next if literal else self.termination(batch.next_obs, targets.option_judged)
             termination_loss = losses.termination_loss(beta_judged, targets.advantage)
@@ -198,18 +285,12 @@ class TsacLearner:
             self.policy_opt.step()
 
         polyak(self.critic_target.params(), self.critic.params(), cfg.tau)
-        self.updates += 1
-        return TsacMetrics(
-            critic_loss=float(critic_loss.detach()),
-            actor_loss=float(actor_loss.detach()),
-            alpha_loss=float(alpha_loss.detach()),
-            termination_loss=float(termination_loss.detach()),
-            alpha=self.alpha,
-            entropy=entropy,
-            beta_mean=float(targets.beta_next.mean()),
-            q_mean=float(q_pred.detach().mean()),
-            advantage_mean=float(targets.advantage.mean()) if targets.advantage is not None else float("nan"),
-        )
+        nan = torch.full((), float("nan"), device=self.device)
+        return torch.stack([  # TsacMetrics' order
+            critic_loss.detach(), actor_loss.detach(), alpha_loss.detach(), termination_loss.detach(),
+            self.log_alpha.detach().exp(), entropy, targets.beta_next.mean(), q_pred.detach().mean(),
+            targets.advantage.mean() if targets.advantage is not None else nan,
+        ]).float()
 
     @torch.no_grad()
     def targets(self, batch: Batch, beta_next: torch.Tensor | None = None, with_advantage: bool | None = None,

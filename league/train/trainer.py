@@ -52,6 +52,11 @@ from league.episode import EPISODE_FIELDS, UPDATE_FIELDS, EpochTotals, episode_r
 from league.run_dir import RunDir
 
 
+POLICY_REFRESH_UPDATES = 50
+"""A learner on an accelerator publishes its policy to the acting copy every this many
+updates (the league's `publish_every`): a copy per update would sync the device each step."""
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     run_dir: Path
@@ -224,15 +229,16 @@ class Trainer:
             self.policy.random_options = self.learner.steps_seen < random_steps
 
         n_step = NStep(self.learner.config.n_step, self.learner.config.gamma)
+        updates_before = self.learner.updates
 
         def add(rows) -> None:
             for row in rows:
                 self.learner.add(*row)
             due = self.learner.due_updates()
             for _ in range(due):
-                self.totals.add_update(self.learner.update())
-            if due and self._refresh_policy is not None:
-                self._refresh_policy()
+                self.learner.update_async()
+                if self._refresh_policy is not None and self.learner.updates % POLICY_REFRESH_UPDATES == 0:
+                    self._refresh_policy()
 
         def learn(obs, choice, reward, next_obs, terminated) -> None:
             add(n_step.push(obs, choice.option_prev, choice.option, reward, next_obs, terminated))
@@ -243,6 +249,7 @@ class Trainer:
         start = time.perf_counter()
         tally = play_episode(self.env, self.agent, seed, options, learn, before_act)
         add(n_step.end_episode())  # rows cut at a truncation (a termination has flushed them)
+        self.totals.add_updates(self.learner.updates - updates_before, self.learner.drain_metrics())
         self.next_server = self.env.env.next_server
         self.episodes += 1
         row = episode_row(tally, self.episodes, self.env_steps)
