@@ -190,15 +190,14 @@ class CnpbController:
             hit, *at_rest = self._plans_between(start, q_goal, [q_dot_goal, rest] if self.config.verify else [q_dot_goal])
             stop = self._plans_between((hit.q[-1], hit.q_dot[-1], hit.q_ddot[-1]), q_goal, [rest])[0]
             candidates = [(hit, stop)] + [(p, None) for p in at_rest]
-        if self.config.verify:
-            plans = [p for pair in candidates for p in pair if p is not None]
-            clean = dict(zip(map(id, plans), self._keep_rules(plans)))  # one kinematics pass for all
-            candidates = [(p, q) for p, q in candidates if clean[id(p)] and (q is None or clean[id(q)])]
-        if not candidates:
-            return False
-        self._plan, self._then = candidates[0]
-        self._t, self._pending = 0.0, None
-        return True
+        for plan, stop in candidates:
+            # each candidate with its stop in one kinematics pass; the rest alternative only
+            # where the hit fails
+            if not self.config.verify or all(self._keep_rules([plan] if stop is None else [plan, stop])):
+                self._plan, self._then = plan, stop
+                self._t, self._pending = 0.0, None
+                return True
+        return False
 
     @torch.inference_mode()
     def _plans_between(self, start: tuple, q_goal: np.ndarray, velocities: list[np.ndarray]) -> list[_Plan]:
