@@ -221,9 +221,9 @@ class EpochTotals:
         # A checkpoint from before a field existed resumes with that field at zero.
         self.s = fresh | dict(state) if state else fresh
 
-    def add_updates(self, updates: int, drained: tuple[dict[str, float], dict[str, int]]) -> None:
-        """`updates` learner steps and their metrics' (sums, counts) (`TsacLearner.drain_metrics`)."""
-        sums, counts = drained
+    def add_updates(self, drained: tuple[int, dict[str, float], dict[str, int]]) -> None:
+        """Learner steps and their metrics: (updates, sums, counts) of `TsacLearner.drain_metrics`."""
+        updates, sums, counts = drained
         self.s["updates"] += updates
         for key in UPDATE_FIELDS:
             self.s[f"sum_{key}"] += sums[key]

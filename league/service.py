@@ -329,6 +329,7 @@ class League:
                 self._play_epoch(progress)
                 self._end_epoch()
         except KeyboardInterrupt:
+            self.totals.add_updates(self.learner.drain_metrics())  # updates cut short in a result's loop
             self.save_checkpoint()
             raise
         finally:
@@ -383,7 +384,7 @@ class League:
                     self.version += 1
                     self._publish()
             if due:
-                self.totals.add_updates(due, self.learner.drain_metrics())
+                self.totals.add_updates(self.learner.drain_metrics())
         for ep in result.episodes:
             self.totals.add_episode(ep.row, opponent=ep.opponent)
             self.pool.record(ep.opponent, ep.score(cfg.win_by), cfg.win_rate_decay)

@@ -86,13 +86,14 @@ def _stepped(learner: TsacLearner, updates: int, asynchronous: bool):
 def test_async_updates_are_the_same_steps_and_their_metrics_sum_on_the_device():
     a, b = _filled("cpu"), _filled("cpu")
     per_update, _ = _stepped(a, 5, asynchronous=False)
-    _, (sums, counts) = _stepped(b, 5, asynchronous=True)
+    _, (updates, sums, counts) = _stepped(b, 5, asynchronous=True)
+    assert updates == 5
     for (k, x), y in zip(a.critic.state_dict().items(), b.critic.state_dict().values()):
         assert torch.equal(x, y), k
     for field in per_update[0]._fields:
         values = [getattr(m, field) for m in per_update if np.isfinite(getattr(m, field))]
         assert counts[field] == len(values) and sums[field] == pytest.approx(sum(values), rel=1e-6), field
-    assert b.drain_metrics()[1]["critic_loss"] == 0  # drained
+    assert b.drain_metrics()[0] == 0 and b.drain_metrics()[2]["critic_loss"] == 0  # drained
 
 
 def test_graphable_draws_cover_the_filled_rows_as_the_buffer_grows():
@@ -116,8 +117,8 @@ def test_on_cuda_the_update_is_captured_once_and_replayed(tmp_path):
     for _ in range(learner._GRAPH_WARMUPS + 20):
         learner.update_async()
     assert learner._graph is not None and learner.updates == learner._GRAPH_WARMUPS + 20
-    sums, counts = learner.drain_metrics()
-    assert counts["critic_loss"] == learner.updates and np.isfinite(sums["critic_loss"])
+    updates, sums, counts = learner.drain_metrics()
+    assert updates == counts["critic_loss"] == learner.updates and np.isfinite(sums["critic_loss"])
     losses = [learner.update().critic_loss for _ in range(5)]
     assert len(set(losses)) == 5  # each replay draws a fresh minibatch
     learner.save(tmp_path / "ckpt")

@@ -112,6 +112,7 @@ class TsacLearner:
         self._capturing = False
         self._metric_sums = torch.zeros(len(TsacMetrics._fields), dtype=torch.float64, device=dev)
         self._metric_counts = torch.zeros(len(TsacMetrics._fields), dtype=torch.int64, device=dev)
+        self._undrained = 0
 
     # ------------------------------------------------------------------ data
     def add(self, obs, option_prev, option, reward: float, next_obs, done: bool, option_boot=None,
@@ -175,18 +176,21 @@ class TsacLearner:
             else:
                 metrics = self._update()
         self.updates += 1
+        self._undrained += 1
         finite = torch.isfinite(metrics)
         self._metric_sums += torch.where(finite, metrics, 0.0).double()
         self._metric_counts += finite
         return metrics
 
-    def drain_metrics(self) -> tuple[dict[str, float], dict[str, int]]:
-        """(sums, counts) of each metric over the updates since the last call (NaNs left
-        out): one host sync for any number of updates."""
+    def drain_metrics(self) -> tuple[int, dict[str, float], dict[str, int]]:
+        """(updates, sums, counts) since the last call: how many updates ran and each
+        metric's sum and count over them (NaNs left out); one host sync for any number of
+        updates."""
         sums, counts = self._metric_sums.tolist(), self._metric_counts.tolist()
+        updates, self._undrained = self._undrained, 0
         self._metric_sums.zero_()
         self._metric_counts.zero_()
-        return dict(zip(TsacMetrics._fields, sums)), dict(zip(TsacMetrics._fields, counts))
+        return updates, dict(zip(TsacMetrics._fields, sums)), dict(zip(TsacMetrics._fields, counts))
 
     @contextmanager
     def _matmul_precision(self):

@@ -208,6 +208,7 @@ class Trainer:
                 if epoch_end or self.env_steps >= cfg.steps:
                     self.save_checkpoint()
         except KeyboardInterrupt:
+            self.totals.add_updates(self.learner.drain_metrics())  # the cut episode's updates
             self.save_checkpoint()
             raise
         finally:
@@ -229,7 +230,6 @@ class Trainer:
             self.policy.random_options = self.learner.steps_seen < random_steps
 
         n_step = NStep(self.learner.config.n_step, self.learner.config.gamma)
-        updates_before = self.learner.updates
 
         def add(rows) -> None:
             for row in rows:
@@ -249,7 +249,7 @@ class Trainer:
         start = time.perf_counter()
         tally = play_episode(self.env, self.agent, seed, options, learn, before_act)
         add(n_step.end_episode())  # rows cut at a truncation (a termination has flushed them)
-        self.totals.add_updates(self.learner.updates - updates_before, self.learner.drain_metrics())
+        self.totals.add_updates(self.learner.drain_metrics())
         self.next_server = self.env.env.next_server
         self.episodes += 1
         row = episode_row(tally, self.episodes, self.env_steps)
