@@ -67,7 +67,7 @@ PRESETS: dict[str, tuple[bool, CurriculumKind]] = {
 #: on this 2-core machine (README, "A recipe").
 RECIPES: dict[str, dict] = {
     "fast": {
-        "epochs": 25,
+        "epochs": 35,
         "pretrain_epochs": 7,
         "steps_per_epoch": 10_000,
         "fixed": ["baseline", "baseline-weak", "hold"],
