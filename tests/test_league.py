@@ -261,6 +261,7 @@ def _tree(path: Path) -> list:
     (["--fault-reward", "5"], "penalty"),
     (["--fault-reward", "nan"], "penalty"),
     (["--alpha-lr", "0"], "learning rate"),
+    (["--n-step", "-1"], "positive integer"),
 ])
 def test_start_rejects_bad_flags(args, message, tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:
@@ -461,6 +462,8 @@ def test_the_fast_preset_sets_its_recipe_and_given_flags_win():
     assert Curriculum(faulty.curriculum_config()).reward_config().fault == -50.0
     assert _parsed_league_config("--preset", "fast", "--fault-reward", "0").curriculum_config().base_reward == RewardConfig()
     assert _parsed_league_config("--preset", "fast", "--alpha-lr", "3e-4").learner.alpha_lr == 3e-4
+    assert _parsed_league_config("--preset", "fast", "--n-step", "3").learner.n_step == 3
+    assert fast.learner.n_step == 1  # the recipe keeps 1-step returns (not adopted, "Levers")
 
 
 def test_a_puck_frame_league_runs_and_its_snapshots_act_in_that_frame(tmp_path):

@@ -197,6 +197,7 @@ def test_cli_train_resume_and_plot(tmp_path, capsys):
     (["--utd", "-1"], "ratio"),
     (["--task", "juggle"], "invalid choice"),
     (["--fault-reward", "10"], "penalty"),
+    (["--n-step", "0"], "positive integer"),
 ])
 def test_cli_train_rejects_bad_flags(bad, message, capsys, tmp_path):
     with pytest.raises(SystemExit) as exit_info:
