@@ -1,6 +1,6 @@
 """Learner update speed: a reference eager SAC update vs this project's SAC path and TSAC.
 
-    python benchmarks/learner_update.py [--updates 200] [--threads 2] [--json]
+    python benchmarks/learner_update.py [--updates 200] [--threads 2] [--device cpu|cuda] [--json]
 
 In one run, on the same synthetic replay data (20-float observations; batch 256; 3 x 256
 networks, thesis Table 4.4), it times
@@ -18,7 +18,10 @@ networks, thesis Table 4.4), it times
       initial beta and at beta 0.5 (25 fresh options per row), bfloat16 only;
 each of (b) and (c) in float32 and in the bfloat16 precision mode. The cases are timed in
 interleaved blocks (so the VM's speed drift hits all alike); prints the median updates/s and
-the ratios to (a).
+the ratios to (a). This project's learners run as the league calls them (`update_async`, no
+host sync per update; on CUDA the update is a CUDA graph after its warm-up) and each block
+ends with a sync, so the time is the work's; `--device cuda` puts every case, the reference
+included, on the GPU.
 """
 
 from __future__ import annotations
@@ -73,22 +76,24 @@ class _Actor(nn.Module):
 class ReferenceSac:
     """The eager CleanRL-style SAC update, as the peer to measure against."""
 
-    def __init__(self, act_dim: int) -> None:
-        self.actor = _Actor(act_dim)
-        self.qf1, self.qf2 = _QNet(act_dim), _QNet(act_dim)
-        self.qf1_t, self.qf2_t = _QNet(act_dim), _QNet(act_dim)
+    def __init__(self, act_dim: int, device: str = "cpu") -> None:
+        self.actor = _Actor(act_dim).to(device)
+        self.qf1, self.qf2 = _QNet(act_dim).to(device), _QNet(act_dim).to(device)
+        self.qf1_t, self.qf2_t = _QNet(act_dim).to(device), _QNet(act_dim).to(device)
         self.qf1_t.load_state_dict(self.qf1.state_dict())
         self.qf2_t.load_state_dict(self.qf2.state_dict())
         self.q_opt = torch.optim.Adam(list(self.qf1.parameters()) + list(self.qf2.parameters()), lr=3e-4)
         self.a_opt = torch.optim.Adam(self.actor.parameters(), lr=3e-4)
-        self.log_alpha = torch.zeros(1, requires_grad=True)
+        self.log_alpha = torch.zeros(1, requires_grad=True, device=device)
         self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=1e-5)
         self.target_entropy = -float(act_dim)
         n = 20_000
-        self.data = (torch.randn(n, OBS), torch.rand(n, act_dim) * 2 - 1, torch.randn(n), torch.randn(n, OBS), torch.zeros(n))
+        self.data = tuple(t.to(device) for t in (torch.randn(n, OBS), torch.rand(n, act_dim) * 2 - 1, torch.randn(n),
+                                                  torch.randn(n, OBS), torch.zeros(n)))
+        self.device = device
 
     def update(self) -> None:
-        idx = torch.randint(self.data[0].shape[0], (BATCH,))
+        idx = torch.randint(self.data[0].shape[0], (BATCH,), device=self.device)
         s, a, r, s2, d = (t[idx] for t in self.data)
         alpha = self.log_alpha.exp().item()
         with torch.no_grad():
@@ -130,12 +135,12 @@ def project_learner(config: TsacConfig, device: str = "cpu") -> TsacLearner:
     return learner
 
 
-def interleaved_rates(cases: dict, updates: int, rounds: int = 10) -> dict[str, float]:
+def interleaved_rates(cases: dict, updates: int, rounds: int = 10, sync=lambda: None) -> dict[str, float]:
     """Updates/s of each case, timed in `rounds` interleaved blocks of updates/rounds each
     (round robin over the cases, so a drift of the machine's speed hits all of them alike);
-    the median block rate per case."""
+    the median block rate per case. Each block ends with `sync()` (the GPU's queue drained)."""
     for update in cases.values():
-        for _ in range(5):
+        for _ in range(8):  # on CUDA: a graphed learner's side-stream warm-ups and its capture
             update()
     per_block = max(updates // rounds, 1)
     samples: dict[str, list[float]] = {name: [] for name in cases}
@@ -144,6 +149,7 @@ def interleaved_rates(cases: dict, updates: int, rounds: int = 10) -> dict[str, 
             start = time.perf_counter()
             for _ in range(per_block):
                 update()
+            sync()
             samples[name].append(per_block / (time.perf_counter() - start))
     return {name: float(statistics.median(v)) for name, v in samples.items()}
 
@@ -152,28 +158,39 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--updates", type=int, default=200)
     parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--device", choices=("cpu", "cuda"), default="cpu", help="where every case runs (default cpu)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
+    from agents.rl.runtime import resolve_device
+
+    try:
+        device = str(resolve_device(args.device))
+    except ValueError as exc:
+        parser.error(str(exc))
     configure_torch(args.threads)
     torch.manual_seed(0)
 
-    updates = {"reference eager SAC": ReferenceSac(7).update}
+    def ours(config: TsacConfig):
+        return project_learner(config, device).update_async
+
+    updates = {"reference eager SAC": ReferenceSac(7, device).update}
     for precision in (Precision.FLOAT32, Precision.BFLOAT16):
         tag = precision.value
         tsac = TsacConfig(precision=precision)
-        updates[f"sac path ({tag})"] = project_learner(flat_sac_config(precision=precision)).update
-        updates[f"tsac, 50 MC, learned beta ({tag})"] = project_learner(tsac).update
-        updates[f"tsac, beta 0.5 ({tag})"] = project_learner(replace(tsac, fixed_beta=0.5)).update
+        updates[f"sac path ({tag})"] = ours(flat_sac_config(precision=precision))
+        updates[f"tsac, 50 MC, learned beta ({tag})"] = ours(tsac)
+        updates[f"tsac, beta 0.5 ({tag})"] = ours(replace(tsac, fixed_beta=0.5))
     literal = TsacConfig(form=TsacForm.LITERAL)
-    updates["tsac literal, 50 MC, initial beta (bfloat16)"] = project_learner(literal).update
-    updates["tsac literal, 50 MC, beta 0.5 (bfloat16)"] = project_learner(replace(literal, fixed_beta=0.5)).update
-    cases = interleaved_rates(updates, args.updates)
+    updates["tsac literal, 50 MC, initial beta (bfloat16)"] = ours(literal)
+    updates["tsac literal, 50 MC, beta 0.5 (bfloat16)"] = ours(replace(literal, fixed_beta=0.5))
+    sync = torch.cuda.synchronize if device.startswith("cuda") else (lambda: None)
+    cases = interleaved_rates(updates, args.updates, sync=sync)
     reference = cases["reference eager SAC"]
     if args.json:
         print(json.dumps({"updates_per_s": cases, "ratio_to_reference": {k: v / reference for k, v in cases.items()}}))
         return
-    print(f"batch {BATCH}, 3 x 256 networks, {args.threads} threads, {args.updates} timed updates each "
-          f"(10 interleaved blocks, median)")
+    print(f"batch {BATCH}, 3 x 256 networks, {args.threads} threads, device {device}, {args.updates} timed updates "
+          f"each (10 interleaved blocks, median)")
     for name, value in cases.items():
         print(f"{name:46s} {value:7.1f} updates/s   {value / reference:5.2f} x reference")
 
