@@ -13,9 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-import torch
-
+from agents.rl.nstep import rows_to_batch
 from agents.rl.replay import Batch
 from agents.tsac.option_frame import OptionFrame, option_for_target
 
@@ -47,7 +45,7 @@ def collect_demos(config: DemoConfig, env, frame: OptionFrame, seed: int) -> Bat
 
     demonstrator = make_agent(config.demonstrator)
     kinematics = ArmKinematics()
-    rows: list[tuple] = []
+    rows: list[Batch] = []
     episode = 0
     while len(rows) < config.steps:
         obs, _ = env.reset(seed=seed + episode)
@@ -57,8 +55,9 @@ def collect_demos(config: DemoConfig, env, frame: OptionFrame, seed: int) -> Bat
         while not done and len(rows) < config.steps:
             next_obs, reward, terminated, truncated, _ = env.step(demonstrator.act(obs))
             option = option_for_target(frame, obs, kinematics.ee_pos(next_obs[Q_PART])[:2])
-            rows.append((obs, option if option_prev is None else option_prev, option, reward, next_obs, float(terminated)))
+            # a 1-step row (bootstrapped at its own option): valid whatever the learner's n-step setting
+            rows.append(Batch(obs, option if option_prev is None else option_prev, option, reward, next_obs,
+                              float(terminated), option, 1.0))
             obs, option_prev, done = next_obs, option, terminated or truncated
         episode += 1
-    # 1-step rows: valid in any learner's target, whatever its n-step setting
-    return Batch.one_step(*(torch.as_tensor(np.asarray(column, dtype=np.float32)) for column in zip(*rows)))
+    return rows_to_batch(rows)

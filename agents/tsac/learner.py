@@ -270,7 +270,8 @@ class TsacLearner:
         # keep their learning rates; a parameter without a gradient is left alone).
         policy_loss = torch.zeros((), device=self.device)
         actor_loss = alpha_loss = termination_loss = policy_loss
-        entropy = torch.full((), float("nan"), device=self.device)
+        nan = torch.full((), float("nan"), device=self.device)
+        entropy = nan
         if learn_actor:
             option_new, log_prob = self.actor.sample(batch.obs, self.generator)
             frozen = [p.detach() for p in self.critic.params()]
@@ -289,7 +290,6 @@ class TsacLearner:
             self.policy_opt.step()
 
         polyak(self.critic_target.params(), self.critic.params(), cfg.tau)
-        nan = torch.full((), float("nan"), device=self.device)
         return torch.stack([  # TsacMetrics' order
             critic_loss.detach(), actor_loss.detach(), alpha_loss.detach(), termination_loss.detach(),
             self.log_alpha.detach().exp(), entropy, targets.beta_next.mean(), q_pred.detach().mean(),
