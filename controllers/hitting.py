@@ -20,6 +20,7 @@ coplanar generators on the face).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,13 +60,21 @@ def max_hitting_velocity(
     if np.any(q_dot_lower > q_dot_upper):
         raise HittingLPError(f"infeasible: lower limits exceed upper ones ({q_dot_lower} > {q_dot_upper})")
     direction = direction / norm
-    particular = np.linalg.pinv(jacobian) @ direction  # J^+ d
-    if np.linalg.norm(jacobian @ particular - direction) > 1e-9:
-        raise HittingLPError("the direction is outside the range of the Jacobian (singular pose)")
+    # The facets need full rank, so any direction is in J's range there; only the LP path can
+    # meet a singular pose.
     exact = _ray_exit(jacobian, direction, q_dot_lower, q_dot_upper)
     if exact is not None:
         return exact
+    particular = np.linalg.pinv(jacobian) @ direction  # J^+ d
+    if np.linalg.norm(jacobian @ particular - direction) > 1e-9:
+        raise HittingLPError("the direction is outside the range of the Jacobian (singular pose)")
     return _solve_lp(jacobian, direction, particular, q_dot_lower, q_dot_upper)
+
+
+@functools.lru_cache(maxsize=8)
+def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs i < j of n generators."""
+    return np.triu_indices(n, 1)
 
 
 def _facet_normals(generators: np.ndarray) -> np.ndarray | None:
@@ -76,11 +85,13 @@ def _facet_normals(generators: np.ndarray) -> np.ndarray | None:
     elif m == 2:
         normals = np.stack([-generators[1], generators[0]], axis=1)
     elif m == 3:
-        i, j = np.triu_indices(n, 1)
-        normals = np.cross(generators[:, i].T, generators[:, j].T)
+        i, j = _pairs(n)
+        (ax, ay, az), (bx, by, bz) = generators[:, i], generators[:, j]
+        normals = np.stack([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx], axis=1)  # g_i x g_j
     else:
         return None
-    if np.linalg.matrix_rank(generators) < m:
+    singular = np.linalg.svd(generators, compute_uv=False)  # numpy's matrix_rank, without its wrapper
+    if singular[-1] <= singular[0] * max(m, n) * np.finfo(float).eps:
         return None
     lengths = np.linalg.norm(normals, axis=1)
     keep = lengths > 1e-9 * lengths.max()

@@ -9,6 +9,8 @@ damped-least-squares IK of an end-effector point at table height.
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -125,16 +127,19 @@ class ArmKinematics:
             raise ValueError(f"IK target must be finite, got {target}")
         q = np.array(q_init, dtype=float)
         q_rest = q.copy()
-        eye = np.eye(C.N_JOINTS)
+        # The constants out of the loop and one norm per iteration: the same operations on the
+        # same numbers (bit for bit: the baseline's matches depend on them), ~1/3 faster.
+        eye, eye3 = np.eye(C.N_JOINTS), np.eye(3)
+        damping = config.damping * eye3
         for _ in range(config.max_iterations):
             ee, jac = self.ee_jacobian(q)
             error = target - ee
-            if np.linalg.norm(error) < config.tolerance_m:
+            distance = math.sqrt(error @ error)
+            if distance < config.tolerance_m:
                 return q
-            jjt = jac @ jac.T + config.damping * np.eye(3)
-            pinv = jac.T @ np.linalg.solve(jjt, np.eye(3))
+            pinv = jac.T @ np.linalg.solve(jac @ jac.T + damping, eye3)
             step = pinv @ error
-            if np.linalg.norm(error) > 1e-4:  # posture pull while far; pure DLS to polish
+            if distance > 1e-4:  # posture pull while far; pure DLS to polish
                 step += (eye - pinv @ jac) @ (config.posture_gain * (q_rest - q))
-            q = np.clip(q + step, self.q_lower, self.q_upper)
-        raise IKError(f"IK did not reach {target} (error {np.linalg.norm(error):.2e} m)")
+            q = np.minimum(np.maximum(q + step, self.q_lower), self.q_upper)
+        raise IKError(f"IK did not reach {target} (error {distance:.2e} m)")

@@ -87,3 +87,16 @@ def test_jittered_phases_are_stratified_and_keep_the_boundary_conditions():
         np.testing.assert_allclose(got.numpy(), want.numpy(), atol=1e-8)
     with pytest.raises(ValueError, match="phases must be"):
         SplineBasis(SplineConfig(samples=4), phases=np.array([0.0, 0.5, 0.4, 1.0]))
+
+
+def test_numpy_arrays_give_the_same_trajectory_as_torch():
+    rng = np.random.default_rng(5)
+    basis_t, basis_np = SplineBasis(CONFIG, dtype=torch.float64), SplineBasis(CONFIG, dtype=np.float64)
+    rows = [rng.normal(size=(3, 7)) for _ in range(5)]
+    free, r_ctrl = rng.normal(size=(3, CONFIG.n_free, 7)), rng.uniform(0.5, 3.0, size=(3, CONFIG.time_n_ctrl))
+    as_t = [torch.as_tensor(x) for x in (*rows, free, r_ctrl)]
+    traj_t = evaluate(basis_t, control_points(basis_t, *as_t), as_t[-1])
+    traj_np = evaluate(basis_np, control_points(basis_np, *rows, free, r_ctrl), r_ctrl)
+    for name in ("q", "q_dot", "q_ddot", "t", "r"):
+        assert isinstance(getattr(traj_np, name), np.ndarray)
+        np.testing.assert_allclose(getattr(traj_np, name), getattr(traj_t, name).numpy(), rtol=1e-12, atol=1e-12)

@@ -116,3 +116,20 @@ def test_options_whose_plans_break_the_rules_are_refused_and_the_arm_stays_safe(
     assert np.abs(np.array(commands)[:, 1]).max() == 0.0
     with pytest.raises(ValueError, match="margin"):
         CnpbControllerConfig(margin_m=-0.01)
+
+
+def test_the_numpy_form_of_the_network_gives_the_torch_networks_outputs():
+    import torch
+
+    from controllers.cnpb.shipped import load_shipped_planner
+
+    rng = np.random.default_rng(2)
+    rows = (rng.normal(size=(5, 3, 7)) * [[[1.0]], [[2.0]], [[20.0]], [[1.0]], [[2.0]]]).astype(np.float32)
+    for network in (load_shipped_planner(), CnpbNetwork(PlannerConfig(hidden=(32, 16)))):
+        torch.nn.init.normal_(network.time_head.weight)  # the untrained heads start at zero
+        frozen = network.frozen()
+        with torch.no_grad():
+            expected = network(*torch.from_numpy(rows))
+        for got, want in zip(frozen(*rows), expected):
+            assert isinstance(got, np.ndarray)
+            np.testing.assert_allclose(got, want.numpy(), rtol=1e-5, atol=1e-5)

@@ -1,22 +1,31 @@
-"""CNP-B's torch forward kinematics equals pinocchio's and differentiates."""
+"""CNP-B's batch forward kinematics equals pinocchio's in torch and numpy, and differentiates."""
 
 import numpy as np
+import pytest
 import torch
 
-from controllers.cnpb.kinematics_torch import TorchArmKinematics
+from controllers.cnpb.kinematics_batch import BatchArmKinematics
 from controllers.kinematics import ArmKinematics
 from envs import constants as C
 
 
-def test_torch_fk_matches_pinocchio_and_its_jacobian():
+@pytest.mark.parametrize("dtype, atol", [(torch.float64, 1e-12), (np.float64, 1e-12), (np.float32, 1e-5)])
+def test_batch_fk_matches_pinocchio(dtype, atol):
     pin_kin = ArmKinematics()
-    fk = TorchArmKinematics(pin_kin, dtype=torch.float64)
+    fk = BatchArmKinematics(pin_kin, dtype=dtype)
     rng = np.random.default_rng(0)
-    qs = rng.uniform(-C.Q_MAX, C.Q_MAX, size=(20, 7))
-    sites = fk.forward(torch.as_tensor(qs))
-    expected = pin_kin.forward_batch(qs)
+    qs = rng.uniform(-C.Q_MAX, C.Q_MAX, size=(4, 5, 7))  # any leading batch shape
+    q = torch.as_tensor(qs, dtype=dtype) if isinstance(dtype, torch.dtype) else qs.astype(dtype)
+    sites = fk.forward(q)
+    expected = pin_kin.forward_batch(qs.reshape(-1, 7)).reshape(4, 5, 3, 3)
     for k, name in enumerate(("ee", "elbow", "wrist")):
-        np.testing.assert_allclose(sites[name].numpy(), expected[:, k], atol=1e-12)
-    q = torch.as_tensor(qs[0], dtype=torch.float64)
-    jac = torch.autograd.functional.jacobian(lambda x: fk.forward(x)["ee"], q).numpy()
-    np.testing.assert_allclose(jac, pin_kin.jacobians(qs[0])[1].ee, atol=1e-10)
+        assert sites[name].shape == (4, 5, 3)
+        np.testing.assert_allclose(np.asarray(sites[name]), expected[:, :, k], atol=atol)
+
+
+def test_torch_fk_differentiates_to_pinocchios_jacobian():
+    pin_kin = ArmKinematics()
+    fk = BatchArmKinematics(pin_kin, dtype=torch.float64)
+    q = np.random.default_rng(1).uniform(-C.Q_MAX, C.Q_MAX)
+    jac = torch.autograd.functional.jacobian(lambda x: fk.forward(x)["ee"], torch.as_tensor(q)).numpy()
+    np.testing.assert_allclose(jac, pin_kin.jacobians(q)[1].ee, atol=1e-10)

@@ -6,8 +6,8 @@ uniform knot vector; time enters through a second, positive spline r(s) = ds/dt,
     q̇ = q'(s) r,   q̈ = q''(s) r² + q'(s) r'(s) r,   t(s) = ∫_0^s dσ / r(σ).
 
 The basis and its first two derivatives at the sample phases are constant matrices (built
-once with scipy's `BSpline`); evaluating a trajectory is then three matmuls in torch, so the
-constraint losses differentiate through it. The first three control points are fixed by
+once with scipy's `BSpline`); evaluating a trajectory is then a few matmuls — in torch, so the
+constraint losses differentiate through it, or in numpy for the controller (`dtype`). The first three control points are fixed by
 (q₀, q̇₀, q̈₀) and the last two by (q_d, q̇_d): with clamped knots, q(0), q'(0), q''(0) depend on
 P₀..P₂ only and q(1), q'(1) on P_{n-2}, P_{n-1} only, so each end is a small triangular
 solve (`BoundarySolve`). r(s) has positive control points, hence r > 0 everywhere (a B-spline
@@ -22,6 +22,8 @@ from functools import cached_property
 import numpy as np
 import torch
 from scipy.interpolate import BSpline
+
+from controllers.cnpb.arrays import as_array, namespace
 
 
 def clamped_knots(n_ctrl: int, degree: int) -> np.ndarray:
@@ -69,17 +71,22 @@ class SplineBasis:
     """The constant matrices of one `SplineConfig`: basis values and derivatives at the sample
     phases for both splines, and the boundary rows."""
 
-    def __init__(self, config: SplineConfig = SplineConfig(), dtype: torch.dtype = torch.float32,
+    def __init__(self, config: SplineConfig = SplineConfig(), dtype: torch.dtype | type = torch.float32,
                  phases: np.ndarray | None = None) -> None:
+        """`dtype`: a torch dtype gives tensors; a numpy one (np.float64) arrays, which
+        `control_points` and `evaluate` then take and give."""
         self.config = config
         s = np.linspace(0.0, 1.0, config.samples) if phases is None else np.asarray(phases, dtype=float)
         if s.shape != (config.samples,) or s[0] != 0.0 or s[-1] != 1.0 or np.any(np.diff(s) <= 0):
             raise ValueError(f"phases must be {config.samples} increasing values from 0 to 1")
-        self.s = torch.as_tensor(s, dtype=dtype)
+        self.s = as_array(s, dtype)
         n, dn, ddn = basis_matrices(config.n_ctrl, config.degree, s)
-        self.n, self.dn, self.ddn = (torch.as_tensor(m, dtype=dtype) for m in (n, dn, ddn))
+        self.n, self.dn, self.ddn = (as_array(m, dtype) for m in (n, dn, ddn))
+        self.n_stacked = as_array(np.concatenate([n, dn, ddn]), dtype)
+        """(3S, n): N, N', N'' stacked, so q and its phase derivatives are one matmul."""
         r, dr = basis_matrices(config.time_n_ctrl, config.time_degree, s, derivatives=1)
-        self.r, self.dr = torch.as_tensor(r, dtype=dtype), torch.as_tensor(dr, dtype=dtype)
+        self.r, self.dr = as_array(r, dtype), as_array(dr, dtype)
+        self.r_stacked = as_array(np.concatenate([r, dr]), dtype)
         ends = basis_matrices(config.n_ctrl, config.degree, np.array([0.0, 1.0]))
         # start: rows q, q', q'' at s = 0 over P0..P2 (lower triangular); goal: q, q' at s = 1 over P_{n-2}, P_{n-1}.
         self.start_rows = np.stack([ends[0][0, :3], ends[1][0, :3], ends[2][0, :3]])
@@ -97,19 +104,21 @@ class SplineBasis:
 
     @cached_property
     def _start_inverse(self) -> torch.Tensor:
-        return torch.as_tensor(np.linalg.inv(self.start_rows), dtype=self.dtype)
+        return as_array(np.linalg.inv(self.start_rows), self.dtype)
 
     @cached_property
     def _goal_inverse(self) -> torch.Tensor:
-        return torch.as_tensor(np.linalg.inv(self.goal_rows), dtype=self.dtype)
+        return as_array(np.linalg.inv(self.goal_rows), self.dtype)
 
     def start_points(self, q0: torch.Tensor, dq0_ds: torch.Tensor, ddq0_ds: torch.Tensor) -> torch.Tensor:
         """P₀..P₂ (B, 3, J) meeting q(0), q'(0), q''(0) (phase derivatives, each (B, J))."""
-        return torch.einsum("ik,bkj->bij", self._start_inverse, torch.stack([q0, dq0_ds, ddq0_ds], dim=1))
+        xp = namespace(q0)
+        return xp.einsum("ik,bkj->bij", self._start_inverse, xp.stack([q0, dq0_ds, ddq0_ds], axis=1))
 
     def goal_points(self, qd: torch.Tensor, dqd_ds: torch.Tensor) -> torch.Tensor:
         """P_{n-2}, P_{n-1} (B, 2, J) meeting q(1), q'(1)."""
-        return torch.einsum("ik,bkj->bij", self._goal_inverse, torch.stack([qd, dqd_ds], dim=1))
+        xp = namespace(qd)
+        return xp.einsum("ik,bkj->bij", self._goal_inverse, xp.stack([qd, dqd_ds], axis=1))
 
     def time_at_ends(self, r_ctrl: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """(r(0), r'(0), r(1)) each (B,) from the time spline's control points (B, R): a clamped
@@ -120,7 +129,7 @@ class SplineBasis:
 
 @dataclass
 class Trajectory:
-    """A sampled trajectory, each tensor (B, S, J) or (B, S)."""
+    """A sampled trajectory, each tensor or array (B, S, J) or (B, S)."""
 
     q: torch.Tensor
     q_dot: torch.Tensor
@@ -146,19 +155,20 @@ def control_points(basis: SplineBasis, q0, q_dot0, q_ddot0, qd, q_dotd, free: to
     ddq0 = (q_ddot0 - dq0 * (dr0 * r0)[:, None]) / (r0**2)[:, None]
     start = basis.start_points(q0, dq0, ddq0)
     goal = basis.goal_points(qd, q_dotd / r1[:, None])
-    return torch.cat([start, free, goal], dim=1)
+    return namespace(free).concatenate([start, free, goal], axis=1)
 
 
 def evaluate(basis: SplineBasis, points: torch.Tensor, r_ctrl: torch.Tensor) -> Trajectory:
     """Sample q, q̇, q̈ and t at the basis's phases from control points (B, n, J) and the
     time spline's (B, R) positive control points."""
-    q = basis.n @ points
-    dq, ddq = basis.dn @ points, basis.ddn @ points
-    r = r_ctrl @ basis.r.T
-    dr = r_ctrl @ basis.dr.T
+    xp, samples = namespace(points), basis.config.samples
+    stacked = (basis.n_stacked @ points).reshape(-1, 3, samples, points.shape[-1])
+    q, dq, ddq = stacked[:, 0], stacked[:, 1], stacked[:, 2]
+    r_both = r_ctrl @ basis.r_stacked.T
+    r, dr = r_both[:, :samples], r_both[:, samples:]
     q_dot = dq * r[..., None]
     q_ddot = ddq * (r**2)[..., None] + dq * (dr * r)[..., None]
     ds = basis.s[1:] - basis.s[:-1]
     inv = 1.0 / r
-    t = torch.cat([torch.zeros_like(r[:, :1]), torch.cumsum(0.5 * (inv[:, 1:] + inv[:, :-1]) * ds, dim=1)], dim=1)
+    t = xp.concatenate([xp.zeros_like(r[:, :1]), xp.cumsum(0.5 * (inv[:, 1:] + inv[:, :-1]) * ds, axis=1)], axis=1)
     return Trajectory(q=q, q_dot=q_dot, q_ddot=q_ddot, t=t, r=r)

@@ -28,10 +28,9 @@ import time
 from dataclasses import dataclass, replace
 
 import numpy as np
-import torch
 
 from controllers.cnpb.bspline import SplineBasis, control_points, evaluate
-from controllers.cnpb.kinematics_torch import TorchArmKinematics
+from controllers.cnpb.kinematics_batch import BatchArmKinematics
 from controllers.cnpb.losses import ConstraintLosses
 from controllers.cnpb.network import CnpbNetwork
 from controllers.hitting import HittingLPError, max_hitting_velocity
@@ -97,11 +96,15 @@ class CnpbController:
     def __init__(self, network: CnpbNetwork, config: CnpbControllerConfig = CnpbControllerConfig(),
                  kinematics: ArmKinematics | None = None) -> None:
         self.network = network.eval()
+        self._planner = network.frozen()
+        """The network's forward pass in numpy on its weights as they are now: planning is
+        ~100 small operations, where torch's dispatch would cost more than the arithmetic."""
         self.config = config
-        self.basis = SplineBasis(replace(network.config.spline, samples=config.follow_samples), dtype=torch.float64)
+        self.basis = SplineBasis(replace(network.config.spline, samples=config.follow_samples), dtype=np.float64)
         self.kinematics = kinematics or ArmKinematics()
-        self._constraints = ConstraintLosses(kinematics=TorchArmKinematics(self.kinematics, dtype=torch.float64))
-        """The env's constraint values of sampled plans (the losses' own)."""
+        self._constraints = ConstraintLosses(kinematics=BatchArmKinematics(self.kinematics, dtype=np.float32))
+        """The env's constraint values of sampled plans (the losses' own, in numpy float32: its
+        errors, ~2e-7 m and rad, are far inside the margins; float64's sines cost 10 × more)."""
         self._margins = constraint_margins(config)
         self._q_ddot_max = config.acceleration_factor * C.Q_DOT_MAX
         self._limit = config.velocity_limit_scale * C.LIMIT_SCALE * C.Q_DOT_MAX
@@ -199,28 +202,25 @@ class CnpbController:
                 return True
         return False
 
-    @torch.inference_mode()
     def _plans_between(self, start: tuple, q_goal: np.ndarray, velocities: list[np.ndarray]) -> list[_Plan]:
         """One plan from the start state to q_goal per goal velocity, in one batch."""
         n = len(velocities)
-        rows = np.empty((5, n, C.N_JOINTS))  # q0, q̇0, q̈0, q_d, q̇_d per plan: one tensor, one cast
+        rows = np.empty((5, n, C.N_JOINTS))  # q0, q̇0, q̈0, q_d, q̇_d per plan: one array, one cast
         rows[:3] = np.asarray(start, dtype=float)[:, None, :]
         rows[3], rows[4] = q_goal, velocities
-        args = torch.from_numpy(rows)
-        free, r_ctrl = self.network(*args.float())
+        free, r_ctrl = (x.astype(float) for x in self._planner(*rows.astype(np.float32)))
         # The boundary solve and the samples in float64: the plan starts at the commanded state
         # to ~1e-12, whatever the network's float32 rounding.
-        traj = evaluate(self.basis, control_points(self.basis, *args, free.double(), r_ctrl.double()), r_ctrl.double())
+        traj = evaluate(self.basis, control_points(self.basis, *rows, free, r_ctrl), r_ctrl)
         self.plans += n
-        return [_Plan(*(x[k].numpy() for x in (traj.t, traj.q, traj.q_dot, traj.q_ddot))) for k in range(n)]
+        return [_Plan(traj.t[k], traj.q[k], traj.q_dot[k], traj.q_ddot[k]) for k in range(n)]
 
-    @torch.inference_mode()
     def _keep_rules(self, plans: list[_Plan]) -> list[bool]:
         """Per plan: every sample within the env's constraints less the margins, and |q̈|
         within the bound."""
-        values, _ = self._constraints.constraint_values(torch.as_tensor(np.concatenate([p.q for p in plans])),
-                                                        torch.as_tensor(np.concatenate([p.q_dot for p in plans])))
-        within = (values.numpy() + self._margins <= 0.0).all(axis=1)
+        values, _ = self._constraints.constraint_values(np.concatenate([p.q for p in plans], dtype=np.float32),
+                                                        np.concatenate([p.q_dot for p in plans], dtype=np.float32))
+        within = (values + self._margins <= 0.0).all(axis=1)
         ends = np.cumsum([len(p.q) for p in plans])
         return [bool(ok.all()) and not (np.abs(p.q_ddot) > self._q_ddot_max).any()
                 for ok, p in zip(np.split(within, ends[:-1]), plans)]

@@ -37,8 +37,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
+from controllers.cnpb.arrays import as_array, namespace
 from controllers.cnpb.bspline import Trajectory
-from controllers.cnpb.kinematics_torch import TorchArmKinematics
+from controllers.cnpb.kinematics_batch import BatchArmKinematics
 from envs import constants as C
 from envs.constraints import CONSTRAINT_MATRIX, CONSTRAINT_OFFSET, constraint_slices
 
@@ -80,22 +81,24 @@ def huber(x: torch.Tensor, delta: float) -> torch.Tensor:
 class ConstraintLosses:
     """The terms of `LOSS_TERMS` for a batch of sampled trajectories."""
 
-    def __init__(self, config: LossConfig = LossConfig(), kinematics: TorchArmKinematics | None = None) -> None:
+    def __init__(self, config: LossConfig = LossConfig(), kinematics: BatchArmKinematics | None = None) -> None:
+        """In the kinematics' dtype: torch for training, numpy for `constraint_values` of plans."""
         self.config = config
-        self.kinematics = kinematics or TorchArmKinematics()
+        self.kinematics = kinematics or BatchArmKinematics()
         dtype = self.kinematics.dtype
-        self._a = torch.tensor(CONSTRAINT_MATRIX, dtype=dtype)
-        self._b = torch.tensor(CONSTRAINT_OFFSET, dtype=dtype)
+        self._a_t = as_array(CONSTRAINT_MATRIX.T, dtype)
+        self._b = as_array(CONSTRAINT_OFFSET, dtype)
         self._slices = constraint_slices()
-        self.q_ddot_max = torch.as_tensor(config.q_ddot_factor * C.Q_DOT_MAX, dtype=dtype)
+        self.q_ddot_max = as_array(config.q_ddot_factor * C.Q_DOT_MAX, dtype)
         """(7,) the acceleration term's bound (rad/s²)."""
 
     def constraint_values(self, q: torch.Tensor, q_dot: torch.Tensor) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         """The env's 35 constraint values at each sample (..., 35) of joint positions and
         velocities (..., 7), and the sites' positions."""
         sites = self.kinematics.forward(q)
-        state = torch.cat([q, q_dot, sites["ee"], sites["elbow"][..., 2:3], sites["wrist"][..., 2:3]], dim=-1)
-        return state @ self._a.T + self._b, sites
+        state = namespace(q).concatenate([q, q_dot, sites["ee"], sites["elbow"][..., 2:3], sites["wrist"][..., 2:3]],
+                                         axis=-1)
+        return state @ self._a_t + self._b, sites
 
     def terms(self, traj: Trajectory, goal_xy: torch.Tensor) -> dict[str, torch.Tensor]:
         """Each term's batch mean (a scalar each); `goal_xy` (B, 2) is the plan's target."""
