@@ -87,6 +87,19 @@ def test_defence_stops_bank_shots_faster_than_any_hit_of_its_own(speed):
     assert goals <= 1 and violations == 0, (goals, violations)
 
 
+def test_a_defence_that_misjudges_its_line_lets_shots_through():
+    """The weak baseline's defend error: the same 20 bank shots at the speed the baseline's own
+    strikes leave at (~2 m/s) get past a defence that misjudges the line by 10 cm (std) several
+    times, past the exact one at most once; the misjudgement is drawn per defence, seeded."""
+    exact, _ = _bank_shots_conceded(BaselineAgent(), 2.0)
+    misjudging = BaselineAgent(BaselineConfig(skill=BaselineSkill(defend_error_m=0.10)))
+    conceded, violations = _bank_shots_conceded(misjudging, 2.0)
+    assert exact <= 1 and conceded >= exact + 4 and violations == 0, (exact, conceded)
+    assert _bank_shots_conceded(misjudging, 2.0)[0] == conceded  # the same seeds, the same draws
+    with pytest.raises(ValueError):
+        BaselineSkill(defend_error_m=-0.01)
+
+
 def _episodes(home, away, episodes, alternate_serve):
     env = AirHockeyParallelEnv()
     results = []
@@ -219,7 +232,8 @@ def test_a_puck_resting_in_its_own_corner_is_hit_into_the_corner_and_gets_out():
     """10 seeded resting pucks in its corners (behind the planner's near edge, by a long rim),
     where no smash is reachable: a hit into the corner sends the puck back out off the end and
     long rims, fast enough (`BaselineConfig.corner_clear_speed`) to cross the unreachable middle
-    band: 9 of 10 reach the opponent's half within 5 s (all 10 here; 6 at 1.2 m/s)."""
+    band: 9 of 10 reach the opponent's half within 5 s (9 here, two of them at 4.2 and 4.8 s;
+    6 at 1.2 m/s)."""
     g = C.GEOMETRY
     env, agent, hold = AirHockeyParallelEnv(), BaselineAgent(), HoldAgent()
     cleared, kinds = 0, set()

@@ -58,17 +58,24 @@ class BaselineSkill:
     observation_noise: float = 0.0
     """Std (m) of noise added to the observed puck position."""
     bank_shots: bool = True
+    defend_error_m: float = 0.0
+    """Std (m) of its error in where an incoming puck will cross its defend line, drawn once
+    per defence: a weak player misjudges the line. (Observation noise and delay alone barely
+    weaken a defence: the tracker filters the noise, and a shot takes ~1 s to arrive.)"""
 
     def __post_init__(self) -> None:
         if self.max_hit_speed <= 0 or not 0 < self.hit_speed_fraction <= 1:
             raise ValueError("max_hit_speed must be > 0 and hit_speed_fraction in (0, 1]")
-        if self.reaction_delay_steps < 0 or self.observation_noise < 0:
-            raise ValueError("reaction_delay_steps and observation_noise must be >= 0")
+        if self.reaction_delay_steps < 0 or self.observation_noise < 0 or self.defend_error_m < 0:
+            raise ValueError("reaction_delay_steps, observation_noise and defend_error_m must be >= 0")
 
 
-#: A weaker baseline for curricula and tests.
+#: A weaker baseline for curricula and tests: slow hits, late and noisy sight, and a defence
+#: that misjudges the line by 5 cm (std): against `baseline` it concedes ~21 goals in 40
+#: minutes (0 to 3 without the misjudgement: delays up to 0.3 s, 2 cm of noise or moves at
+#: 0.4 of the speed each left 1-2 goals per 10 minutes).
 WEAK_SKILL = BaselineSkill(max_hit_speed=0.5, hit_speed_fraction=0.5, reaction_delay_steps=5,
-                           observation_noise=0.01, bank_shots=False)
+                           observation_noise=0.01, bank_shots=False, defend_error_m=0.05)
 
 
 @dataclass(frozen=True)
@@ -174,6 +181,7 @@ class BaselineAgent:
         self._delay = deque(maxlen=self.config.skill.reaction_delay_steps + 1)
         self._follow_through_steps = round(self.config.follow_through_s / C.CONTROL_DT_S)
         self._defender: np.ndarray | None = None
+        self._defend_offset_m = 0.0
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=float)
@@ -271,6 +279,8 @@ class BaselineAgent:
         self._arrival_step = 0
         self._hit_velocity_scale = 0.0
         self._q_rest = C.Q_HOME.copy()
+        error_m = self.config.skill.defend_error_m
+        self._defend_offset_m = float(self._rng.normal(0.0, error_m)) if mode is Mode.DEFEND and error_m > 0 else 0.0
 
     # ------------------------------------------------------------------ planning
     def _plan(self, puck, puck_vel, ee_pos, ee_vel) -> None:
@@ -281,7 +291,7 @@ class BaselineAgent:
             return
         if self.mode is Mode.DEFEND:
             crossing = self.tracker.predict_crossing(cfg.skill.defend_line_x, horizon_s=cfg.prediction_horizon_s)
-            y = 0.0 if crossing is None else crossing.y
+            y = 0.0 if crossing is None else crossing.y + self._defend_offset_m
             target = clip_to_workspace(np.array([cfg.skill.defend_line_x, y]), cfg.workspace_x, 0.3)
             if crossing is None or cfg.defend_meet_speed <= 0.0:
                 arrive = 0.15 if crossing is None else max(0.1, crossing.time_s - 0.1)
