@@ -58,6 +58,7 @@ class BatchArmKinematics:
         n_samples = angles.shape[1]
         points = None  # (3, sites carried, B)
         for i in range(self.n_joints - 1, -1, -1):
+            # a site joining at joint i + 1: its offset broadcast over the samples, (3, 1, B)
             joining = [self._offsets[name] + 0 * angles[:1, None, :] for name in self._joins.get(i + 1, [])]
             if joining:
                 points = xp.concatenate(([] if points is None else [points]) + joining, axis=1)
