@@ -91,8 +91,8 @@ def _facet_normals(generators: np.ndarray) -> np.ndarray | None:
     else:
         return None
     singular = np.linalg.svd(generators, compute_uv=False)  # numpy's matrix_rank, without its wrapper
-    if singular[-1] <= singular[0] * max(m, n) * np.finfo(float).eps:
-        return None
+    if len(singular) < m or singular[-1] <= singular[0] * max(m, n) * np.finfo(float).eps:
+        return None  # rank < m (fewer than m generators, or dependent ones)
     lengths = np.linalg.norm(normals, axis=1)
     keep = lengths > 1e-9 * lengths.max()
     return normals[keep] / lengths[keep, None]

@@ -112,3 +112,17 @@ def test_rank_deficient_jacobians_still_get_the_lp_answer():
     jac = np.array([[1.0, 1.0, 0.0], [1.0, 1.0, 0.0]])
     result = max_hitting_velocity(jac, [1.0, 1.0], [-1.0, -2.0, -1.0], [1.0, 2.0, 1.0])
     assert result.speed == pytest.approx(3.0 * np.sqrt(2.0), abs=1e-6)
+
+
+def test_fewer_moving_joints_than_dimensions_take_the_lp_path():
+    # Two joints move a 3-D point: a flat zonotope with no facets in 3-D (rank 2 < 3), so the
+    # facet form stands aside (a rank test on two singular values alone would not see it).
+    from controllers.hitting import _ray_exit
+
+    jac = np.array([[1.0, 0.0, 0.3], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]])
+    lower, upper = np.array([-1.0, -2.0, 0.0]), np.array([1.0, 2.0, 0.0])  # joint 3 locked
+    assert _ray_exit(jac, np.array([1.0, 0.0, 0.0]), lower, upper) is None
+    with pytest.raises(HittingLPError, match="outside the range"):
+        max_hitting_velocity(jac, [0.0, 0.0, 1.0], lower, upper)
+    result = max_hitting_velocity(jac, [1.0, 1.0, 0.0], lower, upper)
+    assert result.speed == pytest.approx(np.sqrt(2.0), abs=1e-6)  # joint 1 binds at 1 rad/s
