@@ -80,13 +80,12 @@ class SplineBasis:
         if s.shape != (config.samples,) or s[0] != 0.0 or s[-1] != 1.0 or np.any(np.diff(s) <= 0):
             raise ValueError(f"phases must be {config.samples} increasing values from 0 to 1")
         self.s = as_array(s, dtype)
-        n, dn, ddn = basis_matrices(config.n_ctrl, config.degree, s)
-        self.n, self.dn, self.ddn = (as_array(m, dtype) for m in (n, dn, ddn))
-        self.n_stacked = as_array(np.concatenate([n, dn, ddn]), dtype)
+        self.n_stacked = as_array(np.concatenate(basis_matrices(config.n_ctrl, config.degree, s)), dtype)
         """(3S, n): N, N', N'' stacked, so q and its phase derivatives are one matmul."""
         r, dr = basis_matrices(config.time_n_ctrl, config.time_degree, s, derivatives=1)
-        self.r, self.dr = as_array(r, dtype), as_array(dr, dtype)
         self.r_stacked = as_array(np.concatenate([r, dr]), dtype)
+        """(2S, R): the time spline's r and r' rows."""
+        self._dr_start = as_array(dr[0, :2], dtype)  # N'_0(0), N'_1(0): r'(0) needs only c₀, c₁
         ends = basis_matrices(config.n_ctrl, config.degree, np.array([0.0, 1.0]))
         # start: rows q, q', q'' at s = 0 over P0..P2 (lower triangular); goal: q, q' at s = 1 over P_{n-2}, P_{n-1}.
         self.start_rows = np.stack([ends[0][0, :3], ends[1][0, :3], ends[2][0, :3]])
@@ -123,8 +122,7 @@ class SplineBasis:
     def time_at_ends(self, r_ctrl: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """(r(0), r'(0), r(1)) each (B,) from the time spline's control points (B, R): a clamped
         spline's value at an end is its end control point; r'(0) = N'_0(0) c₀ + N'_1(0) c₁."""
-        d0 = self.dr[0]
-        return r_ctrl[:, 0], r_ctrl[:, :2] @ d0[:2], r_ctrl[:, -1]
+        return r_ctrl[:, 0], r_ctrl[:, :2] @ self._dr_start, r_ctrl[:, -1]
 
 
 @dataclass

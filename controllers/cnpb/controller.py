@@ -95,10 +95,10 @@ class _Plan:
 class CnpbController:
     def __init__(self, network: CnpbNetwork, config: CnpbControllerConfig = CnpbControllerConfig(),
                  kinematics: ArmKinematics | None = None) -> None:
-        self.network = network.eval()
         self._planner = network.frozen()
-        """The network's forward pass in numpy on its weights as they are now: planning is
-        ~100 small operations, where torch's dispatch would cost more than the arithmetic."""
+        """The network's forward pass in numpy on its weights as they are now (later changes to
+        `network` do not reach it): planning is ~100 small operations, where torch's dispatch
+        would cost more than the arithmetic."""
         self.config = config
         self.basis = SplineBasis(replace(network.config.spline, samples=config.follow_samples), dtype=np.float64)
         self.kinematics = kinematics or ArmKinematics()

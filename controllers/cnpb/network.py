@@ -7,7 +7,7 @@ network plans a straight joint-space line). The time spline's points are softplu
 output plus a bias that makes an untrained plan last `initial_duration_s`.
 
 `CnpbNetwork.frozen()` is the same forward pass in numpy on a snapshot of the weights: the
-controller plans with it (a call on a batch of two takes ~20 µs there against ~95 µs in torch,
+controller plans with it (a call on a batch of two takes ~35 µs there against ~95 µs in torch,
 whose dispatch dominates at that size).
 """
 
