@@ -270,6 +270,9 @@ def build_parser() -> argparse.ArgumentParser:
                             "into every minibatch (default 0: none)")
     train.add_argument("--demo-fraction", type=float, default=0.5,
                        help="share of each minibatch drawn from the demonstrations (default 0.5)")
+    train.add_argument("--demo-lead", type=_positive_int, default=1,
+                       help="a demonstration's option is the baseline's end-effector this many control steps "
+                            "ahead (default 1)")
     train.add_argument("--resume", type=Path, default=None, metavar="RUN_DIR",
                        help="continue the run in RUN_DIR from its latest checkpoint (--steps: new total)")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -502,7 +505,8 @@ def _train(args: argparse.Namespace) -> int:
             config = TrainConfig(run_dir=run_dir, task=Task(args.task), opponent=args.opponent, algo=args.algo,
                                  steps=args.steps or 100_000, seed=args.seed, epoch_steps=args.epoch_steps,
                                  learner=learner, torch_threads=args.threads, device=args.device or "auto",
-                                 demos=DemoConfig(args.demos, args.demo_fraction), reward=_reward_config(args))
+                                 demos=DemoConfig(args.demos, args.demo_fraction, lead_steps=args.demo_lead),
+                                 reward=_reward_config(args))
         trainer = Trainer(config, resume=args.resume is not None)
     except (ValueError, FileExistsError, CheckpointError) as error:
         print(f"league train: error: {error}", file=sys.stderr)

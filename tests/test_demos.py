@@ -34,6 +34,25 @@ def test_demos_are_the_baseline_end_effector_a_step_ahead_with_the_envs_rewards(
     torch.testing.assert_close(again.reward, demos.reward[:50])
 
 
+def test_a_demo_lead_takes_the_end_effector_that_many_steps_ahead_within_its_episode():
+    cfg = TsacConfig()
+    env = AirHockeyTaskEnv(TaskConfig(task=Task.GAME), HoldAgent())
+    one = collect_demos(DemoConfig(steps=400), env, cfg.option_frame, seed=5)
+    lead = collect_demos(DemoConfig(steps=400, lead_steps=10), env, cfg.option_frame, seed=5)
+    # The same play (the demonstrator is seeded), only the options move.
+    torch.testing.assert_close(lead.obs, one.obs)
+    torch.testing.assert_close(lead.reward, one.reward)
+    same_episode = (one.next_obs[:-1] == one.obs[1:]).all(dim=1)
+    ends = [-1, *torch.nonzero(~same_episode).flatten().tolist(), len(one.obs) - 1]
+    for start, end in zip(ends[:-1], ends[1:]):  # rows start + 1 .. end are one episode
+        for t in (start + 1, (start + end) // 2 + 1, end):
+            # the option a step ahead at t + 9 (the episode's last where it ends sooner)
+            torch.testing.assert_close(lead.option[t], one.option[min(t + 9, end)])
+    assert not torch.equal(lead.option, one.option)
+    with pytest.raises(ValueError, match="lead steps"):
+        DemoConfig(steps=10, lead_steps=0)
+
+
 def test_the_learner_draws_its_demo_share_of_every_minibatch():
     cfg = TsacConfig(hidden=(32, 32), batch_size=64, critic_warmup=0, actor_warmup=0, termination_warmup=0,
                      mc_samples=4)

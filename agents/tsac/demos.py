@@ -2,9 +2,11 @@
 
 The demonstrator (the baseline by default) plays the learner's task on the learner's side;
 each step becomes a 1-step transition (s, w_prev, w, r, s', done) whose option w is where the
-demonstrator's end-effector is one control step later (x, y in the robot frame, clipped to
-the option box; as an offset from the puck in `OptionFrame.PUCK`) — the target ATACOM would
-have had to be given to move the mallet there.
+demonstrator's end-effector is `lead_steps` control steps later (one by default; never past
+the episode's last step; x, y in the robot frame, clipped to the option box; as an offset
+from the puck in `OptionFrame.PUCK`) — one step ahead, the target ATACOM would have had to
+be given to move the mallet there; further ahead, where the demonstrator's move is going
+(through the puck, during a strike).
 The learner keeps them in a demo buffer and draws a fixed share of every minibatch from it
 (RLPD's symmetric sampling; Ball et al. 2023), so the critic sees real shots from the start.
 """
@@ -29,12 +31,16 @@ class DemoConfig:
     """Share of each minibatch drawn from them (RLPD: 0.5)."""
     demonstrator: str = "baseline"
     """The agent whose play is turned into options (an `agents.registry` name)."""
+    lead_steps: int = 1
+    """How many control steps ahead of s the end-effector position that becomes the option is."""
 
     def __post_init__(self) -> None:
         if self.steps < 0:
             raise ValueError(f"demo steps must be >= 0, got {self.steps}")
         if not 0.0 < self.fraction < 1.0:
             raise ValueError(f"demo fraction must be in (0, 1), got {self.fraction}")
+        if self.lead_steps < 1:
+            raise ValueError(f"demo lead steps must be >= 1, got {self.lead_steps}")
 
 
 def collect_demos(config: DemoConfig, env, frame: OptionFrame, seed: int) -> Batch:
@@ -50,14 +56,21 @@ def collect_demos(config: DemoConfig, env, frame: OptionFrame, seed: int) -> Bat
     while len(rows) < config.steps:
         obs, _ = env.reset(seed=seed + episode)
         demonstrator.reset(seed=seed + episode)
-        option_prev = None
+        steps = []  # (obs, reward, next_obs, terminated) of this episode
         done = False
-        while not done and len(rows) < config.steps:
+        while not done and len(rows) + len(steps) < config.steps:
             next_obs, reward, terminated, truncated, _ = env.step(demonstrator.act(obs))
-            option = option_for_target(frame, obs, kinematics.ee_pos(next_obs[Q_PART])[:2])
+            steps.append((obs, reward, next_obs, terminated))
+            obs, done = next_obs, terminated or truncated
+        # The end-effector at s_{t+1}, ..., s_T: the option of step t is the one lead_steps on.
+        ee_xy = [kinematics.ee_pos(next_obs[Q_PART])[:2] for _, _, next_obs, _ in steps]
+        option_prev = None
+        for t, (obs, reward, next_obs, terminated) in enumerate(steps):
+            ahead = ee_xy[min(t + config.lead_steps - 1, len(steps) - 1)]
+            option = option_for_target(frame, obs, ahead)
             # a 1-step row (bootstrapped at its own option): valid whatever the learner's n-step setting
             rows.append(Batch(obs, option if option_prev is None else option_prev, option, reward, next_obs,
                               float(terminated), option, 1.0))
-            obs, option_prev, done = next_obs, option, terminated or truncated
+            option_prev = option
         episode += 1
     return rows_to_batch(rows)
