@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
 import sys
 from dataclasses import asdict, replace
 from pathlib import Path
@@ -764,7 +766,15 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     commands = {"play": _play, "tournament": _tournament, "train": _train, "plot": _plot, "start": _start,
                 "status": _status, "pool": _pool, "zoo": _zoo, "cnpb": _cnpb}
-    return commands[args.command](args)
+    try:
+        code = commands[args.command](args)
+        sys.stdout.flush()  # inside the try: a reader gone by now breaks the pipe here
+    except BrokenPipeError:
+        # The reader stopped early (`league play ... | head`): end quietly, as Unix tools do,
+        # and keep the interpreter's own flush at exit from failing again.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + signal.SIGPIPE
+    return code
 
 
 if __name__ == "__main__":

@@ -64,6 +64,21 @@ def test_bad_input_is_one_clear_error(args, message):
     assert "Traceback" not in result.stderr
 
 
+def test_a_reader_that_stops_early_ends_the_command_quietly():
+    """`league zoo list | head -0`: the pipe's reader is gone before the first line."""
+    import os
+
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        result = subprocess.run([sys.executable, "-m", "league.cli", "zoo", "list"], stdout=write_end,
+                                stderr=subprocess.PIPE, text=True, timeout=300)
+    finally:
+        os.close(write_end)
+    assert result.returncode == 141  # 128 + SIGPIPE, what a shell reports for `yes | head`
+    assert "Traceback" not in result.stderr and "BrokenPipeError" not in result.stderr
+
+
 def test_play_writes_a_video(tmp_path):
     ok, reason = rendering_available()
     if not ok:
