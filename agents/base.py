@@ -13,9 +13,10 @@ class Agent(Protocol):
 
     `act` takes the 20-float observation of `envs.parallel_env` and returns a (2, 7) array
     [q_desired, q_dot_desired]. `reset` starts a new episode; a seed makes it reproducible.
-    An agent with a true `observes_opponent_ee` attribute also takes the 23-float one (the
-    opponent's end-effector appended) where the env provides it; `observation_for` gives
-    every agent the width it takes.
+    An agent with a true `observes_opponent_ee` attribute can also use the 23-float one (the
+    opponent's end-effector appended: the baseline aims past it) where a match shares it; one
+    with a true `needs_opponent_ee` (a policy trained on it) takes only that one.
+    `observation_for` gives every agent the width it takes.
     """
 
     name: str
@@ -29,7 +30,19 @@ BASE_OBS_SIZE = 20
 """The observation every agent takes (`envs.parallel_env` without the opponent's end-effector)."""
 
 
-def observation_for(agent: Agent, obs: np.ndarray) -> np.ndarray:
-    """`obs` as `agent` takes it: the opponent's end-effector (floats 20-22) only for an agent
-    that observes it."""
-    return obs if getattr(agent, "observes_opponent_ee", False) else obs[:BASE_OBS_SIZE]
+def needs_opponent_ee(agent: Agent) -> bool:
+    """Whether `agent` acts only on the 23-float observation (a policy trained on it)."""
+    return bool(getattr(agent, "needs_opponent_ee", False))
+
+
+def observation_for(agent: Agent, obs: np.ndarray, share_opponent_ee: bool = True) -> np.ndarray:
+    """`obs` as `agent` takes it: the opponent's end-effector (floats 20-22) for an agent that
+    needs it, and for one that can use it where `share_opponent_ee`; the first 20 otherwise."""
+    if needs_opponent_ee(agent):
+        if len(obs) < BASE_OBS_SIZE + 3:
+            raise ValueError(f"{agent.name} acts on the opponent's end-effector (23 floats); this env gives "
+                             f"{len(obs)} (EnvConfig.opponent_ee_in_obs)")
+        return obs
+    if share_opponent_ee and getattr(agent, "observes_opponent_ee", False):
+        return obs
+    return obs[:BASE_OBS_SIZE]

@@ -26,7 +26,7 @@ import gymnasium
 import numpy as np
 
 from envs import constants as C
-from envs.parallel_env import AirHockeyParallelEnv, EnvConfig
+from envs.parallel_env import OBS_SIZE, AirHockeyParallelEnv, EnvConfig
 from envs.serve import ServeMode
 
 
@@ -98,7 +98,11 @@ class AirHockeyTaskEnv(gymnasium.Env):
     def step(self, action):
         if self._opponent_obs is None:
             raise RuntimeError("step() before reset()")
-        actions = {self.side: action, self.opponent_side: self.opponent.act(self._opponent_obs)}
+        # The opponent plays on the thesis observation unless it needs the learner's
+        # end-effector (a snapshot trained on it): the env appends that for the learner.
+        needs = getattr(self.opponent, "needs_opponent_ee", False)  # `agents.base.needs_opponent_ee`
+        opponent_obs = self._opponent_obs if needs else self._opponent_obs[:OBS_SIZE]
+        actions = {self.side: action, self.opponent_side: self.opponent.act(opponent_obs)}
         observations, rewards, terminations, truncations, infos = self.env.step(actions)
         self._opponent_obs = observations[self.opponent_side]
         obs, info = observations[self.side], dict(infos[self.side])

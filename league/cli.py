@@ -158,6 +158,9 @@ def _add_learner_flags(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--low-level", choices=tuple(k.value for k in LowLevel), default=None,
                         help="what the options drive: atacom (default, options [x, y]) or cnpb (the shipped CNP-B "
                              "planner, options [x, y, rho, eta]; thesis Table 3.1)")
+    parser.add_argument("--opponent-ee", action="store_const", const=True, default=None,
+                        help="the policy also observes the opponent's end-effector (23 floats, the 2023 challenge's "
+                             "observation; default: thesis Table 4.3's 20); the scripted opponents still play on 20")
     parser.add_argument("--hidden", type=_widths, default=None, help="hidden layer widths, e.g. 256,256,256 (default, thesis)")
     parser.add_argument("--batch-size", type=_positive_int, default=None, help="learner minibatch (default 256)")
     parser.add_argument("--device", default=None,
@@ -172,6 +175,7 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
     from agents.hierarchical.low_level import LowLevel
     from agents.tsac import TsacConfig, TsacForm
     from agents.tsac.option_frame import OptionFrame
+    from envs.parallel_env import OBS_SIZE, OPPONENT_EE_SIZE
 
     overrides: dict = {"fixed_beta": args.beta} if hasattr(args, "beta") else {}
     if args.warmup is not None:
@@ -192,6 +196,8 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
     if getattr(args, "low_level", None) is not None:
         low_level = LowLevel(args.low_level)
         overrides |= {"low_level": low_level, "option_low": low_level.option_box[0], "option_high": low_level.option_box[1]}
+    if getattr(args, "opponent_ee", None):
+        overrides["obs_dim"] = OBS_SIZE + OPPONENT_EE_SIZE
     if args.hidden is not None:
         overrides["hidden"] = args.hidden
     if args.batch_size is not None:

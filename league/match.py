@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import time
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
-from agents.base import Agent, observation_for
+from agents.base import Agent, needs_opponent_ee, observation_for
 from envs import constants as C
 from envs.parallel_env import AirHockeyParallelEnv, EnvConfig
 from league.episode import AttackTally, EpisodeTally
@@ -128,6 +128,7 @@ class TimedAgent:
     def __init__(self, agent: Agent) -> None:
         self.agent, self.name, self.times = agent, agent.name, []
         self.observes_opponent_ee = getattr(agent, "observes_opponent_ee", False)
+        self.needs_opponent_ee = needs_opponent_ee(agent)
 
     def reset(self, seed: int | None = None) -> None:
         self.agent.reset(seed)
@@ -141,7 +142,11 @@ class TimedAgent:
 
 def play_match(home: Agent, away: Agent, config: MatchConfig) -> MatchResult:
     agents = {"home": home, "away": away}
-    env = AirHockeyParallelEnv(config.env, render_mode="rgb_array" if config.renders else None)
+    # The env appends the opponent's end-effector where the match shares it (`--opponent-ee`)
+    # or a policy trained on it plays; only the former lets the baseline aim with it.
+    share = config.env.opponent_ee_in_obs
+    env_config = replace(config.env, opponent_ee_in_obs=share or any(map(needs_opponent_ee, agents.values())))
+    env = AirHockeyParallelEnv(env_config, render_mode="rgb_array" if config.renders else None)
     recorder = VideoRecorder(Path(config.video_path), config.video_fps) if config.video_path else None
     frame_every = round((1.0 / C.CONTROL_DT_S) / config.video_fps)
     snapshot_step = config.steps // 2 if config.snapshot_step is None else config.snapshot_step
@@ -166,7 +171,7 @@ def play_match(home: Agent, away: Agent, config: MatchConfig) -> MatchResult:
                     recorder.add(picture)
                 if snapshot_frame:
                     save_snapshot(Path(config.snapshot_path), picture)
-            actions = {side: agents[side].act(observation_for(agents[side], observations[side])) for side in C.ROBOTS}
+            actions = {side: agents[side].act(observation_for(agents[side], observations[side], share)) for side in C.ROBOTS}
             observations, _, terminations, truncations, infos = env.step(actions)
             for side in C.ROBOTS:
                 tallies[side].add_step(infos[side])

@@ -83,7 +83,8 @@ class MatchWorker:
         self.config = algo.config_from_json(learner_config)
         self._acting = algo.acting(self.config, name="learner")
         self.policy, self.agent = self._acting.policy, self._acting.agent
-        self.env = AirHockeyTaskEnv(TaskConfig(task=Task.GAME, env=EnvConfig(horizon=horizon)), opponent=None)
+        env = EnvConfig(horizon=horizon, opponent_ee_in_obs=self.config.observes_opponent_ee)
+        self.env = AirHockeyTaskEnv(TaskConfig(task=Task.GAME, env=env), opponent=None)
         self.version = -1
         self._opponents: dict[str, object] = {}
 

@@ -45,9 +45,10 @@ class HierarchicalAgent:
         """The joint command and what the high level chose: its `choose(obs)` record (TSAC's
         `OptionChoice`), or None for a policy that only has `option(obs)`."""
         obs = np.asarray(obs)
-        if obs.ndim != 1 or obs.shape[0] < OBS_SIZE:
-            raise ValueError(f"{self.name}: observation must have at least {OBS_SIZE} floats, got shape {obs.shape}")
-        obs = obs[:OBS_SIZE]
+        width = self.obs_width
+        if obs.ndim != 1 or obs.shape[0] < width:
+            raise ValueError(f"{self.name}: observation must have at least {width} floats, got shape {obs.shape}")
+        obs = obs[:width]
         if self._fresh:  # the controller starts from the arm's state at the episode's start
             self.controller.reset(obs[6 : 6 + C.N_JOINTS].astype(float))
             self._fresh = False
@@ -56,4 +57,15 @@ class HierarchicalAgent:
         option = np.asarray(choice.option if choice is not None else self.policy.option(obs), dtype=float)
         self.last_option = option
         target = getattr(self.policy, "target", None)  # a policy whose options are not the target itself
-        return self.controller.command(obs, option if target is None else target(obs, option)), choice
+        goal = option if target is None else target(obs, option)
+        return self.controller.command(obs[:OBS_SIZE], goal), choice
+
+    @property
+    def obs_width(self) -> int:
+        """The observation the high level takes: the thesis's 20 floats, or 23 for a policy
+        trained on the opponent's end-effector too (its `obs_dim`)."""
+        return int(getattr(self.policy, "obs_dim", OBS_SIZE))
+
+    @property
+    def needs_opponent_ee(self) -> bool:
+        return self.obs_width > OBS_SIZE

@@ -10,7 +10,7 @@ import torch
 from agents.hierarchical.low_level import LowLevel
 from agents.tsac.option_frame import OptionFrame
 from envs import constants as C
-from envs.parallel_env import OBS_SIZE
+from envs.parallel_env import OBS_SIZE, OPPONENT_EE_SIZE
 
 
 class EntropyBonus(enum.Enum):
@@ -77,7 +77,8 @@ def default_precision() -> Precision:
 @dataclass(frozen=True)
 class TsacConfig:
     obs_dim: int = OBS_SIZE
-    """Observation size (thesis Table 4.3: 20)."""
+    """Observation size: thesis Table 4.3's 20 floats, or 23 with the opponent's end-effector
+    appended (the 2023 challenge's observation; `league train|start --opponent-ee`)."""
     option_low: tuple[float, ...] = field(default_factory=lambda: C.GEOMETRY.option_low)
     """Lower corner of the option box: a target (x, y) on the table, robot frame (m);
     default the table's (`envs.constants.TableGeometry`, thesis code: (0.61, -0.45))."""
@@ -142,7 +143,10 @@ class TsacConfig:
             raise ValueError(f"tau must be in (0, 1], got {self.tau}")
         if self.fixed_beta is not None and not 0.0 <= self.fixed_beta <= 1.0:
             raise ValueError(f"fixed_beta must be in [0, 1], got {self.fixed_beta}")
-        for name in ("batch_size", "buffer_size", "mc_samples", "obs_dim", "n_step"):
+        if self.obs_dim not in (OBS_SIZE, OBS_SIZE + OPPONENT_EE_SIZE):
+            raise ValueError(f"obs_dim must be {OBS_SIZE} (thesis) or {OBS_SIZE + OPPONENT_EE_SIZE} (with the "
+                             f"opponent's end-effector), got {self.obs_dim}")
+        for name in ("batch_size", "buffer_size", "mc_samples", "n_step"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"TsacConfig.{name} must be > 0, got {getattr(self, name)}")
         for name in ("critic_warmup", "actor_warmup", "termination_warmup"):
@@ -168,6 +172,11 @@ class TsacConfig:
             raise ValueError(f"initial_alpha must be > 0, got {self.initial_alpha}")
         if not self.hidden or any(h <= 0 for h in self.hidden):
             raise ValueError(f"hidden layers must be positive, got {self.hidden}")
+
+    @property
+    def observes_opponent_ee(self) -> bool:
+        """Whether the policy acts on the opponent's end-effector too (obs_dim 23)."""
+        return self.obs_dim > OBS_SIZE
 
     @property
     def option_dim(self) -> int:

@@ -46,6 +46,7 @@ class DemoConfig:
 def collect_demos(config: DemoConfig, env, frame: OptionFrame, seed: int) -> Batch:
     """`config.steps` transitions of the demonstrator playing `env` (an `AirHockeyTaskEnv`,
     whose opponent is already set), episodes seeded from `seed` on; options in `frame`."""
+    from agents.base import observation_for
     from agents.registry import make_agent
     from controllers.kinematics import ArmKinematics
 
@@ -59,7 +60,7 @@ def collect_demos(config: DemoConfig, env, frame: OptionFrame, seed: int) -> Bat
         steps = []  # (obs, reward, next_obs, terminated) of this episode
         done = False
         while not done and len(rows) + len(steps) < config.steps:
-            next_obs, reward, terminated, truncated, _ = env.step(demonstrator.act(obs))
+            next_obs, reward, terminated, truncated, _ = env.step(demonstrator.act(observation_for(demonstrator, obs, False)))
             steps.append((obs, reward, next_obs, terminated))
             obs, done = next_obs, terminated or truncated
         # The end-effector at s_{t+1}, ..., s_T: the option of step t is the one lead_steps on.

@@ -76,6 +76,11 @@ class TsacOptionPolicy:
         """Held options ended by the termination so far (an episode's first option not
         counted; never reset): the switching rate that evaluation is checked against."""
 
+    @property
+    def obs_dim(self) -> int:
+        """The observation's width: 20 floats (thesis), 23 with the opponent's end-effector."""
+        return self.config.obs_dim
+
     def reset(self, seed: int | None = None) -> None:
         if seed is not None:
             self.generator.manual_seed(seed)

@@ -152,7 +152,8 @@ class Trainer:
             self.totals = EpochTotals()
         self.episode_log = self.run_folder.log("episodes.csv", EPISODE_FIELDS, keep_rows=self.episodes if resume else None)
         self.epoch_log = self.run_folder.log("epochs.csv", EPOCH_FIELDS, keep_rows=self.epoch if resume else None)
-        task = TaskConfig(task=config.task, env=EnvConfig(reward=config.reward))
+        env = EnvConfig(reward=config.reward, opponent_ee_in_obs=self.learner.config.observes_opponent_ee)
+        task = TaskConfig(task=config.task, env=env)
         self.env = AirHockeyTaskEnv(task, self.opponent)
         if config.demos.steps:
             demo_env = AirHockeyTaskEnv(task, make_agent(config.opponent))
