@@ -28,6 +28,8 @@ class Agent(Protocol):
 
 BASE_OBS_SIZE = 20
 """The observation every agent takes (`envs.parallel_env` without the opponent's end-effector)."""
+OPPONENT_EE_OBS_SIZE = BASE_OBS_SIZE + 3
+"""With the opponent's end-effector (x, y, z) appended."""
 
 
 def needs_opponent_ee(agent: Agent) -> bool:
@@ -39,8 +41,8 @@ def observation_for(agent: Agent, obs: np.ndarray, share_opponent_ee: bool = Tru
     """`obs` as `agent` takes it: the opponent's end-effector (floats 20-22) for an agent that
     needs it, and for one that can use it where `share_opponent_ee`; the first 20 otherwise."""
     if needs_opponent_ee(agent):
-        if len(obs) < BASE_OBS_SIZE + 3:
-            raise ValueError(f"{agent.name} acts on the opponent's end-effector (23 floats); this env gives "
+        if len(obs) < OPPONENT_EE_OBS_SIZE:
+            raise ValueError(f"{agent.name} acts on the opponent's end-effector ({OPPONENT_EE_OBS_SIZE} floats); this env gives "
                              f"{len(obs)} (EnvConfig.opponent_ee_in_obs)")
         return obs
     if share_opponent_ee and getattr(agent, "observes_opponent_ee", False):
