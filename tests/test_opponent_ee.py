@@ -53,8 +53,7 @@ def test_observation_widths_follow_what_each_agent_takes():
     assert len(observation_for(hold, obs, share_opponent_ee=True)) == 20
     with pytest.raises(ValueError, match="opponent's end-effector"):
         observation_for(learned, obs[:20])
-    with pytest.raises(ValueError, match="obs_dim must be 20"):
-        TsacConfig(obs_dim=21)
+    assert not TsacConfig().observes_opponent_ee and SMALL_23.observes_opponent_ee
 
 
 @pytest.mark.parametrize("share", [False, True])

@@ -143,10 +143,7 @@ class TsacConfig:
             raise ValueError(f"tau must be in (0, 1], got {self.tau}")
         if self.fixed_beta is not None and not 0.0 <= self.fixed_beta <= 1.0:
             raise ValueError(f"fixed_beta must be in [0, 1], got {self.fixed_beta}")
-        if self.obs_dim not in (OBS_SIZE, OBS_SIZE + OPPONENT_EE_SIZE):
-            raise ValueError(f"obs_dim must be {OBS_SIZE} (thesis) or {OBS_SIZE + OPPONENT_EE_SIZE} (with the "
-                             f"opponent's end-effector), got {self.obs_dim}")
-        for name in ("batch_size", "buffer_size", "mc_samples", "n_step"):
+        for name in ("batch_size", "buffer_size", "mc_samples", "obs_dim", "n_step"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"TsacConfig.{name} must be > 0, got {getattr(self, name)}")
         for name in ("critic_warmup", "actor_warmup", "termination_warmup"):
@@ -175,8 +172,9 @@ class TsacConfig:
 
     @property
     def observes_opponent_ee(self) -> bool:
-        """Whether the policy acts on the opponent's end-effector too (obs_dim 23)."""
-        return self.obs_dim > OBS_SIZE
+        """Whether the policy acts on the opponent's end-effector too (obs_dim 23; other
+        widths serve the math's hand-computed tests only)."""
+        return self.obs_dim == OBS_SIZE + OPPONENT_EE_SIZE
 
     @property
     def option_dim(self) -> int:
