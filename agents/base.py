@@ -6,6 +6,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from envs.parallel_env import OBS_SIZE, OBS_SIZE_WITH_OPPONENT_EE
+
 
 @runtime_checkable
 class Agent(Protocol):
@@ -26,12 +28,6 @@ class Agent(Protocol):
     def act(self, obs: np.ndarray) -> np.ndarray: ...
 
 
-BASE_OBS_SIZE = 20
-"""The observation every agent takes (`envs.parallel_env` without the opponent's end-effector)."""
-OPPONENT_EE_OBS_SIZE = BASE_OBS_SIZE + 3
-"""With the opponent's end-effector (x, y, z) appended."""
-
-
 def needs_opponent_ee(agent: Agent) -> bool:
     """Whether `agent` acts only on the 23-float observation (a policy trained on it)."""
     return bool(getattr(agent, "needs_opponent_ee", False))
@@ -41,10 +37,10 @@ def observation_for(agent: Agent, obs: np.ndarray, share_opponent_ee: bool = Tru
     """`obs` as `agent` takes it: the opponent's end-effector (floats 20-22) for an agent that
     needs it, and for one that can use it where `share_opponent_ee`; the first 20 otherwise."""
     if needs_opponent_ee(agent):
-        if len(obs) < OPPONENT_EE_OBS_SIZE:
-            raise ValueError(f"{agent.name} acts on the opponent's end-effector ({OPPONENT_EE_OBS_SIZE} floats); this env gives "
+        if len(obs) < OBS_SIZE_WITH_OPPONENT_EE:
+            raise ValueError(f"{agent.name} acts on the opponent's end-effector ({OBS_SIZE_WITH_OPPONENT_EE} floats); this env gives "
                              f"{len(obs)} (EnvConfig.opponent_ee_in_obs)")
         return obs
     if share_opponent_ee and getattr(agent, "observes_opponent_ee", False):
         return obs
-    return obs[:BASE_OBS_SIZE]
+    return obs[:OBS_SIZE]

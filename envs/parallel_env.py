@@ -48,6 +48,8 @@ from envs.sim import AirHockeySim, SimConfig
 OBS_SIZE = 6 + 2 * C.N_JOINTS
 _ZERO_TERMS = dict.fromkeys(REWARD_TERMS, 0.0)
 OPPONENT_EE_SIZE = 3
+OBS_SIZE_WITH_OPPONENT_EE = OBS_SIZE + OPPONENT_EE_SIZE
+"""The observation with the opponent's end-effector appended (`EnvConfig.opponent_ee_in_obs`)."""
 
 
 @dataclass(frozen=True)

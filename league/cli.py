@@ -175,7 +175,7 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
     from agents.hierarchical.low_level import LowLevel
     from agents.tsac import TsacConfig, TsacForm
     from agents.tsac.option_frame import OptionFrame
-    from envs.parallel_env import OBS_SIZE, OPPONENT_EE_SIZE
+    from envs.parallel_env import OBS_SIZE_WITH_OPPONENT_EE
 
     overrides: dict = {"fixed_beta": args.beta} if hasattr(args, "beta") else {}
     if args.warmup is not None:
@@ -197,7 +197,7 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
         low_level = LowLevel(args.low_level)
         overrides |= {"low_level": low_level, "option_low": low_level.option_box[0], "option_high": low_level.option_box[1]}
     if getattr(args, "opponent_ee", None):
-        overrides["obs_dim"] = OBS_SIZE + OPPONENT_EE_SIZE
+        overrides["obs_dim"] = OBS_SIZE_WITH_OPPONENT_EE
     if args.hidden is not None:
         overrides["hidden"] = args.hidden
     if args.batch_size is not None:

@@ -102,7 +102,7 @@ def perturbed(cls, base=None):
         # ... and ATACOM: CNP-B takes table-frame [x, y, rho, eta] (its config's round trip:
         # test_tsac_train's CNP-B run).
         changes["low_level"] = LowLevel.ATACOM
-        changes["obs_dim"] = 23  # with the opponent's end-effector: the only other valid width
+        changes["obs_dim"] = 23  # the width that means the opponent's end-effector
         low, high = changes["option_frame"].option_box
         changes["option_low"], changes["option_high"] = tuple(0.9 * v for v in low), tuple(0.9 * v for v in high)
     return dataclasses.replace(base, **changes)

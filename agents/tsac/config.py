@@ -10,7 +10,7 @@ import torch
 from agents.hierarchical.low_level import LowLevel
 from agents.tsac.option_frame import OptionFrame
 from envs import constants as C
-from envs.parallel_env import OBS_SIZE, OPPONENT_EE_SIZE
+from envs.parallel_env import OBS_SIZE, OBS_SIZE_WITH_OPPONENT_EE
 
 
 class EntropyBonus(enum.Enum):
@@ -174,7 +174,7 @@ class TsacConfig:
     def observes_opponent_ee(self) -> bool:
         """Whether the policy acts on the opponent's end-effector too (obs_dim 23; other
         widths serve the math's hand-computed tests only)."""
-        return self.obs_dim == OBS_SIZE + OPPONENT_EE_SIZE
+        return self.obs_dim == OBS_SIZE_WITH_OPPONENT_EE
 
     @property
     def option_dim(self) -> int:

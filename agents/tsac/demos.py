@@ -60,7 +60,7 @@ def collect_demos(config: DemoConfig, env, frame: OptionFrame, seed: int) -> Bat
         steps = []  # (obs, reward, next_obs, terminated) of this episode
         done = False
         while not done and len(rows) + len(steps) < config.steps:
-            next_obs, reward, terminated, truncated, _ = env.step(demonstrator.act(observation_for(demonstrator, obs, False)))
+            next_obs, reward, terminated, truncated, _ = env.step(demonstrator.act(observation_for(demonstrator, obs, share_opponent_ee=False)))
             steps.append((obs, reward, next_obs, terminated))
             obs, done = next_obs, terminated or truncated
         # The end-effector at s_{t+1}, ..., s_T: the option of step t is the one lead_steps on.
