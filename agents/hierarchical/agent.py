@@ -15,7 +15,7 @@ import numpy as np
 
 from controllers.base import Controller
 from envs import constants as C
-from envs.parallel_env import OBS_SIZE
+from envs.parallel_env import OBS_SIZE, OBS_SIZE_WITH_OPPONENT_EE
 
 
 @runtime_checkable
@@ -68,4 +68,5 @@ class HierarchicalAgent:
 
     @property
     def needs_opponent_ee(self) -> bool:
-        return self.obs_width > OBS_SIZE
+        # The same rule as `TsacConfig.observes_opponent_ee`: only the 23-float width means it.
+        return self.obs_width == OBS_SIZE_WITH_OPPONENT_EE
