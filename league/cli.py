@@ -136,7 +136,7 @@ def _widths(text: str) -> tuple[int, ...]:
 def _add_learner_flags(parser: argparse.ArgumentParser) -> None:
     """The TSAC learner's settings, shared by `league train` and `league start`."""
     from agents.hierarchical.low_level import LowLevel
-    from agents.tsac import TsacForm
+    from agents.tsac import TerminalValue, TsacForm
     from agents.tsac.option_frame import OptionFrame
 
     parser.add_argument("--beta", type=_beta, default=argparse.SUPPRESS,
@@ -149,6 +149,9 @@ def _add_learner_flags(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--n-step", type=_positive_int, default=None,
                         help="rewards per critic target: n-step returns bootstrapped at the option held n steps "
                              "later (default 1, thesis)")
+    parser.add_argument("--terminal-value", choices=tuple(v.value for v in TerminalValue), default=None,
+                        help="what an episode's end is worth beyond its reward: zero (default, thesis) or play-on "
+                             "(the minibatch's mean value of playing on: the rules serve again after every end)")
     parser.add_argument("--alpha-lr", type=_learning_rate, default=None,
                         help="learning rate of the entropy temperature alpha (default 1e-5, thesis; SAC's is 3e-4)")
     parser.add_argument("--form", choices=tuple(f.value for f in TsacForm), default=None,
@@ -173,7 +176,7 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
     else the thesis defaults, where a flag is absent."""
     from agents.config_json import from_json
     from agents.hierarchical.low_level import LowLevel
-    from agents.tsac import TsacConfig, TsacForm
+    from agents.tsac import TerminalValue, TsacConfig, TsacForm
     from agents.tsac.option_frame import OptionFrame
     from envs.parallel_env import OBS_SIZE_WITH_OPPONENT_EE
 
@@ -186,6 +189,8 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
         overrides["mc_samples"] = args.mc_samples
     if args.n_step is not None:
         overrides["n_step"] = args.n_step
+    if args.terminal_value is not None:
+        overrides["terminal_value"] = TerminalValue(args.terminal_value)
     if args.alpha_lr is not None:
         overrides["alpha_lr"] = args.alpha_lr
     if args.form is not None:

@@ -16,7 +16,7 @@ import pytest
 import torch
 
 from agents.storage import sha256_file
-from agents.tsac import TsacConfig, TsacLearner
+from agents.tsac import TerminalValue, TsacConfig, TsacLearner
 from envs.rewards import RewardConfig
 from league.cli import main
 from league.curriculum import Curriculum, CurriculumConfig, CurriculumKind
@@ -262,6 +262,7 @@ def _tree(path: Path) -> list:
     (["--fault-reward", "nan"], "penalty"),
     (["--alpha-lr", "0"], "learning rate"),
     (["--n-step", "-1"], "positive integer"),
+    (["--terminal-value", "serve"], "invalid choice"),
 ])
 def test_start_rejects_bad_flags(args, message, tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:
@@ -464,6 +465,8 @@ def test_the_fast_preset_sets_its_recipe_and_given_flags_win():
     assert _parsed_league_config("--preset", "fast", "--alpha-lr", "3e-4").learner.alpha_lr == 3e-4
     assert _parsed_league_config("--preset", "fast", "--n-step", "3").learner.n_step == 3
     assert fast.learner.n_step == 1  # the recipe keeps 1-step returns (not adopted, "Levers")
+    assert fast.learner.terminal_value is TerminalValue.ZERO
+    assert _parsed_league_config("--preset", "fast", "--terminal-value", "play-on").learner.terminal_value is TerminalValue.PLAY_ON
 
 
 def test_a_puck_frame_league_runs_and_its_snapshots_act_in_that_frame(tmp_path):

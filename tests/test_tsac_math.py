@@ -14,7 +14,7 @@ from torch.distributions.transforms import AffineTransform, TanhTransform
 from agents.flat_sac import flat_sac_config
 from agents.rl.networks import SquashedGaussianActor, TerminationNet
 from agents.rl.replay import Batch
-from agents.tsac import EntropyBonus, TsacConfig, TsacForm, TsacLearner
+from agents.tsac import EntropyBonus, TerminalValue, TsacConfig, TsacForm, TsacLearner
 from agents.tsac import losses
 from agents.tsac.config import Precision
 
@@ -166,6 +166,31 @@ def test_alpha_and_actor_losses_by_hand():
     assert float(losses.actor_loss(ALPHA, log_prob, q)) == pytest.approx(
         ((ALPHA * LOG_PI - 3.0) + (ALPHA * (LOG_PI - 1.0) - 1.0)) / 2
     )
+
+
+@pytest.mark.parametrize("form", [TsacForm.CODE, TsacForm.LITERAL])
+def test_play_on_terminal_value_by_hand(form):
+    """TerminalValue.PLAY_ON: an episode's end is worth its reward plus gamma times the mean
+    value on arrival of the batch's live rows — here the one live row's U, so the terminal
+    row's y is -1 + gamma U(row 0); the live row's target is what ZERO gives it."""
+    zero, play_on = tiny_learner(form=form), tiny_learner(form=form, terminal_value=TerminalValue.PLAY_ON)
+    draws = {"noise": torch.zeros(2 + 2 * 4, 1), "keep": torch.tensor([True, False])} if form is TsacForm.CODE \
+        else {"noise": torch.zeros(5, 1), "keep": KEEP}
+    y_zero, y_on = zero.targets(BATCH, **draws).y.tolist(), play_on.targets(BATCH, **draws).y.tolist()
+    u0 = (y_zero[0] - 1.0) / GAMMA
+    if form is TsacForm.LITERAL:
+        assert u0 == pytest.approx(hand_values(entropy_next=True)[2][0], abs=1e-5)
+    assert y_zero[1] == pytest.approx(-1.0)
+    assert y_on == pytest.approx([y_zero[0], -1.0 + GAMMA * u0], abs=1e-5)
+
+
+def test_play_on_value_is_the_live_rows_mean_and_zero_without_them():
+    u = torch.tensor([2.0, -4.0, 10.0, 6.0])
+    assert float(losses.play_on_value(u, torch.tensor([0.0, 0.0, 1.0, 0.0]))) == pytest.approx((2.0 - 4.0 + 6.0) / 3)
+    assert float(losses.play_on_value(u, torch.ones(4))) == 0.0
+    y = losses.critic_target(torch.tensor([1.0, 1.0]), torch.tensor([0.0, 1.0]), 0.5, torch.tensor([4.0, 8.0]),
+                             terminal_value=torch.tensor(6.0))
+    assert y.tolist() == [1.0 + 0.5 * 4.0, 1.0 + 0.5 * 6.0]
 
 
 def test_beta_one_and_one_sample_is_sac_target():

@@ -66,6 +66,23 @@ class TsacForm(enum.Enum):
     LITERAL = "literal"
 
 
+class TerminalValue(enum.Enum):
+    """What an episode's end (a goal, a concede, a fault, a stuck puck) is worth beyond its
+    reward in the critic target.
+
+    ZERO     (default, thesis) nothing: the episode is the task, y = r at its end.
+    PLAY_ON  the value of playing on: the rules serve again after every end, so the game
+             goes on; y = r + gamma V_on, V_on the minibatch's mean value on arrival over its
+             non-terminal rows (the target critics', no new state). With values below zero an
+             end worth 0 is an exit — the learner faults on purpose once its values sink
+             below the fault's price (README, "A recipe"); here an end costs what its reward
+             says and no more.
+    """
+
+    ZERO = "zero"
+    PLAY_ON = "play-on"
+
+
 def default_precision() -> Precision:
     """bfloat16 where the CPU has AMX tiles (oneDNN's fast bfloat16 path), else float32:
     without AMX, bfloat16 matmuls run emulated (measured 0.88 x float32's update rate on an
@@ -133,6 +150,8 @@ class TsacConfig:
     n_step: int = 1
     """Rewards per critic target (`agents.rl.nstep`; thesis: 1): n > 1 sums n discounted
     rewards and bootstraps n steps later, at the option held there."""
+    terminal_value: TerminalValue = TerminalValue.ZERO
+    """What an episode's end is worth beyond its reward (`TerminalValue`; thesis: zero)."""
 
     def __post_init__(self) -> None:
         if len(self.option_low) != len(self.option_high) or any(h <= l for l, h in zip(self.option_low, self.option_high)):

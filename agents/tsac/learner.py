@@ -37,7 +37,7 @@ from agents.rl.optim import adam, load_optimizer_state, optimizer_state, polyak
 from agents.rl.replay import Batch, ReplayBuffer
 from agents.storage import CheckpointError, atomic_write_json, expect_tensors, load_tensors, read_json, save_tensors
 from agents.tsac import losses
-from agents.tsac.config import EntropyBonus, Precision, TsacConfig, TsacForm
+from agents.tsac.config import EntropyBonus, Precision, TerminalValue, TsacConfig, TsacForm
 
 
 class TsacMetrics(NamedTuple):
@@ -315,6 +315,11 @@ class TsacLearner:
         """gamma ** steps per row; the plain gamma while every row is a 1-step one."""
         return self.config.gamma if self.config.n_step == 1 else torch.pow(self.config.gamma, batch.steps)
 
+    def _terminal_value(self, u_next: torch.Tensor, done: torch.Tensor) -> torch.Tensor | float:
+        if self.config.terminal_value is TerminalValue.PLAY_ON:
+            return losses.play_on_value(u_next, done)
+        return 0.0
+
     def _entropy_current(self, batch: Batch, alpha: torch.Tensor) -> torch.Tensor | None:
         if self.config.entropy_bonus is EntropyBonus.CURRENT:
             return alpha * self.actor.log_prob(batch.obs, batch.option)
@@ -345,7 +350,7 @@ class TsacLearner:
         # not weighted by beta' (thesis code).
         u_next = losses.value_on_arrival(beta_next, q_kept, q_new) - entropy_new
         y = losses.critic_target(batch.reward, batch.done, self._discount(batch), u_next,
-                                  self._entropy_current(batch, alpha))
+                                  self._entropy_current(batch, alpha), self._terminal_value(u_next, batch.done))
         if not with_advantage:
             return Targets(y, beta_next, q_new - entropy_new, None, w)
         if keep is None:
@@ -377,7 +382,7 @@ class TsacLearner:
         v_next = losses.mc_value(q_target[:n], keep, q_target[n:], log_prob_fresh, entropy_alpha)
         u_next = losses.value_on_arrival(beta_next, q_target[:n], v_next)
         y = losses.critic_target(batch.reward, batch.done, self._discount(batch), u_next,
-                                  self._entropy_current(batch, alpha))
+                                  self._entropy_current(batch, alpha), self._terminal_value(u_next, batch.done))
         adv = None
         if with_advantage:
             q_online = twin_forward(x, self.critic.params(), 2).min(dim=0).values

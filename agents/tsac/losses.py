@@ -38,12 +38,21 @@ def critic_target(
     gamma: float | torch.Tensor,
     u_next: torch.Tensor,
     entropy_current: torch.Tensor | None = None,
+    terminal_value: float | torch.Tensor = 0.0,
 ) -> torch.Tensor:
-    """y = r + gamma (1 - done) U(w, s') [- alpha log pi(w|s) with `entropy_current` =
-    alpha log pi(w_t|s_t), thesis Eq. 3.4 literally]. For n-step rows r is the discounted
-    return and gamma the per-row gamma ** steps."""
-    y = reward + gamma * (1.0 - done) * u_next
+    """y = r + gamma [(1 - done) U(w, s') + done V_end] [- alpha log pi(w|s) with
+    `entropy_current` = alpha log pi(w_t|s_t), thesis Eq. 3.4 literally]; V_end =
+    `terminal_value` (0 in the thesis). For n-step rows r is the discounted return and gamma
+    the per-row gamma ** steps."""
+    y = reward + gamma * ((1.0 - done) * u_next + done * terminal_value)
     return y if entropy_current is None else y - entropy_current
+
+
+def play_on_value(u_next: torch.Tensor, done: torch.Tensor) -> torch.Tensor:
+    """The mean of U(w, s') over the non-terminal rows (0 if there are none): what playing on
+    is worth, for `TerminalValue.PLAY_ON`. No data-dependent shape (CUDA-graph safe)."""
+    live = 1.0 - done
+    return (u_next * live).sum() / live.sum().clamp_min(1.0)
 
 
 def critic_loss(q_pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
