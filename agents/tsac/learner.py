@@ -315,10 +315,11 @@ class TsacLearner:
         """gamma ** steps per row; the plain gamma while every row is a 1-step one."""
         return self.config.gamma if self.config.n_step == 1 else torch.pow(self.config.gamma, batch.steps)
 
-    def _terminal_value(self, u_next: torch.Tensor, done: torch.Tensor) -> torch.Tensor | float:
+    def _terminal_value(self, u_next: torch.Tensor, done: torch.Tensor) -> torch.Tensor | None:
+        """V_end of the critic target: None for the thesis's 0 (the target as it always was)."""
         if self.config.terminal_value is TerminalValue.PLAY_ON:
             return losses.play_on_value(u_next, done)
-        return 0.0
+        return None
 
     def _entropy_current(self, batch: Batch, alpha: torch.Tensor) -> torch.Tensor | None:
         if self.config.entropy_bonus is EntropyBonus.CURRENT:

@@ -38,13 +38,15 @@ def critic_target(
     gamma: float | torch.Tensor,
     u_next: torch.Tensor,
     entropy_current: torch.Tensor | None = None,
-    terminal_value: float | torch.Tensor = 0.0,
+    terminal_value: torch.Tensor | None = None,
 ) -> torch.Tensor:
-    """y = r + gamma [(1 - done) U(w, s') + done V_end] [- alpha log pi(w|s) with
-    `entropy_current` = alpha log pi(w_t|s_t), thesis Eq. 3.4 literally]; V_end =
-    `terminal_value` (0 in the thesis). For n-step rows r is the discounted return and gamma
-    the per-row gamma ** steps."""
-    y = reward + gamma * ((1.0 - done) * u_next + done * terminal_value)
+    """y = r + gamma (1 - done) U(w, s') [+ gamma done V_end with `terminal_value` = V_end]
+    [- alpha log pi(w|s) with `entropy_current` = alpha log pi(w_t|s_t), thesis Eq. 3.4
+    literally]. For n-step rows r is the discounted return and gamma the per-row
+    gamma ** steps."""
+    y = reward + gamma * (1.0 - done) * u_next
+    if terminal_value is not None:
+        y = y + gamma * done * terminal_value
     return y if entropy_current is None else y - entropy_current
 
 
