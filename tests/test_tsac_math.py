@@ -178,8 +178,9 @@ def test_play_on_terminal_value_by_hand(form):
         else {"noise": torch.zeros(5, 1), "keep": KEEP}
     y_zero, y_on = zero.targets(BATCH, **draws).y.tolist(), play_on.targets(BATCH, **draws).y.tolist()
     u0 = (y_zero[0] - 1.0) / GAMMA
-    if form is TsacForm.LITERAL:
-        assert u0 == pytest.approx(hand_values(entropy_next=True)[2][0], abs=1e-5)
+    by_hand = (hand_values(entropy_next=True)[2][0] if form is TsacForm.LITERAL
+               else 0.5 * q1(0.3, 0.1) + 0.5 * q1(0.3, MEAN_OPTION) - ALPHA * LOG_PI)
+    assert u0 == pytest.approx(by_hand, abs=1e-5)
     assert y_zero[1] == pytest.approx(-1.0)
     assert y_on == pytest.approx([y_zero[0], -1.0 + GAMMA * u0], abs=1e-5)
 
