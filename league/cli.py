@@ -286,6 +286,9 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--demo-lead", type=_positive_int, default=1,
                        help="a demonstration's option is the baseline's end-effector this many control steps "
                             "ahead (default 1)")
+    train.add_argument("--bc-updates", type=_non_negative_int, default=0,
+                       help="behaviour-cloning updates of the actor on the demonstrations before training; the "
+                            "cloned actor then acts from the first step (default 0: none; needs --demos)")
     train.add_argument("--resume", type=Path, default=None, metavar="RUN_DIR",
                        help="continue the run in RUN_DIR from its latest checkpoint (--steps: new total)")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -518,7 +521,8 @@ def _train(args: argparse.Namespace) -> int:
             config = TrainConfig(run_dir=run_dir, task=Task(args.task), opponent=args.opponent, algo=args.algo,
                                  steps=args.steps or 100_000, seed=args.seed, epoch_steps=args.epoch_steps,
                                  learner=learner, torch_threads=args.threads, device=args.device or "auto",
-                                 demos=DemoConfig(args.demos, args.demo_fraction, lead_steps=args.demo_lead),
+                                 demos=DemoConfig(args.demos, args.demo_fraction, lead_steps=args.demo_lead,
+                                                  bc_updates=args.bc_updates),
                                  reward=_reward_config(args))
         trainer = Trainer(config, resume=args.resume is not None)
     except (ValueError, FileExistsError, CheckpointError) as error:
@@ -526,6 +530,9 @@ def _train(args: argparse.Namespace) -> int:
         return 2
     print(f"run {config.run_dir}: {config.algo} on {config.task.value} vs {config.opponent}, "
           f"{config.steps} steps, seed {config.seed}" + (f", resumed at {trainer.env_steps}" if args.resume else ""))
+    if trainer.bc_loss is not None:
+        print(f"behaviour cloning: {config.demos.bc_updates} updates, option error {trainer.bc_loss[0]:.3f} -> "
+              f"{trainer.bc_loss[1]:.3f}")
     _stop_cleanly_on_sigterm()
     try:
         row = trainer.run(progress=not args.no_progress)

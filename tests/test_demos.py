@@ -104,3 +104,89 @@ def test_flat_sac_takes_no_demos(tmp_path):
 
     with pytest.raises(ValueError, match="options for TSAC"):
         TrainConfig(run_dir=tmp_path / "x", algo="sac", demos=DemoConfig(steps=10))
+
+
+def test_bc_loss_by_hand():
+    from agents.tsac.losses import bc_loss
+
+    mean = torch.tensor([[0.1, 0.2], [0.0, 0.0]])
+    demo = torch.tensor([[0.3, 0.0], [0.0, 0.0]])
+    # row 1: (-0.2 / 0.5)^2 + (0.2 / 0.25)^2 = 0.16 + 0.64; row 2: 0; mean over rows 0.40
+    assert float(bc_loss(mean, demo, torch.tensor([0.5, 0.25]))) == pytest.approx(0.40)
+
+
+def test_behaviour_cloning_fits_the_actors_mean_option_and_moves_nothing_else():
+    cfg = TsacConfig(hidden=(64, 64), batch_size=64, mc_samples=4)
+    learner = TsacLearner(cfg, seed=3)
+    with pytest.raises(RuntimeError, match="needs demonstrations"):
+        learner.behaviour_clone(10)
+    env = AirHockeyTaskEnv(TaskConfig(task=Task.GAME), HoldAgent())
+    demos = collect_demos(DemoConfig(steps=400, lead_steps=10), env, cfg.option_frame, seed=5)
+    learner.add_demos(demos, 0.5)
+    before = {name: [p.detach().clone() for p in module.parameters()]
+              for name, module in (("critic", learner.critic), ("termination", learner.termination))}
+    alpha = learner.alpha
+
+    def error() -> float:
+        with torch.no_grad():
+            return float(((learner.actor.mode(demos.obs) - demos.option) / learner.actor.half_range).pow(2).sum(-1).mean())
+
+    start = error()
+    first, last = learner.behaviour_clone(300)
+    assert first == pytest.approx(start, rel=0.3)  # the first minibatch's loss is the whole set's, roughly
+    assert error() < 0.2 * start and last < 0.2 * first
+    for name, module in (("critic", learner.critic), ("termination", learner.termination)):
+        for p, q in zip(before[name], module.parameters()):
+            assert torch.equal(p, q), name
+    assert learner.alpha == alpha and learner.updates == 0 and not learner.policy_opt.state
+    with pytest.raises(ValueError, match="must be > 0"):
+        learner.behaviour_clone(0)
+
+
+def test_a_cloned_start_acts_with_its_policy_at_once_and_is_not_cloned_again_on_resume(tmp_path):
+    from league.train import Trainer, TrainConfig, resume_config
+
+    small = TsacConfig(hidden=(32, 32), batch_size=32, buffer_size=5_000, critic_warmup=150, actor_warmup=150,
+                       termination_warmup=150, mc_samples=8)
+
+    def run(name, steps, bc_updates=50):
+        return TrainConfig(run_dir=tmp_path / name, task=Task.HIT, opponent="hold", steps=steps, epoch_steps=300,
+                           learner=small, torch_threads=1, seed=4,
+                           demos=DemoConfig(steps=200, lead_steps=10, bc_updates=bc_updates))
+
+    def random_at_first_choice(trainer) -> bool:
+        seen, choose = [], trainer.policy.choose
+        trainer.policy.choose = lambda obs: (seen.append(trainer.policy.random_options), choose(obs))[1]
+        trainer.run(progress=False)
+        del trainer.policy.choose
+        return seen[0]
+
+    plain = Trainer(run("plain", 100, bc_updates=0))
+    assert plain.bc_loss is None and random_at_first_choice(plain)  # the critic warm-up's random options
+    full = Trainer(run("full", 700))
+    assert full.bc_loss is not None and full.bc_loss[1] < full.bc_loss[0]
+    full.run(progress=False)
+    split = Trainer(run("split", 350))
+    assert not random_at_first_choice(split)  # the cloned actor chooses the options from the first step
+    assert split.learner.steps_seen < 700
+    resumed = Trainer(resume_config(tmp_path / "split", steps=700), resume=True)
+    assert resumed.bc_loss is None and resumed.config.demos.bc_updates == 50
+    resumed.run(progress=False)
+    assert resumed.learner.updates == full.learner.updates > 0
+    for p, q in zip(full.learner.actor.parameters(), resumed.learner.actor.parameters()):
+        assert torch.equal(p, q)
+
+
+def test_behaviour_cloning_needs_demonstrations_and_a_count_of_at_least_zero():
+    with pytest.raises(ValueError, match="needs demonstrations"):
+        DemoConfig(steps=0, bc_updates=10)
+    with pytest.raises(ValueError, match="cloning updates"):
+        DemoConfig(steps=10, bc_updates=-1)
+
+
+def test_league_train_rejects_bc_updates_without_demos(tmp_path, capsys):
+    from league.cli import main
+
+    assert main(["train", "--steps", "10", "--bc-updates", "5", "--run-dir", str(tmp_path / "r")]) == 2
+    assert "behaviour cloning needs demonstrations" in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()

@@ -8,7 +8,8 @@ from the puck in `OptionFrame.PUCK`) — one step ahead, the target ATACOM would
 be given to move the mallet there; further ahead, where the demonstrator's move is going
 (through the puck, during a strike).
 The learner keeps them in a demo buffer and draws a fixed share of every minibatch from it
-(RLPD's symmetric sampling; Ball et al. 2023), so the critic sees real shots from the start.
+(RLPD's symmetric sampling; Ball et al. 2023), so the critic sees real shots from the start;
+optionally the actor is first cloned from them (`DemoConfig.bc_updates`).
 """
 
 from __future__ import annotations
@@ -33,6 +34,10 @@ class DemoConfig:
     """The agent whose play is turned into options (an `agents.registry` name)."""
     lead_steps: int = 1
     """How many control steps ahead of s the end-effector position that becomes the option is."""
+    bc_updates: int = 0
+    """Behaviour-cloning updates of the actor on the demonstrations before training starts
+    (`TsacLearner.behaviour_clone`; 0: none). A cloned start acts with its policy from the
+    first step instead of with random options."""
 
     def __post_init__(self) -> None:
         if self.steps < 0:
@@ -41,6 +46,10 @@ class DemoConfig:
             raise ValueError(f"demo fraction must be in (0, 1), got {self.fraction}")
         if self.lead_steps < 1:
             raise ValueError(f"demo lead steps must be >= 1, got {self.lead_steps}")
+        if self.bc_updates < 0:
+            raise ValueError(f"behaviour-cloning updates must be >= 0, got {self.bc_updates}")
+        if self.bc_updates and not self.steps:
+            raise ValueError("behaviour cloning needs demonstrations (demo steps > 0)")
 
 
 def collect_demos(config: DemoConfig, env, frame: OptionFrame, seed: int) -> Batch:

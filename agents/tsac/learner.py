@@ -137,6 +137,29 @@ class TsacLearner:
         self.demo_fraction = fraction
         self._graph, self._graph_warmups = None, 0  # the minibatch's make-up changed: capture anew
 
+    def behaviour_clone(self, updates: int) -> tuple[float, float]:
+        """A behaviour-cloning start: `updates` Adam steps of the actor's mean option toward
+        the demonstrations' (`losses.bc_loss`) on minibatches of the demo buffer; returns the
+        loss at the first step and at the last. Only the actor moves, with an Adam of its own
+        (discarded after), so SAC's optimiser starts from its usual state. The spread is not
+        fitted: matching the demonstrator by likelihood would shrink it, and with it the
+        exploration SAC starts from."""
+        if self.demos is None:
+            raise RuntimeError("behaviour cloning needs demonstrations (add_demos first)")
+        if updates <= 0:
+            raise ValueError(f"behaviour-cloning updates must be > 0, got {updates}")
+        optimiser = adam([{"params": self.actor.parameters(), "lr": self.config.actor_lr}])
+        with self._matmul_precision():
+            for step in range(updates):
+                batch = self.demos.sample(self.config.batch_size, self.generator)
+                loss = losses.bc_loss(self.actor.mode(batch.obs), batch.option, self.actor.half_range)
+                optimiser.zero_grad(set_to_none=True)
+                loss.backward()
+                optimiser.step()
+                if step == 0:
+                    first = loss.detach()
+        return float(first), float(loss.detach())
+
     def sample_batch(self) -> Batch:
         """A minibatch: from the replay buffer, with its demo share from the demo buffer."""
         cfg = self.config

@@ -84,6 +84,13 @@ def clipped_advantage(q_judged: torch.Tensor, v_fresh: torch.Tensor, adv_bonus: 
     return (q_judged - v_fresh + adv_bonus).clamp(-bound, bound)
 
 
+def bc_loss(option_mean: torch.Tensor, option_demo: torch.Tensor, half_range: torch.Tensor) -> torch.Tensor:
+    """Behaviour cloning: the squared error of the policy's mean option to the demonstrated
+    one, each dimension in units of the option box's half range (so x and y weigh alike),
+    summed over dimensions and averaged over the batch."""
+    return ((option_mean - option_demo) / half_range).pow(2).sum(-1).mean()
+
+
 def termination_loss(beta_next: torch.Tensor, adv: torch.Tensor) -> torch.Tensor:
     """E[beta(s', w) A(s', w)] (beta at the option A judges): its gradient is the termination gradient of Eq. 3.19 with the
     sign for descent, so beta falls where A > 0 (keep the option) and rises where A < 0."""

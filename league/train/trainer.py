@@ -159,6 +159,10 @@ class Trainer:
             demo_env = AirHockeyTaskEnv(task, make_agent(config.opponent))
             self.learner.add_demos(collect_demos(config.demos, demo_env, self.learner.config.option_frame,
                                                  seed=config.seed + DEMO_SEED_OFFSET), config.demos.fraction)
+        self.bc_loss: tuple[float, float] | None = None
+        """(first, last) behaviour-cloning loss of a new run with `demos.bc_updates`."""
+        if config.demos.bc_updates and not resume:  # a resumed run's actor is already past it
+            self.bc_loss = self.learner.behaviour_clone(config.demos.bc_updates)
         self.agent = self._make_agent()
         self.recent_success: deque[bool] = deque(maxlen=config.success_window)
 
@@ -171,6 +175,12 @@ class Trainer:
         if self._refresh_policy is not None:
             self._refresh_policy()
         return acting.agent
+
+    @property
+    def random_option_steps(self) -> int:
+        """Steps acted with random options: the learner's setting, none after a cloned start
+        (random options would throw the cloned actor away)."""
+        return 0 if self.config.demos.bc_updates else self.learner.config.random_option_steps
 
     def _restore(self, run_dir: Path) -> None:
         folder = self.run_folder.latest()
@@ -225,7 +235,7 @@ class Trainer:
         cfg = self.config
         seed = int(self.rng.integers(2**31))
         options = {"server": self.next_server} if cfg.task is Task.GAME else None
-        random_steps = self.learner.config.random_option_steps
+        random_steps = self.random_option_steps
 
         def before_act() -> None:
             self.policy.random_options = self.learner.steps_seen < random_steps
