@@ -203,6 +203,8 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
         overrides |= {"low_level": low_level, "option_low": low_level.option_box[0], "option_high": low_level.option_box[1]}
     if getattr(args, "opponent_ee", None):
         overrides["obs_dim"] = OBS_SIZE_WITH_OPPONENT_EE
+    if getattr(args, "bc_weight", 0.0):
+        overrides["bc_weight"] = args.bc_weight
     if args.hidden is not None:
         overrides["hidden"] = args.hidden
     if args.batch_size is not None:
@@ -286,6 +288,9 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--demo-lead", type=_positive_int, default=1,
                        help="a demonstration's option is the baseline's end-effector this many control steps "
                             "ahead (default 1)")
+    train.add_argument("--bc-weight", type=float, default=0.0,
+                       help="keep a behaviour-cloning term on the demonstrations in the actor's loss, weighted "
+                            "as TD3+BC (0.4 is its alpha 2.5; default 0: none; needs --demos)")
     train.add_argument("--bc-updates", type=_non_negative_int, default=0,
                        help="behaviour-cloning updates of the actor on the demonstrations before training; the "
                             "cloned actor then acts from the first step (default 0: none; needs --demos)")

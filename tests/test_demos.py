@@ -190,3 +190,36 @@ def test_league_train_rejects_bc_updates_without_demos(tmp_path, capsys):
     assert main(["train", "--steps", "10", "--bc-updates", "5", "--run-dir", str(tmp_path / "r")]) == 2
     assert "behaviour cloning needs demonstrations" in capsys.readouterr().err
     assert not (tmp_path / "r").exists()
+
+
+def test_a_bc_weight_keeps_the_actor_on_the_demonstrations_while_it_learns_from_the_critic():
+    def trained(bc_weight: float) -> float:
+        cfg = TsacConfig(hidden=(32, 32), batch_size=64, critic_warmup=0, actor_warmup=0, termination_warmup=0,
+                         mc_samples=4, bc_weight=bc_weight)
+        learner = TsacLearner(cfg, seed=2)
+        g = torch.Generator().manual_seed(0)
+        n = 400
+        own = Batch.one_step(torch.randn(n, 20, generator=g), torch.zeros(n, 2), torch.rand(n, 2, generator=g) - 0.5,
+                             torch.randn(n, generator=g), torch.randn(n, 20, generator=g), torch.zeros(n))
+        learner.add_batch(own)
+        demo_option = torch.tensor(cfg.option_low) * 0.8 + torch.tensor(cfg.option_high) * 0.2  # far from the box's centre
+        demos = own._replace(option=demo_option.expand(n, 2).clone())
+        learner.add_demos(demos, 0.5)
+        for _ in range(150):
+            learner.update()
+        with torch.no_grad():
+            return float(losses.bc_loss(learner.actor.mode(demos.obs), demos.option, learner.actor.half_range))
+
+    from agents.tsac import losses
+
+    assert trained(1.0) < 0.5 * trained(0.0)  # measured: 0.20 against 0.69
+
+
+def test_bc_weight_must_be_a_non_negative_number_and_needs_demonstrations(tmp_path):
+    from league.train import TrainConfig
+
+    for bad in (-0.1, float("nan")):
+        with pytest.raises(ValueError, match="bc_weight must be >= 0"):
+            TsacConfig(bc_weight=bad)
+    with pytest.raises(ValueError, match="needs demonstrations"):
+        TrainConfig(run_dir=tmp_path / "x", learner=TsacConfig(bc_weight=0.4))

@@ -152,6 +152,11 @@ class TsacConfig:
     rewards and bootstraps n steps later, at the option held there."""
     terminal_value: TerminalValue = TerminalValue.ZERO
     """What an episode's end is worth beyond its reward (`TerminalValue`; thesis: zero)."""
+    bc_weight: float = 0.0
+    """A behaviour-cloning term kept in the actor's loss on the minibatch's demonstration rows
+    (TD3+BC, Fujimoto & Gu 2021): + bc_weight x mean|Q| x `losses.bc_loss`, the Q scale
+    making the weight independent of the reward's; TD3+BC's alpha 2.5 is bc_weight 0.4.
+    0 (thesis): none. Acts only where the learner has demonstrations."""
 
     def __post_init__(self) -> None:
         if len(self.option_low) != len(self.option_high) or any(h <= l for l, h in zip(self.option_low, self.option_high)):
@@ -184,6 +189,8 @@ class TsacConfig:
             raise ValueError("the CNP-B low level takes table-frame options [x, y, rho, eta]: option_frame table and a "
                              f"4-D option box (LowLevel.CNPB.option_box), got {self.option_frame.value} and "
                              f"{self.option_dim}-D")
+        if not self.bc_weight >= 0:  # also NaN
+            raise ValueError(f"bc_weight must be >= 0, got {self.bc_weight}")
         if self.initial_alpha <= 0:
             raise ValueError(f"initial_alpha must be > 0, got {self.initial_alpha}")
         if not self.hidden or any(h <= 0 for h in self.hidden):

@@ -163,12 +163,16 @@ class TsacLearner:
     def sample_batch(self) -> Batch:
         """A minibatch: from the replay buffer, with its demo share from the demo buffer."""
         cfg = self.config
-        n_demo = round(cfg.batch_size * self.demo_fraction) if self.demos is not None else 0
+        n_demo = self._demo_rows()
         own = self.buffer.sample(cfg.batch_size - n_demo, self.generator, graphable=self._capturing)
         if n_demo == 0:
             return own
         demo = self.demos.sample(n_demo, self.generator, graphable=self._capturing)
         return Batch(*(torch.cat([a, b]) for a, b in zip(own, demo)))
+
+    def _demo_rows(self) -> int:
+        """Rows of each minibatch drawn from the demonstrations (its last ones)."""
+        return round(self.config.batch_size * self.demo_fraction) if self.demos is not None else 0
 
     def due_updates(self) -> int:
         """Updates owed by the update-to-data ratio (0 during the critic warm-up)."""
@@ -300,6 +304,10 @@ class TsacLearner:
             frozen = [p.detach() for p in self.critic.params()]
             q_new = self.critic(batch.obs, option_new, params=frozen).min(dim=0).values
             actor_loss = losses.actor_loss(self.log_alpha.exp().detach(), log_prob, q_new)
+            if cfg.bc_weight and self.demos is not None:  # the demo rows close the minibatch
+                demo = slice(cfg.batch_size - self._demo_rows(), None)
+                bc = losses.bc_loss(self.actor.mode(batch.obs[demo]), batch.option[demo], self.actor.half_range)
+                actor_loss = actor_loss + cfg.bc_weight * q_new.detach().abs().mean() * bc
             alpha_loss = losses.alpha_loss(self.log_alpha, log_prob, cfg.target_entropy)
             policy_loss = actor_loss + alpha_loss
             entropy = -log_prob.detach().mean()

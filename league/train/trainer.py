@@ -97,6 +97,8 @@ class TrainConfig:
         resolve_device(self.device)  # an unknown or absent device too
         if self.demos.steps and self.algo != "tsac":
             raise ValueError(f"demonstrations are options for TSAC; algo {self.algo!r} takes none")
+        if self.learner.bc_weight and not self.demos.steps:
+            raise ValueError("a behaviour-cloning term (bc_weight) needs demonstrations (demo steps > 0)")
         if self.demos.steps and self.learner.low_level is not LowLevel.ATACOM:
             raise ValueError("demonstrations are (x, y) target options for ATACOM; the CNP-B low level takes none")
 
