@@ -8,6 +8,7 @@ from agents import HoldAgent
 from agents.rl.replay import Batch
 from agents.tsac import TsacConfig, TsacLearner
 from agents.tsac.demos import Q_PART, DemoConfig, collect_demos
+from agents.tsac.losses import bc_loss
 from controllers.kinematics import ArmKinematics
 from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
 
@@ -107,8 +108,6 @@ def test_flat_sac_takes_no_demos(tmp_path):
 
 
 def test_bc_loss_by_hand():
-    from agents.tsac.losses import bc_loss
-
     mean = torch.tensor([[0.1, 0.2], [0.0, 0.0]])
     demo = torch.tensor([[0.3, 0.0], [0.0, 0.0]])
     # row 1: (-0.2 / 0.5)^2 + (0.2 / 0.25)^2 = 0.16 + 0.64; row 2: 0; mean over rows 0.40
@@ -129,7 +128,7 @@ def test_behaviour_cloning_fits_the_actors_mean_option_and_moves_nothing_else():
 
     def error() -> float:
         with torch.no_grad():
-            return float(((learner.actor.mode(demos.obs) - demos.option) / learner.actor.half_range).pow(2).sum(-1).mean())
+            return float(bc_loss(learner.actor.mode(demos.obs), demos.option, learner.actor.half_range))
 
     start = error()
     first, last = learner.behaviour_clone(300)
@@ -208,9 +207,7 @@ def test_a_bc_weight_keeps_the_actor_on_the_demonstrations_while_it_learns_from_
         for _ in range(150):
             learner.update()
         with torch.no_grad():
-            return float(losses.bc_loss(learner.actor.mode(demos.obs), demos.option, learner.actor.half_range))
-
-    from agents.tsac import losses
+            return float(bc_loss(learner.actor.mode(demos.obs), demos.option, learner.actor.half_range))
 
     assert trained(1.0) < 0.5 * trained(0.0)  # measured: 0.20 against 0.69
 
