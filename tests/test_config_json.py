@@ -19,6 +19,7 @@ from agents.config_json import from_json, to_json
 from agents.simple import RandomWalkConfig
 from agents.hierarchical.low_level import LowLevel
 from agents.tsac import TsacConfig
+from agents.tsac.demos import DemoConfig
 from agents.tsac.learner import config_from_json
 from controllers.atacom import AtacomConfig
 from controllers.kinematics import IKConfig
@@ -39,7 +40,7 @@ from league.train import TrainConfig
 
 CONFIGS = [TsacConfig, TrainConfig, LeagueConfig, CurriculumConfig, RewardConfig, RulesConfig, ServeConfig, SimConfig,
            EnvConfig, TaskConfig, AtacomConfig, IKConfig, BaselineConfig, BaselineSkill, TrackerConfig, JointQPConfig,
-           RandomWalkConfig, MatchConfig, RatingsConfig, TournamentConfig, RandomizeConfig, PuckNoise]
+           RandomWalkConfig, MatchConfig, RatingsConfig, TournamentConfig, RandomizeConfig, PuckNoise, DemoConfig]
 
 #: Strings that must stay valid names: another valid value for each.
 OTHER_STRING = {"home": "away", "away": "home", "sl-origin": "cl-line", "ray": "local", "mean": "sample",
@@ -94,8 +95,9 @@ def perturbed(cls, base=None):
         changes["agents"] = ("baseline-weak", "hold", "random")
     if cls is CurriculumConfig:  # a kind with lines, as a custom curriculum would have
         changes["kind"] = CurriculumKind.LINE
-    if cls is TrainConfig:  # the perturbed algo is flat SAC, which takes no demonstrations
-        changes["demos"] = dataclasses.replace(changes["demos"], steps=0)
+    if cls is TrainConfig:  # the perturbed algo is flat SAC, which takes no demonstrations (nor cloning)
+        changes["demos"] = dataclasses.replace(changes["demos"], steps=0, bc_updates=0)
+        changes["learner"] = dataclasses.replace(changes["learner"], bc_weight=0.0)
     if cls is LeagueConfig:  # the baseline stays among the fixed opponents
         changes["fixed"] = ("baseline", "hold")
     if cls is TsacConfig:  # offsets from the puck (the perturbed frame) need a box around zero
