@@ -1,7 +1,7 @@
 """The league pipeline against its bounds: is it as fast as its slowest part allows?
 
     python benchmarks/league_throughput.py [--steps 1500] [--workers 2] [--beta learned|fixed:0.5]
-                                           [--learner-threads 2] [--json]
+                                           [--termination-every 1] [--learner-threads 2] [--json]
 
 In one run, on an embedded Ray (the machine's CPUs), with the thesis learner settings (UTD 1,
 batch 256, 3 x 256, 50 MC samples for the termination's V, bfloat16):
@@ -12,7 +12,8 @@ batch 256, 3 x 256, 50 MC samples for the termination's V, bfloat16):
            learner's policy through ATACOM against the baseline, nothing learned.
 The league cannot beat min(workers, learner / UTD) env steps/s; prints each bound, the
 league's rate and the ratio league / min(bounds) (target >= 0.85). `--beta fixed:0.5` keeps
-the termination alive at 0.5 (no V to estimate).
+the termination alive at 0.5 (no V to estimate); `--termination-every K` learns it on every
+K-th update only (its V with it), the critic and actor on every one.
 """
 
 from __future__ import annotations
@@ -39,15 +40,17 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--steps", type=int, default=1500, help="env steps of the timed epoch (and of warm-up)")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--beta", type=_beta, default=None, help="learned (default, thesis) or fixed:B")
+    parser.add_argument("--termination-every", type=int, default=1,
+                        help="learn the termination on every k-th update only (default 1, thesis)")
     parser.add_argument("--learner-threads", type=int, default=2)
     parser.add_argument("--device", default="auto", help="the learner's device: auto (default), cpu, cuda")
     parser.add_argument("--updates", type=int, default=150, help="updates timed for the learner's bare rate")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
-    if args.steps < 256 or args.workers < 1 or args.learner_threads < 1 or args.updates < 1:
-        parser.error("--steps must be >= 256; --workers, --learner-threads and --updates >= 1")
-    overrides = {} if args.beta is None else {"fixed_beta": args.beta}
+    if args.steps < 256 or min(args.workers, args.learner_threads, args.updates, args.termination_every) < 1:
+        parser.error("--steps must be >= 256; --workers, --learner-threads, --updates and --termination-every >= 1")
+    overrides = ({} if args.beta is None else {"fixed_beta": args.beta}) | {"termination_every": args.termination_every}
     from agents.rl.runtime import resolve_device
 
     try:
@@ -67,7 +70,8 @@ def main(argv: list[str] | None = None) -> None:
     learner = learner_rate(args.updates, args.learner_threads, overrides=overrides, device=device)
     bound = min(workers, learner)  # UTD 1: one update per env step
     result = {
-        "beta": "learned" if args.beta is None else args.beta, "learner_threads": args.learner_threads,
+        "beta": "learned" if args.beta is None else args.beta, "termination_every": args.termination_every,
+        "learner_threads": args.learner_threads,
         "device": str(device),
         "workers": args.workers, "league_env_steps_per_s": league["env_steps_per_s"],
         "league_updates_per_s": league["updates_per_s"], "league_beta_mean": league["beta_mean"],
@@ -78,6 +82,8 @@ def main(argv: list[str] | None = None) -> None:
         print(json.dumps(result, indent=2))
         return
     beta = "learned" if args.beta is None else f"fixed {args.beta}"
+    if args.beta is None and args.termination_every > 1:
+        beta += f" every {args.termination_every}th update"
     print(f"thesis learner (UTD 1, batch 256, 3 x 256, 50 MC), beta {beta}, learner on {args.learner_threads} "
           f"threads, device {device}, {args.workers} workers, {os.cpu_count()} CPUs")
     print(f"league    {league['env_steps_per_s']:7.1f} env steps/s  {league['updates_per_s']:7.1f} updates/s  "

@@ -146,6 +146,9 @@ def _add_learner_flags(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--utd", type=_ratio, default=None, help="learner updates per env step (default 1)")
     parser.add_argument("--mc-samples", type=_positive_int, default=None,
                         help="Monte Carlo samples of the termination's V (default 50)")
+    parser.add_argument("--termination-every", type=_positive_int, default=None,
+                        help="update the learned termination (and its Monte Carlo V) on every k-th learner update "
+                             "only, the critic and actor on every one (default 1, thesis)")
     parser.add_argument("--n-step", type=_positive_int, default=None,
                         help="rewards per critic target: n-step returns bootstrapped at the option held n steps "
                              "later (default 1, thesis)")
@@ -187,6 +190,8 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
         overrides["updates_per_step"] = args.utd
     if args.mc_samples is not None:
         overrides["mc_samples"] = args.mc_samples
+    if args.termination_every is not None:
+        overrides["termination_every"] = args.termination_every
     if args.n_step is not None:
         overrides["n_step"] = args.n_step
     if args.terminal_value is not None:

@@ -116,7 +116,7 @@ def test_on_cuda_the_update_is_captured_once_and_replayed(tmp_path):
     assert learner.cuda_graph
     for _ in range(learner._GRAPH_WARMUPS + 20):
         learner.update_async()
-    assert learner._graph is not None and learner.updates == learner._GRAPH_WARMUPS + 20
+    assert learner._graphs and learner.updates == learner._GRAPH_WARMUPS + 20
     updates, sums, counts = learner.drain_metrics()
     assert updates == counts["critic_loss"] == learner.updates and np.isfinite(sums["critic_loss"])
     losses = [learner.update().critic_loss for _ in range(5)]
@@ -126,3 +126,23 @@ def test_on_cuda_the_update_is_captured_once_and_replayed(tmp_path):
     torch.testing.assert_close(again.policy_tensors()["actor.net.weights.0"],
                                learner.policy_tensors()["actor.net.weights.0"])
     assert np.isfinite(again.update().critic_loss)
+
+
+@CUDA
+def test_on_cuda_a_delayed_termination_captures_one_graph_per_kind_of_step():
+    from dataclasses import replace
+
+    learner = TsacLearner(replace(TINY, termination_every=2), seed=3, device="cuda")
+    rng = np.random.default_rng(0)
+    for _ in range(64):
+        learner.add(rng.normal(size=20), rng.uniform(0.7, 1.2, 2), rng.uniform(0.7, 1.2, 2), float(rng.normal()),
+                    rng.normal(size=20), False)
+    for _ in range(2 * (learner._GRAPH_WARMUPS + 1)):
+        learner.update_async()
+    assert set(learner._graphs) == {True, False}
+    stepped = []
+    for _ in range(4):  # replays only from here on
+        before = [p.clone() for p in learner.termination.parameters()]
+        learner.update_async()
+        stepped.append(not all(torch.equal(a, b) for a, b in zip(before, learner.termination.parameters())))
+    assert stepped == [True, False, True, False]

@@ -283,6 +283,40 @@ def test_fixed_beta_never_updates_the_termination_network():
     assert not all(torch.equal(a, b) for a, b in zip(critic_before, learner.critic.parameters()))
 
 
+def test_a_delayed_termination_steps_every_kth_update_and_resumes_on_its_cadence(tmp_path):
+    config = TsacConfig(obs_dim=4, hidden=(16, 16), batch_size=8, buffer_size=64, critic_warmup=0, actor_warmup=0,
+                        termination_warmup=0, mc_samples=5, termination_every=3, precision=Precision.FLOAT32)
+    g = torch.Generator().manual_seed(0)
+    batch = Batch.one_step(torch.randn(64, 4, generator=g), torch.rand(64, 2, generator=g),
+                           torch.rand(64, 2, generator=g), torch.randn(64, generator=g),
+                           torch.randn(64, 4, generator=g), torch.zeros(64))
+    learner = TsacLearner(config, seed=0)
+    learner.add_batch(batch)
+    stepped = []
+    for _ in range(7):
+        before = [p.clone() for p in learner.termination.parameters()]
+        critic_before = learner.critic.weights[0].clone()
+        learner.update_async()
+        stepped.append(not all(torch.equal(a, b) for a, b in zip(before, learner.termination.parameters())))
+        assert not torch.equal(critic_before, learner.critic.weights[0])  # the critic learns every update
+    assert stepped == [True, False, False, True, False, False, True]
+    updates, sums, counts = learner.drain_metrics()
+    assert updates == 7 and counts["termination_loss"] == 3 and counts["critic_loss"] == 7
+    # The cadence counts the learner's updates, which a checkpoint keeps: 4 + 3 resumed == 7.
+    first = TsacLearner(config, seed=0)
+    first.add_batch(batch)
+    for _ in range(4):
+        first.update_async()
+    first.save(tmp_path / "ckpt")
+    resumed = TsacLearner.load(tmp_path / "ckpt")
+    for _ in range(3):
+        resumed.update_async()
+    for a, b in zip(learner.termination.parameters(), resumed.termination.parameters()):
+        assert torch.equal(a, b)
+    with pytest.raises(ValueError, match="termination_every"):
+        TsacConfig(termination_every=0)
+
+
 def test_learned_beta_is_updated_and_bfloat16_matches_float32_closely():
     config = TsacConfig(obs_dim=4, hidden=(32, 32), batch_size=16, buffer_size=64, critic_warmup=0, actor_warmup=0,
                         termination_warmup=0, mc_samples=10, precision=Precision.FLOAT32)

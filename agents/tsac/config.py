@@ -127,6 +127,11 @@ class TsacConfig:
     termination's advantage (`TsacForm.CODE`), or from pi_Omega(.|s', w) (`TsacForm.LITERAL`,
     where V enters the critic target too)."""
     form: TsacForm = TsacForm.CODE
+    termination_every: int = 1
+    """Update the termination on every k-th learner update only (TD3's delayed policy update,
+    Fujimoto et al. 2018), the critic and the actor on every one; 1: every update (thesis
+    Algorithm 1). With a learned termination its Monte Carlo V is most of the update's cost
+    (`mc_samples` x batch critic rows), so k divides it (README, `benchmarks/learner_update.py`)."""
     adv_clip: float = 5.0
     """`TsacForm.CODE` clips the termination's advantage to +- adv_clip x adv_bonus (thesis code: 5)."""
     critic_warmup: int = 20_000
@@ -167,7 +172,7 @@ class TsacConfig:
             raise ValueError(f"tau must be in (0, 1], got {self.tau}")
         if self.fixed_beta is not None and not 0.0 <= self.fixed_beta <= 1.0:
             raise ValueError(f"fixed_beta must be in [0, 1], got {self.fixed_beta}")
-        for name in ("batch_size", "buffer_size", "mc_samples", "obs_dim", "n_step"):
+        for name in ("batch_size", "buffer_size", "mc_samples", "obs_dim", "n_step", "termination_every"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"TsacConfig.{name} must be > 0, got {getattr(self, name)}")
         for name in ("critic_warmup", "actor_warmup", "termination_warmup"):

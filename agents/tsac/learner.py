@@ -106,9 +106,10 @@ class TsacLearner:
         self.cuda_graph = on_cuda and cfg.form is TsacForm.CODE
         """Capture the update in a CUDA graph once the warm-ups are over (CUDA, the code
         form: the literal form's Monte Carlo draw has a data-dependent shape)."""
-        self._graph: torch.cuda.CUDAGraph | None = None
-        self._graph_metrics: torch.Tensor | None = None
-        self._graph_warmups = 0
+        self._graphs: dict[bool, tuple[torch.cuda.CUDAGraph, torch.Tensor]] = {}
+        """The captured step and its metrics, per whether it steps the termination (two
+        shapes where `termination_every` > 1)."""
+        self._graph_warmups: dict[bool, int] = {}
         self._capturing = False
         self._metric_sums = torch.zeros(len(TsacMetrics._fields), dtype=torch.float64, device=dev)
         self._metric_counts = torch.zeros(len(TsacMetrics._fields), dtype=torch.int64, device=dev)
@@ -135,7 +136,7 @@ class TsacLearner:
         self.demos = ReplayBuffer(batch.obs.shape[0], self.config.obs_dim, self.config.option_dim, self.device)
         self.demos.add_many(batch)
         self.demo_fraction = fraction
-        self._graph, self._graph_warmups = None, 0  # the minibatch's make-up changed: capture anew
+        self._graphs, self._graph_warmups = {}, {}  # the minibatch's make-up changed: capture anew
 
     def behaviour_clone(self, updates: int) -> tuple[float, float]:
         """A behaviour-cloning start: `updates` Adam steps of the actor's mean option toward
@@ -244,16 +245,18 @@ class TsacLearner:
                 and (not learned_beta or self.steps_seen >= cfg.termination_warmup))
 
     def _graph_step(self) -> torch.Tensor:
-        if self._graph is not None:
-            self._graph.replay()
-            return self._graph_metrics.clone()
-        if self._graph_warmups < self._GRAPH_WARMUPS:
+        key = self._learns_termination()
+        if key in self._graphs:
+            graph, metrics = self._graphs[key]
+            graph.replay()
+            return metrics.clone()
+        if self._graph_warmups.get(key, 0) < self._GRAPH_WARMUPS:
             side = torch.cuda.Stream(self.device)
             side.wait_stream(torch.cuda.current_stream(self.device))
             with torch.cuda.stream(side):
                 metrics = self._update()
             torch.cuda.current_stream(self.device).wait_stream(side)
-            self._graph_warmups += 1
+            self._graph_warmups[key] = self._graph_warmups.get(key, 0) + 1
             return metrics
         graph = torch.cuda.CUDAGraph()
         try:
@@ -261,22 +264,29 @@ class TsacLearner:
                 graph.register_generator_state(self.generator)  # replays advance our generator
             self._capturing = True
             with torch.cuda.graph(graph):
-                self._graph_metrics = self._update()
+                metrics = self._update()
         except RuntimeError as exc:
             self.cuda_graph = False
             warnings.warn(f"TSAC: CUDA graph capture failed ({exc}); updating eagerly on {self.device}", stacklevel=2)
             return self._update()
         finally:
             self._capturing = False
-        self._graph = graph
+        self._graphs[key] = (graph, metrics)
         graph.replay()  # the capture recorded the step without running it
-        return self._graph_metrics.clone()
+        return metrics.clone()
+
+    def _learns_termination(self) -> bool:
+        """Whether this update steps the termination: a learned one, past its warm-up, on the
+        `termination_every` cadence of the updates."""
+        cfg = self.config
+        return (cfg.fixed_beta is None and self.steps_seen >= cfg.termination_warmup
+                and self.updates % cfg.termination_every == 0)
 
     def _update(self) -> torch.Tensor:
         cfg = self.config
         batch = self.sample_batch()
         learn_actor = self.steps_seen >= cfg.actor_warmup
-        learn_termination = cfg.fixed_beta is None and self.steps_seen >= cfg.termination_warmup
+        learn_termination = self._learns_termination()
         literal = cfg.form is TsacForm.LITERAL
         # beta(s', w) once: its value serves the target and, in the literal form, its graph
         # the termination loss (the code form's loss takes beta at the judged option w~).
@@ -299,6 +309,8 @@ class TsacLearner:
         actor_loss = alpha_loss = termination_loss = policy_loss
         nan = torch.full((), float("nan"), device=self.device)
         entropy = nan
+        if cfg.fixed_beta is None and self.steps_seen >= cfg.termination_warmup and not learn_termination:
+            termination_loss = nan  # a delayed step: the epoch's mean is over the steps that learn it
         if learn_actor:
             option_new, log_prob = self.actor.sample(batch.obs, self.generator)
             frozen = [p.detach() for p in self.critic.params()]
