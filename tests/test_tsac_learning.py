@@ -1,6 +1,7 @@
 """TSAC learns the serve (thesis serve task; success = the puck reaches the opponent's half).
 
-Slow: about 9 minutes on this 2-core machine (30,000 env steps, 20,000 updates, one thread). Run with
+Slow: about 20 minutes on this 2-core machine at the thesis's termination (30,000 env steps,
+20,000 updates, one thread), about 10 with the termination on every 4th update. Run with
 `python -m pytest -m slow tests/test_tsac_learning.py`.
 """
 
@@ -17,19 +18,15 @@ from envs.tasks import Task
 from league.train import TrainConfig, Trainer
 from league.train.serve_eval import serve_success_rate
 
-@pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason=(
-    "passed on the table before its calibration (0.8 reached at 28,432 steps, policy 0.73); on the "
-    "`challenge` profile this seed ends at 0.62 over the last 40 episodes, policy 0.40 on 30 serves "
-    "(random options 0.22, beta 0.22): the learning issue (15) is to bring it back"))
-def test_tsac_learns_the_serve_within_30000_steps(tmp_path: Path):
+def _serve_run(tmp_path: Path, termination_every: int) -> None:
     # Warm-ups shortened from the thesis's 20,000: critic, actor and termination learn after
     # 10,000 steps of uniformly random options. The termination is learned in the thesis
     # code's form (TsacForm.CODE, the default) with the thesis's 50 samples for its V: beta
-    # dips to ~0.01 and recovers to 0.1-0.2 (in the literal form it collapses to ~1e-9 and the
+    # dips to ~0.01 and recovers to 0.1-0.3 (in the literal form it collapses to ~1e-9 and the
     # serve stays at 0.1-0.4; with 10 samples this seed's run ended at 0.35 with beta alive:
     # README, "The termination: literal vs code form").
-    learner = TsacConfig(critic_warmup=10_000, actor_warmup=10_000, termination_warmup=10_000, buffer_size=100_000)
+    learner = TsacConfig(critic_warmup=10_000, actor_warmup=10_000, termination_warmup=10_000, buffer_size=100_000,
+                         termination_every=termination_every)
     config = TrainConfig(run_dir=tmp_path / "serve", task=Task.HIT, opponent="hold", steps=30_000,
                          epoch_steps=2_000, learner=learner, seed=0, torch_threads=1)
     Trainer(config).run(progress=False)
@@ -49,3 +46,20 @@ def test_tsac_learns_the_serve_within_30000_steps(tmp_path: Path):
     assert random_rate <= 0.4 and final_rate - random_rate >= 0.35
     assert trained_eval >= 0.7
     assert beta_late > 0.02  # the learned termination did not collapse
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=False, reason=(
+    "passed on the table before its calibration (0.8 reached at 28,432 steps, policy 0.73); on the "
+    "`challenge` profile this seed ends at 0.62 over the last 40 episodes, policy 0.40 on 30 serves "
+    "(random options 0.22, beta 0.22): the learning issue (15) is to bring it back"))
+def test_tsac_learns_the_serve_within_30000_steps(tmp_path: Path):
+    _serve_run(tmp_path, termination_every=1)
+
+
+@pytest.mark.slow
+def test_tsac_with_a_delayed_termination_learns_the_serve_within_30000_steps(tmp_path: Path):
+    # The termination (and its V) on every 4th update: measured with `league train ...
+    # --termination-every 4`, 0.8 first reached at 29,246 steps, last 40 episodes 0.825,
+    # policy 0.87 on 30 serves, beta 0.33 after 20,000 steps (README, "Levers beyond the thesis").
+    _serve_run(tmp_path, termination_every=4)
