@@ -99,4 +99,8 @@ def test_numpy_arrays_give_the_same_trajectory_as_torch():
     traj_np = evaluate(basis_np, control_points(basis_np, *rows, free, r_ctrl), r_ctrl)
     for name in ("q", "q_dot", "q_ddot", "t", "r"):
         assert isinstance(getattr(traj_np, name), np.ndarray)
-        np.testing.assert_allclose(getattr(traj_np, name), getattr(traj_t, name).numpy(), rtol=1e-12, atol=1e-12)
+        # Float64 round-off, scaled to the array's largest entry: the two libraries sum the
+        # basis products in different orders (numpy's BLAS differs by CPU: 2e-12 seen on an
+        # AMD EPYC for entries of order 1 beside ones of order 400).
+        expected = getattr(traj_t, name).numpy()
+        np.testing.assert_allclose(getattr(traj_np, name), expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
