@@ -13,8 +13,9 @@ networks, thesis Table 4.4), it times
   (c) tsac: the full TSAC update, 2-D options, 50 MC samples, in the thesis code's form
       (default: one fresh option in the critic target, V over 50 fresh options for the
       termination's advantage) with the termination learned (initial beta ~0.05) and with
-      beta fixed at 0.5 (no V needed: the target alone); and, in bfloat16, the learned
-      termination updated on every 4th update only (`termination_every`, its V with it);
+      beta fixed at 0.5 (no V needed: the target alone); and, in the machine's default
+      precision, the learned termination updated on every 4th update only
+      (`termination_every`, its V with it);
   (d) tsac literal: Eqs. 3.5/3.21 literally, V over pi_Omega in every critic target, at the
       initial beta and at beta 0.5 (25 fresh options per row), bfloat16 only;
 each of (b) and (c) in float32 and in the bfloat16 precision mode. The cases are timed in
@@ -181,8 +182,8 @@ def main() -> None:
         updates[f"sac path ({tag})"] = ours(flat_sac_config(precision=precision))
         updates[f"tsac, 50 MC, learned beta ({tag})"] = ours(tsac)
         updates[f"tsac, beta 0.5 ({tag})"] = ours(replace(tsac, fixed_beta=0.5))
-    updates["tsac, 50 MC, learned beta every 4th (bfloat16)"] = ours(TsacConfig(termination_every=4,
-                                                                             precision=Precision.BFLOAT16))
+    delayed = TsacConfig(termination_every=4)  # the machine's default precision
+    updates[f"tsac, 50 MC, learned beta every 4th ({delayed.precision.value})"] = ours(delayed)
     literal = TsacConfig(form=TsacForm.LITERAL)
     updates["tsac literal, 50 MC, initial beta (bfloat16)"] = ours(literal)
     updates["tsac literal, 50 MC, beta 0.5 (bfloat16)"] = ours(replace(literal, fixed_beta=0.5))
