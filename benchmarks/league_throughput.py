@@ -83,7 +83,7 @@ def main(argv: list[str] | None = None) -> None:
         return
     beta = "learned" if args.beta is None else f"fixed {args.beta}"
     if args.beta is None and args.termination_every > 1:
-        beta += f" every {args.termination_every}th update"
+        beta += f" once per {args.termination_every} updates"
     print(f"thesis learner (UTD 1, batch 256, 3 x 256, 50 MC), beta {beta}, learner on {args.learner_threads} "
           f"threads, device {device}, {args.workers} workers, {os.cpu_count()} CPUs")
     print(f"league    {league['env_steps_per_s']:7.1f} env steps/s  {league['updates_per_s']:7.1f} updates/s  "
