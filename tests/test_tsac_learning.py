@@ -1,7 +1,8 @@
 """TSAC learns the serve (thesis serve task; success = the puck reaches the opponent's half).
 
-Slow: about 20 minutes on this 2-core machine at the thesis's termination (30,000 env steps,
-20,000 updates, one thread), about 10 with the termination on every 4th update. Run with
+Slow (30,000 env steps, 20,000 updates, one thread): at the thesis's termination about 20
+minutes on a 2-core AMX Xeon, 50 on a 2-core AMD EPYC (float32); with the termination on every
+4th update about 30 on the EPYC. Run with
 `python -m pytest -m slow tests/test_tsac_learning.py`.
 """
 
