@@ -53,7 +53,8 @@ def _serve_run(tmp_path: Path, termination_every: int) -> None:
 @pytest.mark.xfail(strict=False, reason=(
     "passed on the table before its calibration (0.8 reached at 28,432 steps, policy 0.73); on the "
     "`challenge` profile this seed ends at 0.62 over the last 40 episodes, policy 0.40 on 30 serves "
-    "(random options 0.22, beta 0.22): the learning issue (15) is to bring it back"))
+    "(random options 0.22, beta 0.22; 0.375 and 0.23 on a 2-core AMD EPYC in float32): the learning "
+    "issue (15) is to bring it back; the termination on every 4th update does (the next test)"))
 def test_tsac_learns_the_serve_within_30000_steps(tmp_path: Path):
     _serve_run(tmp_path, termination_every=1)
 
