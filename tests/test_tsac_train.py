@@ -198,6 +198,7 @@ def test_cli_train_resume_and_plot(tmp_path, capsys):
     (["--task", "juggle"], "invalid choice"),
     (["--fault-reward", "10"], "penalty"),
     (["--n-step", "0"], "positive integer"),
+    (["--termination-every", "0"], "--termination-every"),
 ])
 def test_cli_train_rejects_bad_flags(bad, message, capsys, tmp_path):
     with pytest.raises(SystemExit) as exit_info:
