@@ -2,7 +2,7 @@
 
 Slow (30,000 env steps, 20,000 updates, one thread): at the thesis's termination about 20
 minutes on a 2-core AMX Xeon, 50 on a 2-core AMD EPYC (float32); with the termination on every
-4th update about 30 on the EPYC. Run with
+4th update 19 on the EPYC. Run with
 `python -m pytest -m slow tests/test_tsac_learning.py`.
 """
 
