@@ -33,8 +33,8 @@ def test_train_with_cuda_and_no_gpu_is_one_line_before_anything_is_written(tmp_p
     assert "no CUDA GPU" in err and len(err.strip().splitlines()) == 1 and not (tmp_path / "r").exists()
 
 
-def _filled(device) -> TsacLearner:
-    learner = TsacLearner(TINY, seed=3, device=device)
+def _filled(device, config: TsacConfig = TINY) -> TsacLearner:
+    learner = TsacLearner(config, seed=3, device=device)
     rng = np.random.default_rng(0)
     for _ in range(64):
         learner.add(rng.normal(size=20), rng.uniform(0.7, 1.2, 2), rng.uniform(0.7, 1.2, 2), float(rng.normal()),
@@ -132,11 +132,7 @@ def test_on_cuda_the_update_is_captured_once_and_replayed(tmp_path):
 def test_on_cuda_a_delayed_termination_captures_one_graph_per_kind_of_step():
     from dataclasses import replace
 
-    learner = TsacLearner(replace(TINY, termination_every=2), seed=3, device="cuda")
-    rng = np.random.default_rng(0)
-    for _ in range(64):
-        learner.add(rng.normal(size=20), rng.uniform(0.7, 1.2, 2), rng.uniform(0.7, 1.2, 2), float(rng.normal()),
-                    rng.normal(size=20), False)
+    learner = _filled("cuda", replace(TINY, termination_every=2))
     for _ in range(2 * (learner._GRAPH_WARMUPS + 1)):
         learner.update_async()
     assert set(learner._graphs) == {True, False}

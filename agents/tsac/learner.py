@@ -275,12 +275,14 @@ class TsacLearner:
         graph.replay()  # the capture recorded the step without running it
         return metrics.clone()
 
+    def _termination_live(self) -> bool:
+        """A learned termination past its warm-up."""
+        return self.config.fixed_beta is None and self.steps_seen >= self.config.termination_warmup
+
     def _learns_termination(self) -> bool:
-        """Whether this update steps the termination: a learned one, past its warm-up, on the
-        `termination_every` cadence of the updates."""
-        cfg = self.config
-        return (cfg.fixed_beta is None and self.steps_seen >= cfg.termination_warmup
-                and self.updates % cfg.termination_every == 0)
+        """Whether this update steps the termination: a live one, on the `termination_every`
+        cadence of the updates."""
+        return self._termination_live() and self.updates % self.config.termination_every == 0
 
     def _update(self) -> torch.Tensor:
         cfg = self.config
@@ -309,7 +311,7 @@ class TsacLearner:
         actor_loss = alpha_loss = termination_loss = policy_loss
         nan = torch.full((), float("nan"), device=self.device)
         entropy = nan
-        if cfg.fixed_beta is None and self.steps_seen >= cfg.termination_warmup and not learn_termination:
+        if not learn_termination and self._termination_live():
             termination_loss = nan  # a delayed step: the epoch's mean is over the steps that learn it
         if learn_actor:
             option_new, log_prob = self.actor.sample(batch.obs, self.generator)
