@@ -52,6 +52,26 @@ OBS_SIZE_WITH_OPPONENT_EE = OBS_SIZE + OPPONENT_EE_SIZE
 """The observation with the opponent's end-effector appended (`EnvConfig.opponent_ee_in_obs`)."""
 
 
+def needs_opponent_ee(player) -> bool:
+    """Whether `player` acts only on the 23-float observation (a policy trained on it)."""
+    return bool(getattr(player, "needs_opponent_ee", False))
+
+
+def observation_for(player, obs: np.ndarray, share_opponent_ee: bool = True) -> np.ndarray:
+    """`obs` as `player` takes it: the opponent's end-effector (floats 20-22) for a player that
+    needs it, and for one that can use it (`observes_opponent_ee`) where `share_opponent_ee`;
+    the first 20 otherwise."""
+    if needs_opponent_ee(player):
+        if len(obs) < OBS_SIZE_WITH_OPPONENT_EE:
+            name = getattr(player, "name", type(player).__name__)
+            raise ValueError(f"{name} acts on the opponent's end-effector ({OBS_SIZE_WITH_OPPONENT_EE} floats); this env gives "
+                             f"{len(obs)} (EnvConfig.opponent_ee_in_obs)")
+        return obs
+    if share_opponent_ee and getattr(player, "observes_opponent_ee", False):
+        return obs
+    return obs[:OBS_SIZE]
+
+
 @dataclass(frozen=True)
 class EnvConfig:
     sim: SimConfig = field(default_factory=SimConfig)

@@ -26,7 +26,7 @@ import gymnasium
 import numpy as np
 
 from envs import constants as C
-from envs.parallel_env import OBS_SIZE, AirHockeyParallelEnv, EnvConfig
+from envs.parallel_env import AirHockeyParallelEnv, EnvConfig, observation_for
 from envs.serve import ServeMode
 
 
@@ -100,8 +100,7 @@ class AirHockeyTaskEnv(gymnasium.Env):
             raise RuntimeError("step() before reset()")
         # The opponent plays on the thesis observation unless it needs the learner's
         # end-effector (a snapshot trained on it): the env appends that for the learner.
-        needs = getattr(self.opponent, "needs_opponent_ee", False)  # `agents.base.needs_opponent_ee`
-        opponent_obs = self._opponent_obs if needs else self._opponent_obs[:OBS_SIZE]
+        opponent_obs = observation_for(self.opponent, self._opponent_obs, share_opponent_ee=False)
         actions = {self.side: action, self.opponent_side: self.opponent.act(opponent_obs)}
         observations, rewards, terminations, truncations, infos = self.env.step(actions)
         self._opponent_obs = observations[self.opponent_side]

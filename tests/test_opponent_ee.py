@@ -82,6 +82,12 @@ def test_the_task_env_gives_a_snapshot_that_needs_it_the_learners_end_effector_a
             obs, *_ = env.step(HoldAgent().act(obs))
         assert {len(o) for o in opponent.seen} == {width}
         env.close()
+    # Without the learner's end-effector in the env, such a snapshot cannot play: a clear error.
+    env = AirHockeyTaskEnv(TaskConfig(task=Task.GAME), acting(SMALL_23, name="snapshot").agent)
+    obs, _ = env.reset(seed=1)
+    with pytest.raises(ValueError, match="snapshot acts on the opponent's end-effector"):
+        env.step(HoldAgent().act(obs))
+    env.close()
 
 
 def test_league_train_with_opponent_ee_trains_checkpoints_and_plays(tmp_path, capsys):

@@ -56,6 +56,15 @@ BATCH = Batch.one_step(
 )
 KEEP = torch.tensor([[True, False, True, False], [False, False, False, True]])
 
+
+def _random_batch(rows: int = 64) -> Batch:
+    """Seeded random one-step rows (obs 4, option 2) for the learner tests that only need data."""
+    g = torch.Generator().manual_seed(0)
+    return Batch.one_step(torch.randn(rows, 4, generator=g), torch.rand(rows, 2, generator=g),
+                          torch.rand(rows, 2, generator=g), torch.randn(rows, generator=g),
+                          torch.randn(rows, 4, generator=g), torch.zeros(rows))
+
+
 # By hand: log_std = -5 + 0.5 * 7 * (tanh(0) + 1) = -1.5; with zero noise the fresh option is
 # tanh(0.5), and log pi = -log_std - log(2 pi)/2 - log(1 - tanh(0.5)^2) - log(half range 1).
 LOG_STD = -1.5
@@ -270,10 +279,7 @@ def test_fixed_beta_never_updates_the_termination_network():
     config = TsacConfig(obs_dim=4, hidden=(16, 16), batch_size=8, buffer_size=64, critic_warmup=0, actor_warmup=0,
                         termination_warmup=0, fixed_beta=0.5, mc_samples=5)
     learner = TsacLearner(config, seed=0)
-    g = torch.Generator().manual_seed(0)
-    learner.add_batch(Batch.one_step(torch.randn(64, 4, generator=g), torch.rand(64, 2, generator=g),
-                                     torch.rand(64, 2, generator=g), torch.randn(64, generator=g),
-                                     torch.randn(64, 4, generator=g), torch.zeros(64)))
+    learner.add_batch(_random_batch())
     before = [p.clone() for p in learner.termination.parameters()]
     critic_before = [p.clone() for p in learner.critic.parameters()]
     for _ in range(5):
@@ -286,10 +292,7 @@ def test_fixed_beta_never_updates_the_termination_network():
 def test_a_delayed_termination_steps_every_kth_update_and_resumes_on_its_cadence(tmp_path):
     config = TsacConfig(obs_dim=4, hidden=(16, 16), batch_size=8, buffer_size=64, critic_warmup=0, actor_warmup=0,
                         termination_warmup=0, mc_samples=5, termination_every=3, precision=Precision.FLOAT32)
-    g = torch.Generator().manual_seed(0)
-    batch = Batch.one_step(torch.randn(64, 4, generator=g), torch.rand(64, 2, generator=g),
-                           torch.rand(64, 2, generator=g), torch.randn(64, generator=g),
-                           torch.randn(64, 4, generator=g), torch.zeros(64))
+    batch = _random_batch()
     learner = TsacLearner(config, seed=0)
     learner.add_batch(batch)
     stepped = []
@@ -323,10 +326,7 @@ def test_learned_beta_is_updated_and_bfloat16_matches_float32_closely():
     results = {}
     for precision in (Precision.FLOAT32, Precision.BFLOAT16):
         learner = TsacLearner(replace(config, precision=precision), seed=0)
-        g = torch.Generator().manual_seed(0)
-        learner.add_batch(Batch.one_step(torch.randn(64, 4, generator=g), torch.rand(64, 2, generator=g),
-                                         torch.rand(64, 2, generator=g), torch.randn(64, generator=g),
-                                         torch.randn(64, 4, generator=g), torch.zeros(64)))
+        learner.add_batch(_random_batch())
         before = [p.clone() for p in learner.termination.parameters()]
         results[precision] = learner.update()
         assert not all(torch.equal(a, b) for a, b in zip(before, learner.termination.parameters()))
