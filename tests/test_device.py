@@ -2,6 +2,8 @@
 error, and the update, checkpoints and published weights work wherever the learner lives
 (the CUDA cases run only where CUDA exists)."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import torch
@@ -130,8 +132,6 @@ def test_on_cuda_the_update_is_captured_once_and_replayed(tmp_path):
 
 @CUDA
 def test_on_cuda_a_delayed_termination_captures_one_graph_per_kind_of_step():
-    from dataclasses import replace
-
     learner = _filled("cuda", replace(TINY, termination_every=2))
     for _ in range(2 * (learner._GRAPH_WARMUPS + 1)):
         learner.update_async()
