@@ -180,7 +180,7 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
     from agents.config_json import from_json
     from agents.hierarchical.low_level import LowLevel
     from agents.tsac import TerminalValue, TsacConfig, TsacForm
-    from agents.tsac.option_frame import OptionFrame
+    from agents.tsac.option_frame import OptionFrame, option_box
     from envs.parallel_env import OBS_SIZE_WITH_OPPONENT_EE
 
     overrides: dict = {"fixed_beta": args.beta} if hasattr(args, "beta") else {}
@@ -200,12 +200,13 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
         overrides["alpha_lr"] = args.alpha_lr
     if args.form is not None:
         overrides["form"] = TsacForm(args.form)
-    if args.option_frame is not None:
-        frame = OptionFrame(args.option_frame)
-        overrides |= {"option_frame": frame, "option_low": frame.option_box[0], "option_high": frame.option_box[1]}
-    if getattr(args, "low_level", None) is not None:
-        low_level = LowLevel(args.low_level)
-        overrides |= {"low_level": low_level, "option_low": low_level.option_box[0], "option_high": low_level.option_box[1]}
+    if args.option_frame is not None or getattr(args, "low_level", None) is not None:
+        # The box follows both: the frame's (x, y), then the low level's own entries (CNP-B's ρ, η).
+        recipe = base or {}
+        frame = OptionFrame(args.option_frame or recipe.get("option_frame", OptionFrame.TABLE.value))
+        low_level = LowLevel(getattr(args, "low_level", None) or recipe.get("low_level", LowLevel.ATACOM.value))
+        low, high = option_box(frame, low_level.extra_box)
+        overrides |= {"option_frame": frame, "low_level": low_level, "option_low": low, "option_high": high}
     if getattr(args, "opponent_ee", None):
         overrides["obs_dim"] = OBS_SIZE_WITH_OPPONENT_EE
     if getattr(args, "bc_weight", 0.0):

@@ -467,6 +467,14 @@ def test_the_fast_preset_sets_its_recipe_and_given_flags_win():
     assert fast.learner.n_step == 1  # the recipe keeps 1-step returns (not adopted, "Levers")
     assert fast.learner.terminal_value is TerminalValue.ZERO
     assert _parsed_league_config("--preset", "fast", "--terminal-value", "play-on").learner.terminal_value is TerminalValue.PLAY_ON
+    # CNP-B under the recipe keeps its puck frame: the offset box, then CNP-B's (rho, eta).
+    from agents.hierarchical.low_level import HIT_ANGLE_MAX_RAD, LowLevel
+
+    cnpb = _parsed_league_config("--preset", "fast", "--low-level", "cnpb").learner
+    assert cnpb.low_level is LowLevel.CNPB and cnpb.option_frame is OptionFrame.PUCK
+    assert cnpb.option_low == (-0.7, -0.9, -HIT_ANGLE_MAX_RAD, 0.0) and cnpb.option_high == (0.3, 0.9, HIT_ANGLE_MAX_RAD, 1.0)
+    table = _parsed_league_config("--preset", "fast", "--low-level", "cnpb", "--option-frame", "table").learner
+    assert table.option_frame is OptionFrame.TABLE and (table.option_low, table.option_high) == LowLevel.CNPB.option_box
 
 
 def test_a_puck_frame_league_runs_and_its_snapshots_act_in_that_frame(tmp_path):

@@ -1,14 +1,16 @@
 """Options as offsets from the puck (`OptionFrame.PUCK`): the target they name, the inverse
-the demonstrations use, the config's checks and the agent giving the low level the target."""
+the demonstrations use, the config's checks and the agent giving the low level the target —
+ATACOM's (x, y), and CNP-B's [x, y, rho, eta] whose (rho, eta) no frame changes."""
 
 import numpy as np
 import pytest
 
 from agents import HoldAgent
 from agents.hierarchical import HierarchicalAgent
+from agents.hierarchical.low_level import HIT_ANGLE_MAX_RAD, LowLevel
 from agents.tsac import TsacConfig
 from agents.tsac.demos import Q_PART, DemoConfig, collect_demos
-from agents.tsac.option_frame import OptionFrame, option_for_target, option_target
+from agents.tsac.option_frame import OptionFrame, option_box, option_for_target, option_target
 from agents.tsac.policy import ActingMode, new_policy
 from controllers.atacom import AtacomController
 from controllers.kinematics import ArmKinematics
@@ -43,6 +45,18 @@ def test_puck_options_are_offsets_from_the_puck_clipped_into_the_box():
         assert (target >= LOW - 1e-12).all() and (target <= HIGH + 1e-12).all()
 
 
+def test_a_cnpb_option_in_the_puck_frame_moves_only_its_target():
+    # Hand-computed: puck (0.90, 0.10) + (0.10, -0.20) = (1.00, -0.10); rho 0.5 rad and eta 0.8 as given.
+    np.testing.assert_allclose(option_target(OptionFrame.PUCK, _obs([0.9, 0.1]), [0.1, -0.2, 0.5, 0.8]),
+                               [1.0, -0.1, 0.5, 0.8])
+    np.testing.assert_array_equal(option_target(OptionFrame.TABLE, _obs([0.9, 0.1]), [0.8, 0.2, -0.3, 1.0]),
+                                  [0.8, 0.2, -0.3, 1.0])
+    assert option_box(OptionFrame.PUCK, LowLevel.CNPB.extra_box) == ((-0.7, -0.9, -HIT_ANGLE_MAX_RAD, 0.0),
+                                                                     (0.3, 0.9, HIT_ANGLE_MAX_RAD, 1.0))
+    assert option_box(OptionFrame.TABLE, LowLevel.CNPB.extra_box) == LowLevel.CNPB.option_box
+    assert option_box(OptionFrame.PUCK, LowLevel.ATACOM.extra_box) == OptionFrame.PUCK.option_box
+
+
 def test_option_for_target_inverts_option_target():
     rng = np.random.default_rng(1)
     for frame in OptionFrame:
@@ -60,6 +74,11 @@ def test_a_puck_frame_config_needs_an_offset_box_around_zero():
         TsacConfig(option_frame=OptionFrame.PUCK)  # the table's box of absolute targets
     low, high = OptionFrame.PUCK.option_box
     assert TsacConfig(option_frame=OptionFrame.PUCK, option_low=low, option_high=high).option_dim == 2
+    # CNP-B's eta box [0, 1] need not contain 0 strictly: only the offsets must.
+    low, high = option_box(OptionFrame.PUCK, LowLevel.CNPB.extra_box)
+    assert TsacConfig(option_frame=OptionFrame.PUCK, low_level=LowLevel.CNPB, option_low=low, option_high=high).option_dim == 4
+    with pytest.raises(ValueError, match="CNP-B low level takes 4-D options"):
+        TsacConfig(option_frame=OptionFrame.PUCK, low_level=LowLevel.CNPB, option_low=(-0.7, -0.9), option_high=(0.3, 0.9))
 
 
 class _Recording(AtacomController):
@@ -92,3 +111,42 @@ def test_puck_frame_demos_are_the_end_effector_a_step_ahead_as_an_offset_from_th
         ee = kinematics.ee_pos(demos.next_obs[t, Q_PART].double().numpy())[:2]
         named = option_target(OptionFrame.PUCK, demos.obs[t].double().numpy(), demos.option[t].double().numpy())
         np.testing.assert_allclose(named, np.clip(ee, LOW, HIGH), atol=1e-5)
+
+
+class _RecordingCnpb:
+    """The CNP-B controller on the shipped planner, remembering the option it was given."""
+
+    def __init__(self):
+        self.inner = LowLevel.CNPB.controller()
+
+    def reset(self, q):
+        self.inner.reset(q)
+
+    def command(self, obs, option):
+        self.given = np.array(option)
+        return self.inner.command(obs, option)
+
+
+def test_a_puck_frame_cnpb_agent_gives_cnpb_the_target_and_plays_clean():
+    low, high = option_box(OptionFrame.PUCK, LowLevel.CNPB.extra_box)
+    config = TsacConfig(option_frame=OptionFrame.PUCK, low_level=LowLevel.CNPB, option_low=low, option_high=high,
+                        hidden=(16, 16))
+    env = AirHockeyTaskEnv(TaskConfig(task=Task.GAME), HoldAgent())
+    obs, _ = env.reset(seed=3)
+    controller = _RecordingCnpb()
+    agent = HierarchicalAgent(new_policy(config, ActingMode.SAMPLE, seed=0), controller)
+    agent.reset(seed=0)
+    violations = 0
+    for _ in range(150):
+        action = agent.act(obs)
+        option = agent.last_option
+        assert option.shape == (4,) and (option >= np.array(low)).all() and (option <= np.array(high)).all()
+        expected = option_target(OptionFrame.PUCK, obs, option)
+        np.testing.assert_allclose(controller.given, expected)
+        np.testing.assert_array_equal(controller.given[2:], option[2:])  # rho, eta pass through
+        obs, _, terminated, truncated, info = env.step(action)
+        violations += bool(info["violation"])
+        if terminated or truncated:
+            obs, _ = env.reset(seed=4)
+            agent.reset(seed=1)
+    assert controller.inner.plans > 0 and violations == 0  # the verified controller planned it all

@@ -6,7 +6,9 @@ ATACOM  (default) the option is a target (x, y) on the table, robot frame (m); A
 CNPB    the option is [x, y, ρ, η]: the target, the hit direction ρ (rad from +x, within
         ±60°) and the speed scale η ∈ [0, 1] of the hitting LP's velocity there; the CNP-B
         planner (`controllers.cnpb`, the shipped planner) plans a B-spline to it on each new
-        option, re-planning from the commanded state.
+        target, re-planning from the commanded state.
+(x, y) is the target itself or an offset from the puck (`agents.tsac.option_frame`); with
+the puck frame the target moves with the puck, so CNP-B re-plans on every step it moves.
 """
 
 from __future__ import annotations
@@ -28,9 +30,15 @@ class LowLevel(enum.Enum):
     def option_box(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """(low, high) of the options in the table frame."""
         low, high = C.GEOMETRY.option_low, C.GEOMETRY.option_high
+        extra_low, extra_high = self.extra_box
+        return (*low, *extra_low), (*high, *extra_high)
+
+    @property
+    def extra_box(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """(low, high) of the option's entries after the target (x, y): CNP-B's (ρ, η)."""
         if self is LowLevel.CNPB:
-            return (*low, -HIT_ANGLE_MAX_RAD, 0.0), (*high, HIT_ANGLE_MAX_RAD, 1.0)
-        return low, high
+            return (-HIT_ANGLE_MAX_RAD, 0.0), (HIT_ANGLE_MAX_RAD, 1.0)
+        return (), ()
 
     def controller(self):
         """A fresh controller of this kind (the CNP-B one on the shipped planner)."""

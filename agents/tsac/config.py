@@ -105,7 +105,8 @@ class TsacConfig:
     puck (then option_low/high are the offset box, `OptionFrame.PUCK.option_box`)."""
     low_level: LowLevel = LowLevel.ATACOM
     """The controller the options drive (`agents.hierarchical.low_level`): ATACOM with (x, y)
-    options, or CNP-B with [x, y, ρ, η] (then option_low/high are `LowLevel.CNPB.option_box`)."""
+    options, or CNP-B with [x, y, ρ, η] (then option_low/high are the frame's (x, y) box and
+    `LowLevel.CNPB.extra_box`: `option_frame.option_box(frame, LowLevel.CNPB.extra_box)`)."""
     hidden: tuple[int, ...] = (256, 256, 256)
     """Hidden layers of the critics, the actor and the termination network (Table 4.4)."""
     gamma: float = 0.995
@@ -187,13 +188,12 @@ class TsacConfig:
         if self.form is TsacForm.CODE and self.fixed_beta is None and self.adv_bonus == 0:
             raise ValueError("TsacForm.CODE clips the advantage to +- adv_clip x adv_bonus: adv_bonus 0 would stop "
                              "the termination learning; give adv_bonus > 0 or use TsacForm.LITERAL")
-        if self.option_frame is OptionFrame.PUCK and not all(l < 0 < h for l, h in zip(self.option_low, self.option_high)):
-            raise ValueError(f"an option box of offsets from the puck must contain 0, got {self.option_low}, {self.option_high} "
-                             "(OptionFrame.PUCK.option_box is the default offset box)")
-        if self.low_level is LowLevel.CNPB and (self.option_frame is not OptionFrame.TABLE or self.option_dim != 4):
-            raise ValueError("the CNP-B low level takes table-frame options [x, y, rho, eta]: option_frame table and a "
-                             f"4-D option box (LowLevel.CNPB.option_box), got {self.option_frame.value} and "
-                             f"{self.option_dim}-D")
+        if self.option_frame is OptionFrame.PUCK and not all(l < 0 < h for l, h in zip(self.option_low[:2], self.option_high[:2])):
+            raise ValueError(f"an option box of offsets from the puck must contain 0 in (x, y), got {self.option_low}, "
+                             f"{self.option_high} (OptionFrame.PUCK.option_box is the default offset box)")
+        if self.low_level is LowLevel.CNPB and self.option_dim != 4:
+            raise ValueError("the CNP-B low level takes 4-D options [x, y, rho, eta] (the target in either frame: "
+                             f"option_frame.option_box(frame, LowLevel.CNPB.extra_box)), got {self.option_dim}-D")
         if not self.bc_weight >= 0:  # also NaN
             raise ValueError(f"bc_weight must be >= 0, got {self.bc_weight}")
         if self.initial_alpha <= 0:

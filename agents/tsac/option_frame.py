@@ -9,6 +9,9 @@ PUCK                     the option is an offset (dx, dy, m) from the observed p
                          the puck" costs the actor nothing to learn — measured because the
                          thesis-frame agents' options hardly depended on the state (README).
 
+Options beyond (x, y) — CNP-B's hit direction ρ and speed scale η — are the same in both
+frames: the frame names only where the target is.
+
 Pure numpy: the acting policy, the demonstrations and the tests share these functions.
 """
 
@@ -42,16 +45,26 @@ class OptionFrame(enum.Enum):
         return C.GEOMETRY.option_low, C.GEOMETRY.option_high
 
 
+def option_box(frame: OptionFrame, extra: tuple[tuple[float, ...], tuple[float, ...]] = ((), ())
+               ) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """(low, high) of options whose first two entries are the frame's (x, y) and whose rest
+    have the bounds `extra` (a low level's own, e.g. CNP-B's (ρ, η))."""
+    low, high = frame.option_box
+    return (*low, *extra[0]), (*high, *extra[1])
+
+
 def _anchor(obs: np.ndarray) -> np.ndarray:
     return np.clip(np.asarray(obs, dtype=float)[PUCK_XY], C.GEOMETRY.option_low, C.GEOMETRY.option_high)
 
 
 def option_target(frame: OptionFrame, obs: np.ndarray, option: np.ndarray) -> np.ndarray:
-    """The target point (x, y, robot frame, m) that `option` names at observation `obs`."""
+    """The target that `option` names at observation `obs`: the point (x, y, robot frame, m),
+    then the option's further entries (ρ, η) unchanged."""
     option = np.asarray(option, dtype=float)
     if frame is OptionFrame.TABLE:
         return option
-    return np.clip(_anchor(obs) + option, C.GEOMETRY.option_low, C.GEOMETRY.option_high)
+    xy = np.clip(_anchor(obs) + option[:2], C.GEOMETRY.option_low, C.GEOMETRY.option_high)
+    return np.concatenate([xy, option[2:]])
 
 
 def option_for_target(frame: OptionFrame, obs: np.ndarray, target: np.ndarray) -> np.ndarray:
