@@ -154,7 +154,8 @@ def _add_learner_flags(parser: argparse.ArgumentParser) -> None:
                              "later (default 1, thesis)")
     parser.add_argument("--terminal-value", choices=tuple(v.value for v in TerminalValue), default=None,
                         help="what an episode's end is worth beyond its reward: zero (default, thesis) or play-on "
-                             "(the minibatch's mean value of playing on: the rules serve again after every end)")
+                             "(the minibatch's mean value of playing on: the rules serve again after every end; "
+                             "--preset fast's)")
     parser.add_argument("--alpha-lr", type=_learning_rate, default=None,
                         help="learning rate of the entropy temperature alpha (default 1e-5, thesis; SAC's is 3e-4)")
     parser.add_argument("--form", choices=tuple(f.value for f in TsacForm), default=None,

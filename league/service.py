@@ -38,7 +38,7 @@ from agents.algorithms import algorithm
 from agents.config_json import from_json, to_json
 from agents.storage import CheckpointError, atomic_write_json, read_json
 from agents.rl.runtime import resolve_device
-from agents.tsac import TsacConfig
+from agents.tsac import TerminalValue, TsacConfig
 from agents.tsac.learner import LEGACY_FIELDS
 from agents.tsac.option_frame import OptionFrame
 from agents.tsac.policy import EVAL_MODE, ActingMode, save_policy
@@ -74,7 +74,7 @@ RECIPES: dict[str, dict] = {
         "sampling": "pfsp-hard",
         "learner": {"fixed_beta": 0.5, "critic_warmup": 10_000, "actor_warmup": 10_000, "termination_warmup": 10_000,
                     "option_frame": OptionFrame.PUCK.value, "option_low": list(OptionFrame.PUCK.option_box[0]),
-                    "option_high": list(OptionFrame.PUCK.option_box[1])},
+                    "option_high": list(OptionFrame.PUCK.option_box[1]), "terminal_value": TerminalValue.PLAY_ON.value},
         "reward": {"fault": -66.7},
     },
 }

@@ -465,8 +465,8 @@ def test_the_fast_preset_sets_its_recipe_and_given_flags_win():
     assert _parsed_league_config("--preset", "fast", "--alpha-lr", "3e-4").learner.alpha_lr == 3e-4
     assert _parsed_league_config("--preset", "fast", "--n-step", "3").learner.n_step == 3
     assert fast.learner.n_step == 1  # the recipe keeps 1-step returns (not adopted, "Levers")
-    assert fast.learner.terminal_value is TerminalValue.ZERO
-    assert _parsed_league_config("--preset", "fast", "--terminal-value", "play-on").learner.terminal_value is TerminalValue.PLAY_ON
+    assert fast.learner.terminal_value is TerminalValue.PLAY_ON  # robust over the three seeds (README, "A recipe")
+    assert _parsed_league_config("--preset", "fast", "--terminal-value", "zero").learner.terminal_value is TerminalValue.ZERO
     # CNP-B under the recipe keeps its puck frame: the offset box, then CNP-B's (rho, eta).
     from agents.hierarchical.low_level import HIT_ANGLE_MAX_RAD, LowLevel
 
