@@ -13,6 +13,8 @@ from agents.tsac.demos import Q_PART, DemoConfig, collect_demos
 from agents.tsac.option_frame import OptionFrame, option_box, option_for_target, option_target
 from agents.tsac.policy import ActingMode, new_policy
 from controllers.atacom import AtacomController
+from controllers.cnpb.controller import CnpbController
+from controllers.cnpb.shipped import load_shipped_planner
 from controllers.kinematics import ArmKinematics
 from envs import constants as C
 from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
@@ -113,18 +115,10 @@ def test_puck_frame_demos_are_the_end_effector_a_step_ahead_as_an_offset_from_th
         np.testing.assert_allclose(named, np.clip(ee, LOW, HIGH), atol=1e-5)
 
 
-class _RecordingCnpb:
-    """The CNP-B controller on the shipped planner, remembering the option it was given."""
-
-    def __init__(self):
-        self.inner = LowLevel.CNPB.controller()
-
-    def reset(self, q):
-        self.inner.reset(q)
-
+class _RecordingCnpb(CnpbController):
     def command(self, obs, option):
         self.given = np.array(option)
-        return self.inner.command(obs, option)
+        return super().command(obs, option)
 
 
 def test_a_puck_frame_cnpb_agent_gives_cnpb_the_target_and_plays_clean():
@@ -133,7 +127,7 @@ def test_a_puck_frame_cnpb_agent_gives_cnpb_the_target_and_plays_clean():
                         hidden=(16, 16))
     env = AirHockeyTaskEnv(TaskConfig(task=Task.GAME), HoldAgent())
     obs, _ = env.reset(seed=3)
-    controller = _RecordingCnpb()
+    controller = _RecordingCnpb(load_shipped_planner())
     agent = HierarchicalAgent(new_policy(config, ActingMode.SAMPLE, seed=0), controller)
     agent.reset(seed=0)
     violations = 0
@@ -149,4 +143,4 @@ def test_a_puck_frame_cnpb_agent_gives_cnpb_the_target_and_plays_clean():
         if terminated or truncated:
             obs, _ = env.reset(seed=4)
             agent.reset(seed=1)
-    assert controller.inner.plans > 0 and violations == 0  # the verified controller planned it all
+    assert controller.plans > 0 and violations == 0  # the verified controller planned it all
