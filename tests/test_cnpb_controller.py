@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from controllers.base import Controller
-from controllers.cnpb.controller import CnpbController, CnpbControllerConfig
+from controllers.cnpb.controller import CnpbController, CnpbControllerConfig, brake
 from controllers.cnpb.network import CnpbNetwork, PlannerConfig
 from envs import constants as C
 
@@ -102,6 +102,52 @@ def test_a_plan_that_arrives_moving_hands_over_to_its_stop_without_a_jerk():
     mismatch = np.abs(np.diff(q, axis=0) - C.CONTROL_DT_S * 0.5 * (q_dot[1:] + q_dot[:-1]))
     assert mismatch.max() < 2e-3
     np.testing.assert_allclose(q_dot[-1], 0.0, atol=1e-9)  # at rest at the end
+
+
+def test_the_brake_stops_every_joint_together_at_its_bound():
+    q = np.linspace(-0.3, 0.3, 7)
+    q_dot = np.array([1.0, -0.5, 0.0, 0.25, 2.0, -1.0, 0.1])
+    q_ddot_max = np.full(7, 4.0)
+    stop = brake(q, q_dot, q_ddot_max, samples=65)
+    # Joint 5 has the least room: T = 2.0 / 4.0 = 0.5 s; it runs on q_dot T / 2.
+    assert stop.duration == pytest.approx(0.5)
+    np.testing.assert_allclose(stop.q[0], q)
+    np.testing.assert_allclose(stop.q_dot[0], q_dot)
+    np.testing.assert_allclose(stop.q[-1], q + 0.25 * q_dot, atol=1e-12)
+    np.testing.assert_allclose(stop.q_dot[-1], 0.0, atol=1e-12)
+    np.testing.assert_allclose(stop.q_ddot, np.broadcast_to(-q_dot / 0.5, (65, 7)))
+    assert np.abs(stop.q_ddot).max() == pytest.approx(4.0)
+    assert (np.diff(np.abs(stop.q_dot), axis=0) <= 1e-12).all()  # speeds only fall
+    mid_q, mid_q_dot, _ = stop.state(0.25)
+    np.testing.assert_allclose(mid_q, q + q_dot * 0.25 - q_dot * 0.25**2 / 1.0)
+    np.testing.assert_allclose(mid_q_dot, 0.5 * q_dot)
+    with pytest.raises(ValueError, match="brake_fraction"):
+        CnpbControllerConfig(brake_fraction=0.0)
+
+
+def _full_speed_hits_adopted(config: CnpbControllerConfig) -> int:
+    """Of 20 full-speed hits from home toward the opponent's goal (the shipped planner), how
+    many the controller adopts as hits (a plan arriving moving, its stop queued)."""
+    from controllers.cnpb.shipped import load_shipped_planner
+
+    controller = CnpbController(load_shipped_planner(), config)
+    rng = np.random.default_rng(0)
+    adopted = 0
+    for _ in range(20):
+        x, y = rng.uniform(0.75, 1.25), rng.uniform(-0.35, 0.35)
+        option = np.array([x, y, np.arctan2(-y, C.GEOMETRY.opponent_end_x_robot - x), 1.0])
+        controller.reset(C.Q_HOME)
+        controller.command(_obs(C.Q_HOME), option)
+        adopted += controller._then is not None
+    return adopted
+
+
+def test_the_brake_lets_full_speed_hits_through_that_the_planned_return_lost():
+    # The network's stop, back to the hit's target at rest, overshoots the joint speed limits,
+    # and the option falls back to arriving at rest (measured: 126 of 196 hits lost).
+    braked, returned = _full_speed_hits_adopted(CnpbControllerConfig()), _full_speed_hits_adopted(
+        CnpbControllerConfig(brake_fraction=None))
+    assert braked >= 19 and returned <= 12
 
 
 def test_options_whose_plans_break_the_rules_are_refused_and_the_arm_stays_safe():

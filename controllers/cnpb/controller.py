@@ -9,8 +9,12 @@ goal drifts toward the joint limits and failed 3 % of the option box in 200 iter
 home none fail, in 0.2 ms mean). A new option re-plans from the state the current plan
 commands at that instant — (q, q̇, q̈) — so a switch never breaks continuity of the command
 (the thesis's CNP-B re-planned from elsewhere and broke the velocity limits under frequent
-terminations, §4.2.1). A plan that arrives moving is followed by one from its end back to
-its target at rest, planned with it.
+terminations, §4.2.1). A plan that arrives moving is followed by a stop, made with it: each
+joint slows at a constant rate to rest, all together, so the mallet runs on a few centimetres
+through the hit (`brake_fraction`); or, with `brake_fraction=None`, the network's plan from
+the hit's end back to its target at rest (that return overshot the joint speed limits and
+was refused for 126 of 196 full-speed hits from home, whose options then fell back to
+arriving at rest; the brake kept all 196).
 
 Verification (`verify`, on by default): a plan is adopted only if every one of its samples
 keeps the env's constraints (`envs.constraints`) with a margin, and so does the stop that
@@ -57,12 +61,20 @@ class CnpbControllerConfig:
     acceleration_factor: float = 10.0
     """|q̈| of a verified plan within this × q̇_max per second (ATACOM's bound): the arm's
     tracking lags faster plans by centimetres, off the table's height."""
+    brake_fraction: float | None = 0.5
+    """The stop after a hit: every joint decelerates at a constant rate to rest in the same
+    time, the one with the least room at this × the acceleration bound (0.5: ~6 cm of run-on
+    at 0.8 m/s, all of 196 full-speed hits from home kept the rules; at 0.25 the longer
+    run-on left the height band in 29, and 1.0 sits on the bound itself). None: the network
+    plans the stop, back to the target at rest."""
 
     def __post_init__(self) -> None:
         if self.follow_samples < 2 or not 0 < self.velocity_limit_scale <= 1:
             raise ValueError("follow_samples must be >= 2 and velocity_limit_scale in (0, 1]")
         if self.margin_m < 0 or not 0 <= self.margin_joint_fraction < 0.5:
             raise ValueError("margin_m must be >= 0 and margin_joint_fraction in [0, 0.5)")
+        if self.brake_fraction is not None and not 0 < self.brake_fraction <= 1:
+            raise ValueError(f"brake_fraction must be in (0, 1] or None, got {self.brake_fraction}")
 
 
 def constraint_margins(config: CnpbControllerConfig) -> np.ndarray:
@@ -191,7 +203,7 @@ class CnpbController:
             candidates = [(self._plans_between(start, q_goal, [rest])[0], None)]
         else:  # the hit and its rest alternative in one network call, then the hit's stop
             hit, *at_rest = self._plans_between(start, q_goal, [q_dot_goal, rest] if self.config.verify else [q_dot_goal])
-            stop = self._plans_between((hit.q[-1], hit.q_dot[-1], hit.q_ddot[-1]), q_goal, [rest])[0]
+            stop = self._stop(hit)
             candidates = [(hit, stop)] + [(p, None) for p in at_rest]
         for plan, stop in candidates:
             # each candidate with its stop in one kinematics pass; the rest alternative only
@@ -201,6 +213,14 @@ class CnpbController:
                 self._t, self._pending = 0.0, None
                 return True
         return False
+
+    def _stop(self, hit: _Plan) -> _Plan:
+        """The stop that follows a hit arriving at (q, q̇): a brake (`brake_fraction`) or the
+        network's plan back to the hit's target at rest."""
+        q, q_dot, q_ddot = hit.q[-1], hit.q_dot[-1], hit.q_ddot[-1]
+        if self.config.brake_fraction is None:
+            return self._plans_between((q, q_dot, q_ddot), q, [np.zeros(C.N_JOINTS)])[0]
+        return brake(q, q_dot, self.config.brake_fraction * self._q_ddot_max, self.config.follow_samples)
 
     def _plans_between(self, start: tuple, q_goal: np.ndarray, velocities: list[np.ndarray]) -> list[_Plan]:
         """One plan from the start state to q_goal per goal velocity, in one batch."""
@@ -224,6 +244,17 @@ class CnpbController:
         ends = np.cumsum([len(p.q) for p in plans])
         return [bool(ok.all()) and not (np.abs(p.q_ddot) > self._q_ddot_max).any()
                 for ok, p in zip(np.split(within, ends[:-1]), plans)]
+
+
+def brake(q: np.ndarray, q_dot: np.ndarray, q_ddot_max: np.ndarray, samples: int) -> _Plan:
+    """From (q, q̇) to rest at constant deceleration, every joint stopping at the same time T,
+    the one with the least room at its bound: q(t) = q + q̇ t − q̇ t² / 2T. Joint speeds only
+    fall, and the joint-space path is the hit's own direction of motion."""
+    duration = max(float(np.max(np.abs(q_dot) / q_ddot_max)), C.CONTROL_DT_S)
+    t = np.linspace(0.0, duration, samples)
+    s = t[:, None]
+    q_ddot = np.broadcast_to(-q_dot / duration, (samples, C.N_JOINTS))
+    return _Plan(t, q + q_dot * s - 0.5 * (q_dot / duration) * s**2, q_dot * (1.0 - s / duration), q_ddot.copy())
 
 
 def _hold(q: np.ndarray) -> _Plan:
