@@ -105,6 +105,7 @@ def _float_in(inside, expected: str):
 _ratio = _float_in(lambda v: 0.0 < v <= 64.0, "a ratio in (0, 64]")
 _learning_rate = _float_in(lambda v: 0.0 < v <= 1.0, "a learning rate in (0, 1]")
 _penalty = _float_in(lambda v: -1e4 <= v <= 0.0, "a penalty in [-10000, 0]")
+_pseudo_games = _float_in(lambda v: 0.0 <= v <= 1e6, "a number of pseudo-games in [0, 1e6]")
 
 
 def _add_reward_flags(parser: argparse.ArgumentParser) -> None:
@@ -335,6 +336,9 @@ def build_parser() -> argparse.ArgumentParser:
     start.add_argument("--win-by", choices=tuple(w.value for w in WinBy), default=None,
                        help="what beats an opponent in the win rates PFSP samples by: result (default: a goal or "
                             "its fault, a draw half) or goals (only more goals than conceded)")
+    start.add_argument("--win-rate-prior", type=_pseudo_games, default=2.0, metavar="N",
+                       help="pseudo-games at P = 0.5 added to each opponent's win rate before PFSP weighs it "
+                            "(default 2; 0: the raw rate, where one won episode gives PFSP-hard weight 0)")
     _add_learner_flags(start)
     _add_reward_flags(start)
     start.add_argument("--eval-episodes", type=_non_negative_int, default=4, help="evaluation episodes per epoch (default 4)")
@@ -597,6 +601,7 @@ def _league_config(args: argparse.Namespace):
                           workers=args.workers, local=args.local,
                           address=args.address, sampling=Sampling(args.sampling or recipe.get("sampling", "uniform")),
                           win_by=WinBy(args.win_by or recipe.get("win_by", "result")),
+                          win_rate_prior_games=args.win_rate_prior,
                           learner=learner, fixed=tuple(n.strip() for n in fixed if n.strip()),
                           eval_episodes=args.eval_episodes, seed=args.seed, pretrain_epochs=pretrain,
                           dashboard_host=args.dashboard_host, torch_threads=args.learner_threads,

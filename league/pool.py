@@ -14,8 +14,9 @@ oldest evicted, never a permanent entry).
 
 Opponent sampling per episode: uniform over the entries (thesis), or prioritised fictitious
 self-play (AlphaStar): weight f(P[learner beats opponent]) with f_hard(x) = (1 - x)^2 or
-f_var(x) = x (1 - x), P from a decayed win-rate table kept in the manifest (an opponent not
-met yet counts as P = 0.5). A draw counts half a win.
+f_var(x) = x (1 - x), P from a decayed win-rate table kept in the manifest, read with a few pseudo-games at
+P = 0.5 added (the league's `win_rate_prior_games`; an opponent not met yet counts as
+P = 0.5). A draw counts half a win.
 """
 
 from __future__ import annotations
@@ -88,8 +89,12 @@ class WinRate:
     wins: float = 0.0
     games: float = 0.0
 
-    def rate(self) -> float:
-        return self.wins / self.games if self.games > 0 else 0.5
+    def rate(self, prior_games: float = 0.0) -> float:
+        """The (decayed) share of wins, with `prior_games` pseudo-games at 0.5 added: one
+        lucky episode does not make an opponent beaten (P = 1, PFSP-hard weight 0, never
+        drawn again)."""
+        games = self.games + prior_games
+        return (self.wins + 0.5 * prior_games) / games if games > 0 else 0.5
 
 
 #: The weight of an opponent the learner beats with probability x, per sampling rule
@@ -242,16 +247,18 @@ class OpponentPool:
                 shutil.rmtree(folder, ignore_errors=True)
 
     # ------------------------------------------------------------------ sampling
-    def win_rate(self, entry_id: str) -> float:
-        return self.state.win_rates.get(entry_id, WinRate()).rate()
+    def win_rate(self, entry_id: str, prior_games: float = 0.0) -> float:
+        return self.state.win_rates.get(entry_id, WinRate()).rate(prior_games)
 
-    def probabilities(self, sampling: Sampling, candidates: list[PoolEntry] | None = None) -> np.ndarray:
+    def probabilities(self, sampling: Sampling, candidates: list[PoolEntry] | None = None,
+                      prior_games: float = 0.0) -> np.ndarray:
         entries = list(candidates if candidates is not None else self.state.entries)
-        return sampling_probabilities([self.win_rate(e.id) for e in entries], sampling)
+        return sampling_probabilities([self.win_rate(e.id, prior_games) for e in entries], sampling)
 
-    def sample(self, rng: np.random.Generator, sampling: Sampling, candidates: list[PoolEntry] | None = None) -> PoolEntry:
+    def sample(self, rng: np.random.Generator, sampling: Sampling, candidates: list[PoolEntry] | None = None,
+               prior_games: float = 0.0) -> PoolEntry:
         entries = list(candidates if candidates is not None else self.state.entries)
-        return entries[int(rng.choice(len(entries), p=self.probabilities(sampling, entries)))]
+        return entries[int(rng.choice(len(entries), p=self.probabilities(sampling, entries, prior_games)))]
 
     def record(self, entry_id: str, score: float, decay: float) -> None:
         """A finished episode against `entry_id`: score 1 win, 0.5 draw, 0 loss. Older

@@ -119,6 +119,12 @@ class LeagueConfig:
     win_by: WinBy = WinBy.RESULT
     """What beats an opponent in the win rates PFSP reads (`league.pool.WinBy`)."""
     win_rate_decay: float = 0.99
+    win_rate_prior_games: float = 2.0
+    """PFSP reads each opponent's win rate with this many pseudo-games at 0.5 added. Without
+    them one lucky episode set P = 1: in the recipe over CNP-B (seed 0, the brake) the
+    learner's one episode against `baseline-weak` in epoch 1, a 0:0 it won on the
+    opponent's fault, gave it PFSP-hard weight 0, and it was not drawn again in 18 epochs.
+    Runs from before this setting resume with 0."""
     publish_every: int = 50
     """Updates between weight publications to the workers."""
     eval_episodes: int = 4
@@ -158,6 +164,8 @@ class LeagueConfig:
             raise ValueError("pretrain-epochs and eval-episodes must be >= 0")
         if not 0.0 < self.win_rate_decay <= 1.0:
             raise ValueError(f"win_rate_decay must be in (0, 1], got {self.win_rate_decay}")
+        if not 0.0 <= self.win_rate_prior_games < float("inf"):
+            raise ValueError(f"win_rate_prior_games must be finite and >= 0, got {self.win_rate_prior_games}")
         algorithm(self.algo)  # an unknown algorithm is a ValueError here
         resolve_device(self.device)  # an unknown or absent device too
         if BASELINE_ID not in self.fixed:
@@ -180,7 +188,7 @@ class LeagueConfig:
     @classmethod
     def from_json(cls, obj: dict) -> LeagueConfig:
         try:
-            return from_json(cls, obj, missing={"learner": LEGACY_FIELDS})
+            return from_json(cls, obj, missing={"learner": LEGACY_FIELDS, "win_rate_prior_games": 0.0})
         except ValueError as exc:
             raise LeagueError(f"league.json holds an invalid league config ({exc})") from None
 
@@ -309,7 +317,7 @@ class League:
         cfg = self.config
         if learn:
             candidates = self._candidates()
-            plan = [(self._spec(self.pool.sample(self.rng, cfg.sampling, candidates)), int(self.rng.integers(2**31)))
+            plan = [(self._spec(self.pool.sample(self.rng, cfg.sampling, candidates, cfg.win_rate_prior_games)), int(self.rng.integers(2**31)))
                     for _ in range(cfg.episodes_per_call)]
         else:
             plan = [(OpponentSpec(BASELINE_ID), 10_000 + i) for i in range(cfg.eval_episodes)]

@@ -95,6 +95,30 @@ def test_episode_scores_by_result_and_by_goals():
     assert LeagueConfig.from_json(_parsed_league_config("--win-by", "goals").to_json()).win_by is WinBy.GOALS
 
 
+def test_pseudo_games_keep_one_lucky_episode_from_fading_an_opponent(tmp_path):
+    pool = OpponentPool.create(tmp_path / "pool", pool_size=4, fixed=("baseline", "baseline-weak"))
+    pool.record("baseline-weak", 1.0, decay=0.99)  # a 0:0 it lost on its own fault
+    for _ in range(20):
+        pool.record("baseline", 0.0, decay=0.99)
+    # Raw: P = 1, PFSP-hard weight 0, never drawn again.
+    assert pool.win_rate("baseline-weak") == 1.0
+    assert pool.probabilities(Sampling.PFSP_HARD)[1] == 0.0
+    # Two pseudo-games at 0.5: P = (1 + 1) / (1 + 2), weight (1/3)^2; against the baseline,
+    # games = sum of 0.99^k, k < 20, wins 0: P = 1 / (games + 2).
+    games = sum(0.99**k for k in range(20))
+    assert pool.win_rate("baseline-weak", prior_games=2.0) == pytest.approx(2 / 3)
+    assert pool.win_rate("baseline", prior_games=2.0) == pytest.approx(1 / (games + 2))
+    weights = np.array([(1 - 1 / (games + 2)) ** 2, 1 / 9])
+    np.testing.assert_allclose(pool.probabilities(Sampling.PFSP_HARD, prior_games=2.0), weights / weights.sum())
+    assert pool.win_rate("hold", prior_games=2.0) == 0.5  # not met yet
+    # The default is 2; a run from before the setting resumes with the raw rate.
+    assert _parsed_league_config().win_rate_prior_games == 2.0
+    assert _parsed_league_config("--win-rate-prior", "0").win_rate_prior_games == 0.0
+    legacy = _parsed_league_config().to_json()
+    del legacy["win_rate_prior_games"]
+    assert LeagueConfig.from_json(legacy).win_rate_prior_games == 0.0
+
+
 def test_the_progress_bars_total_grows_by_each_epochs_overshoot():
     from league.cli import expected_total_steps
 
@@ -263,6 +287,8 @@ def _tree(path: Path) -> list:
     (["--alpha-lr", "0"], "learning rate"),
     (["--n-step", "-1"], "positive integer"),
     (["--terminal-value", "serve"], "invalid choice"),
+    (["--win-rate-prior", "-1"], "pseudo-games"),
+    (["--win-rate-prior", "nan"], "pseudo-games"),
 ])
 def test_start_rejects_bad_flags(args, message, tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:
