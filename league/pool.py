@@ -14,9 +14,9 @@ oldest evicted, never a permanent entry).
 
 Opponent sampling per episode: uniform over the entries (thesis), or prioritised fictitious
 self-play (AlphaStar): weight f(P[learner beats opponent]) with f_hard(x) = (1 - x)^2 or
-f_var(x) = x (1 - x), P from a decayed win-rate table kept in the manifest, read with a few pseudo-games at
-P = 0.5 added (the league's `win_rate_prior_games`; an opponent not met yet counts as
-P = 0.5). A draw counts half a win.
+f_var(x) = x (1 - x), P from a decayed win-rate table kept in the manifest, read with a
+few pseudo-games at P = 0.5 added (the league's `win_rate_prior_games`; an opponent not met
+yet counts as P = 0.5). A draw counts half a win.
 """
 
 from __future__ import annotations
