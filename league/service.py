@@ -317,7 +317,8 @@ class League:
         cfg = self.config
         if learn:
             candidates = self._candidates()
-            plan = [(self._spec(self.pool.sample(self.rng, cfg.sampling, candidates, cfg.win_rate_prior_games)), int(self.rng.integers(2**31)))
+            plan = [(self._spec(self.pool.sample(self.rng, cfg.sampling, candidates, cfg.win_rate_prior_games)),
+                     int(self.rng.integers(2**31)))
                     for _ in range(cfg.episodes_per_call)]
         else:
             plan = [(OpponentSpec(BASELINE_ID), 10_000 + i) for i in range(cfg.eval_episodes)]

@@ -253,8 +253,9 @@ def brake(q: np.ndarray, q_dot: np.ndarray, q_ddot_max: np.ndarray, samples: int
     duration = max(float(np.max(np.abs(q_dot) / q_ddot_max)), C.CONTROL_DT_S)
     t = np.linspace(0.0, duration, samples)
     s = t[:, None]
-    q_ddot = np.broadcast_to(-q_dot / duration, (samples, C.N_JOINTS))
-    return _Plan(t, q + q_dot * s - 0.5 * (q_dot / duration) * s**2, q_dot * (1.0 - s / duration), q_ddot.copy())
+    deceleration = q_dot / duration
+    return _Plan(t, q + q_dot * s - 0.5 * deceleration * s**2, q_dot * (1.0 - s / duration),
+                 np.tile(-deceleration, (samples, 1)))
 
 
 def _hold(q: np.ndarray) -> _Plan:
