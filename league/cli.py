@@ -162,7 +162,9 @@ def _add_learner_flags(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--form", choices=tuple(f.value for f in TsacForm), default=None,
                         help="TSAC's value estimates: the thesis code's (default) or its literal equations")
     parser.add_argument("--option-frame", choices=tuple(f.value for f in OptionFrame), default=None,
-                        help="what an option names: the target point (table: thesis, default) or an offset from the puck")
+                        help="what an option names: the target point (table: thesis, default), an offset from the puck "
+                             "(puck), or an offset from the puck or, while it comes at the player, from where it will "
+                             "cross the defend line (intercept)")
     parser.add_argument("--low-level", choices=tuple(k.value for k in LowLevel), default=None,
                         help="what the options drive: atacom (default, options [x, y]) or cnpb (the shipped CNP-B "
                              "planner, options [x, y, rho, eta]; thesis Table 3.1)")

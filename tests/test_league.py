@@ -501,6 +501,8 @@ def test_the_fast_preset_sets_its_recipe_and_given_flags_win():
     assert cnpb.option_low == (-0.7, -0.9, -HIT_ANGLE_MAX_RAD, 0.0) and cnpb.option_high == (0.3, 0.9, HIT_ANGLE_MAX_RAD, 1.0)
     table = _parsed_league_config("--preset", "fast", "--low-level", "cnpb", "--option-frame", "table").learner
     assert table.option_frame is OptionFrame.TABLE and (table.option_low, table.option_high) == LowLevel.CNPB.option_box
+    intercept = _parsed_league_config("--preset", "fast", "--option-frame", "intercept").learner
+    assert intercept.option_frame is OptionFrame.INTERCEPT and (intercept.option_low, intercept.option_high) == OptionFrame.PUCK.option_box
 
 
 def test_a_puck_frame_league_runs_and_its_snapshots_act_in_that_frame(tmp_path):

@@ -1,4 +1,5 @@
-"""Options as offsets from the puck (`OptionFrame.PUCK`): the target they name, the inverse
+"""Options as offsets from the puck (`OptionFrame.PUCK`) or from an incoming puck's crossing
+of the defend line (`OptionFrame.INTERCEPT`): the target they name, the inverse
 the demonstrations use, the config's checks and the agent giving the low level the target —
 ATACOM's (x, y), and CNP-B's [x, y, rho, eta] whose (rho, eta) no frame changes."""
 
@@ -65,6 +66,7 @@ def test_option_for_target_inverts_option_target():
         low, high = frame.option_box
         for _ in range(100):
             obs = _obs(rng.uniform([0.5, -0.5], [2.5, 0.5]))
+            obs[3:5] = rng.uniform(-2.0, 2.0, size=2)  # incoming or not: both INTERCEPT anchors
             target = option_target(frame, obs, rng.uniform(low, high))  # a target the frame can name here
             option = option_for_target(frame, obs, target)
             assert (option >= np.array(low) - 1e-12).all() and (option <= np.array(high) + 1e-12).all()
@@ -89,9 +91,10 @@ class _Recording(AtacomController):
         return super().command(obs, option)
 
 
-def test_the_agent_gives_the_low_level_the_target_its_option_names():
-    low, high = OptionFrame.PUCK.option_box
-    config = TsacConfig(option_frame=OptionFrame.PUCK, option_low=low, option_high=high, hidden=(16, 16))
+@pytest.mark.parametrize("frame", [OptionFrame.PUCK, OptionFrame.INTERCEPT])
+def test_the_agent_gives_the_low_level_the_target_its_option_names(frame):
+    low, high = frame.option_box
+    config = TsacConfig(option_frame=frame, option_low=low, option_high=high, hidden=(16, 16))
     env = AirHockeyTaskEnv(TaskConfig(task=Task.GAME), HoldAgent())
     obs, _ = env.reset(seed=3)
     controller = _Recording()
@@ -99,7 +102,7 @@ def test_the_agent_gives_the_low_level_the_target_its_option_names():
     agent.reset(seed=0)
     for _ in range(20):
         action = agent.act(obs)
-        expected = option_target(OptionFrame.PUCK, obs, agent.last_option)
+        expected = option_target(frame, obs, agent.last_option)
         np.testing.assert_allclose(controller.given, expected)
         assert not np.allclose(controller.given, agent.last_option)  # an offset is not a target
         obs, *_ = env.step(action)
@@ -144,3 +147,44 @@ def test_a_puck_frame_cnpb_agent_gives_cnpb_the_target_and_plays_clean():
             obs, _ = env.reset(seed=4)
             agent.reset(seed=1)
     assert controller.plans > 0 and violations == 0  # the verified controller planned it all
+
+
+def _moving(puck_xy, puck_vel_xy):
+    obs = _obs(puck_xy)
+    obs[3:5] = puck_vel_xy
+    return obs
+
+
+def test_intercept_options_are_offsets_from_where_an_incoming_puck_crosses_the_defend_line():
+    from agents.baseline import BaselineSkill
+    from agents.tsac.option_frame import INTERCEPT_LINE_X, frame_anchor
+
+    assert INTERCEPT_LINE_X == BaselineSkill().defend_line_x  # the baseline's line, by design
+    # Hand-computed: a puck at (1.2, 0.1) coming straight at 1 m/s slides v0 (1 - exp(-c t)) / c
+    # (c = 0.5 1/s), so it covers the 0.4 m to x = 0.8 in t = -2 ln(0.8) = 0.446 s < 1.5 s, at y 0.1.
+    incoming = _moving([1.2, 0.1], [-1.0, 0.0])
+    np.testing.assert_allclose(frame_anchor(OptionFrame.INTERCEPT, incoming), [0.8, 0.1])
+    np.testing.assert_allclose(option_target(OptionFrame.INTERCEPT, incoming, [0.05, -0.2]), [0.85, -0.1])
+    np.testing.assert_allclose(option_target(OptionFrame.PUCK, incoming, [0.05, -0.2]), [1.25, -0.1])
+    # Angled: y at the crossing is the tracker's (bounce-aware) prediction, here off the rim.
+    from agents.baseline.tracker import TrackerConfig, predict_crossing
+    angled = _moving([1.3, 0.3], [-1.0, 1.0])
+    crossing = predict_crossing((1.3, 0.3), (-1.0, 1.0), 0.8, TrackerConfig(), horizon_s=1.5)
+    assert crossing.bounces == 1
+    np.testing.assert_allclose(frame_anchor(OptionFrame.INTERCEPT, angled), [0.8, crossing.y])
+    # Not coming: moving away, too slow, already past the line, or not reaching it within 1.5 s:
+    # the anchor is the puck, as in the puck frame.
+    for obs in (_moving([1.2, 0.1], [1.0, 0.0]), _moving([1.2, 0.1], [-0.15, 0.0]),
+                _moving([0.7, 0.1], [-1.0, 0.0]), _moving([2.3, 0.1], [-0.25, 0.0])):
+        np.testing.assert_allclose(frame_anchor(OptionFrame.INTERCEPT, obs), frame_anchor(OptionFrame.PUCK, obs))
+    # The anchor is continuous where the puck crosses the line: the crossing is the puck there.
+    at_line = frame_anchor(OptionFrame.INTERCEPT, _moving([0.8 + 1e-6, 0.1], [-1.0, 0.0]))
+    np.testing.assert_allclose(at_line, [0.8, 0.1], atol=1e-5)
+
+
+def test_an_intercept_frame_config_takes_the_offset_box():
+    with pytest.raises(ValueError, match="intercept frame"):
+        TsacConfig(option_frame=OptionFrame.INTERCEPT)
+    low, high = OptionFrame.INTERCEPT.option_box
+    assert (low, high) == OptionFrame.PUCK.option_box
+    assert TsacConfig(option_frame=OptionFrame.INTERCEPT, option_low=low, option_high=high).option_dim == 2

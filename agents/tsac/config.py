@@ -102,7 +102,8 @@ class TsacConfig:
     option_high: tuple[float, ...] = field(default_factory=lambda: C.GEOMETRY.option_high)
     option_frame: OptionFrame = OptionFrame.TABLE
     """What an option names (`OptionFrame`): the target itself (thesis), or an offset from the
-    puck (then option_low/high are the offset box, `OptionFrame.PUCK.option_box`)."""
+    puck or from where an incoming puck will cross the defend line (then option_low/high are
+    the offset box, `OptionFrame.PUCK.option_box`)."""
     low_level: LowLevel = LowLevel.ATACOM
     """The controller the options drive (`agents.hierarchical.low_level`): ATACOM with (x, y)
     options, or CNP-B with [x, y, ρ, η] (then option_low/high are the frame's (x, y) box and
@@ -188,8 +189,8 @@ class TsacConfig:
         if self.form is TsacForm.CODE and self.fixed_beta is None and self.adv_bonus == 0:
             raise ValueError("TsacForm.CODE clips the advantage to +- adv_clip x adv_bonus: adv_bonus 0 would stop "
                              "the termination learning; give adv_bonus > 0 or use TsacForm.LITERAL")
-        if self.option_frame is OptionFrame.PUCK and not all(l < 0 < h for l, h in zip(self.option_low[:2], self.option_high[:2])):
-            raise ValueError(f"an option box of offsets from the puck must contain 0 in (x, y), got {self.option_low}, "
+        if self.option_frame.is_offset and not all(l < 0 < h for l, h in zip(self.option_low[:2], self.option_high[:2])):
+            raise ValueError(f"an option box of offsets ({self.option_frame.value} frame) must contain 0 in (x, y), got {self.option_low}, "
                              f"{self.option_high} (OptionFrame.PUCK.option_box is the default offset box)")
         if self.low_level is LowLevel.CNPB and self.option_dim != 4:
             raise ValueError("the CNP-B low level takes 4-D options [x, y, rho, eta] (the target in either frame: "
