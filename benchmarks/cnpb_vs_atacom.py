@@ -43,6 +43,7 @@ def run(controller_name: str, rate: float, steps: int, seed: int, planner_path: 
     from agents.hierarchical.low_level import LowLevel
     from controllers.atacom import AtacomController
     from envs import constants as C
+    from envs.obs_layout import OBS_SIZE, Q_PART
     from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
     from agents import HoldAgent
 
@@ -65,8 +66,8 @@ def run(controller_name: str, rate: float, steps: int, seed: int, planner_path: 
     env = AirHockeyTaskEnv(TaskConfig(task=Task.GAME), HoldAgent())
     if cnpb:  # torch's first calls allocate and pick kernels: warm up before timing
         controller.reset(C.Q_HOME)
-        obs = np.zeros(20)
-        obs[6:13] = C.Q_HOME
+        obs = np.zeros(OBS_SIZE)
+        obs[Q_PART] = C.Q_HOME
         warm = np.random.default_rng(seed + 1)  # apart from the measured option sequence
         for _ in range(10):
             controller.command(obs, draw(warm))
@@ -77,7 +78,7 @@ def run(controller_name: str, rate: float, steps: int, seed: int, planner_path: 
     episode = 0
     while done_steps < steps:
         obs, _ = env.reset(seed=seed + episode)
-        controller.reset(obs[6:13].astype(float))
+        controller.reset(obs[Q_PART].astype(float))
         option = draw()
         done = False
         while not done and done_steps < steps:

@@ -42,6 +42,7 @@ from controllers.constraints import POSITION_INEQUALITY_ROWS, evaluate
 from controllers.kinematics import ArmKinematics
 from controllers.reference import JointReference
 from envs import constants as C
+from envs.obs_layout import OBS_SIZE, Q_DOT_PART, Q_PART
 
 _N = C.N_JOINTS
 
@@ -246,14 +247,14 @@ class AtacomController:
     def _manifold(self, obs: np.ndarray) -> _Manifold:
         """The constraint manifold at the controller's reference state."""
         obs = np.asarray(obs, dtype=float)
-        if obs.ndim != 1 or obs.shape[0] < 6 + 2 * _N:
+        if obs.ndim != 1 or obs.shape[0] < OBS_SIZE:
             raise ValueError(f"ATACOM needs the 20-float observation, got shape {obs.shape}")
         if not np.isfinite(obs).all():
             raise ValueError(f"ATACOM got a non-finite observation {obs.tolist()}")
         cfg = self.config
         # The controller integrates its own reference, which the env's interpolation and PD
         # track closely; it re-syncs to the measurement when the two drift apart.
-        q = self.reference.sync(obs[6 : 6 + _N], obs[6 + _N : 6 + 2 * _N])
+        q = self.reference.sync(obs[Q_PART], obs[Q_DOT_PART])
         ev = evaluate(self.kinematics, q, self._zeros)
         jac_eq = ev.ee_jacobian[2]
         g = ev.values[POSITION_INEQUALITY_ROWS] + self._margin

@@ -17,8 +17,6 @@ import numpy as np
 from envs import constants as C
 from envs.frames import wrap_angle
 
-PUCK_PART = slice(0, 6)
-
 
 @dataclass(frozen=True)
 class PuckNoise:

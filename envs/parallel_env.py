@@ -1,6 +1,7 @@
 """Two-player air hockey as a PettingZoo `ParallelEnv` (agents `home` and `away`).
 
-Observation (per agent, float32, its own base frame; thesis Table 4.3)
+Observation (per agent, float32, its own base frame; thesis Table 4.3; `envs.obs_layout`
+names each part)
     [0:3]   puck x, y (m), yaw (rad, wrapped to [-pi, pi))
     [3:6]   puck x_dot, y_dot (m/s), yaw rate (rad/s)
     [6:13]  joint positions q1..q7 (rad)
@@ -37,7 +38,8 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from envs import constants as C
-from envs.observation import PUCK_PART, PuckNoise, PuckObserver
+from envs.obs_layout import OBS_SIZE, OBS_SIZE_WITH_OPPONENT_EE, PUCK_PART
+from envs.observation import PuckNoise, PuckObserver
 from envs.physics import PROFILES, PhysicsProfile, RandomizeConfig, randomized
 from envs.rewards import REWARD_TERMS, RewardConfig, RewardEvents, reward_terms, total_reward
 from envs.rules import Outcome, next_server
@@ -45,11 +47,7 @@ from envs.serve import ServeConfig, sample_serve
 from envs.rules import StepEvents
 from envs.sim import AirHockeySim, SimConfig
 
-OBS_SIZE = 6 + 2 * C.N_JOINTS
 _ZERO_TERMS = dict.fromkeys(REWARD_TERMS, 0.0)
-OPPONENT_EE_SIZE = 3
-OBS_SIZE_WITH_OPPONENT_EE = OBS_SIZE + OPPONENT_EE_SIZE
-"""The observation with the opponent's end-effector appended (`EnvConfig.opponent_ee_in_obs`)."""
 
 
 def needs_opponent_ee(player) -> bool:

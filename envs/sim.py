@@ -33,6 +33,7 @@ from mujoco import rollout
 from envs import constants as C
 from envs.constraints import STATE_SIZE, constraint_values_from_state
 from envs.interpolation import HermiteBasis
+from envs.obs_layout import OBS_SIZE, PUCK_PART, Q_DOT_PART, Q_PART
 from envs.physics import PROFILES, PhysicsParams, PhysicsProfile, PhysicsWriter
 from envs.rules import Contact, Referee, RulesConfig, StepEvents
 from envs.scene import build_scene_model
@@ -280,12 +281,12 @@ class AirHockeySim:
         x, y, yaw = self._qpos[0:3].tolist()
         vx, vy, yaw_rate = self._qvel[0:3].tolist()
         home_x, away_x = C.BASE_POS_WORLD["home"][0], C.BASE_POS_WORLD["away"][0]
-        obs = np.empty((2, 6 + 2 * C.N_JOINTS), dtype=np.float32)
-        obs[:, 0:6] = [
+        obs = np.empty((2, OBS_SIZE), dtype=np.float32)
+        obs[:, PUCK_PART] = [
             [x - home_x, y, (yaw + math.pi) % _TWO_PI - math.pi, vx, vy, yaw_rate],
             [away_x - x, -y, yaw % _TWO_PI - math.pi, -vx, -vy, yaw_rate],
         ]
-        obs[:, 6:] = self._robot_state[:, : 2 * C.N_JOINTS]
+        obs[:, Q_PART.start : Q_DOT_PART.stop] = self._robot_state[:, : 2 * C.N_JOINTS]
         return obs
 
     def opponent_ee_pos(self) -> np.ndarray:

@@ -26,6 +26,7 @@ import gymnasium
 import numpy as np
 
 from envs import constants as C
+from envs.obs_layout import PUCK_VEL_XY, PUCK_X
 from envs.parallel_env import AirHockeyParallelEnv, EnvConfig, observation_for
 from envs.serve import ServeMode
 
@@ -123,14 +124,14 @@ class AirHockeyTaskEnv(gymnasium.Env):
 
     def _success(self, obs: np.ndarray, events) -> tuple[bool, bool]:
         """(success, task over) after this step."""
-        in_opponent_half = float(obs[0]) > C.GEOMETRY.centre_x_robot
+        in_opponent_half = float(obs[PUCK_X]) > C.GEOMETRY.centre_x_robot
         task = self.config.task
         if task is Task.HIT:
             return in_opponent_half, in_opponent_half
         if task is Task.DEFEND:
             if events.scorer is not None:
                 return events.scorer == self.side, True
-            speed = float(np.hypot(obs[3], obs[4]))
+            speed = float(np.hypot(*obs[PUCK_VEL_XY]))
             stopped = not in_opponent_half and speed < self.config.stopped_speed
             achieved = self._touched and (in_opponent_half or stopped)
             return achieved, achieved

@@ -185,7 +185,7 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
     from agents.hierarchical.low_level import LowLevel
     from agents.tsac import TerminalValue, TsacConfig, TsacForm
     from agents.tsac.option_frame import OptionFrame, option_box
-    from envs.parallel_env import OBS_SIZE_WITH_OPPONENT_EE
+    from envs.obs_layout import OBS_SIZE_WITH_OPPONENT_EE
 
     overrides: dict = {"fixed_beta": args.beta} if hasattr(args, "beta") else {}
     if args.warmup is not None:

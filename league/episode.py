@@ -16,6 +16,7 @@ from collections.abc import Callable
 import numpy as np
 
 from envs import constants as C
+from envs.obs_layout import PUCK_X
 from envs.rewards import REWARD_TERMS
 
 
@@ -161,7 +162,7 @@ def play_episode(env, agent, seed: int, options: dict | None = None,
     `on_transition(obs, choice, reward, next_obs, terminated)` after every step."""
     obs, _ = env.reset(seed=seed, options=options)
     agent.reset(seed=seed + 7)
-    tally = EpisodeTally(env.config.side, float(obs[0]))
+    tally = EpisodeTally(env.config.side, float(obs[PUCK_X]))
     done, info = False, {}
     while not done:
         if before_act is not None:
@@ -173,7 +174,7 @@ def play_episode(env, agent, seed: int, options: dict | None = None,
         next_obs, reward, terminated, truncated, info = env.step(action)
         if on_transition is not None:
             on_transition(obs, choice, reward, next_obs, terminated)
-        tally.add_step(info, reward, choice, float(next_obs[0]))
+        tally.add_step(info, reward, choice, float(next_obs[PUCK_X]))
         obs = next_obs
         done = terminated or truncated
     tally.finish(info)

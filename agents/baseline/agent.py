@@ -29,8 +29,8 @@ from agents.baseline.tracker import PuckTracker, TrackerConfig, predict_position
 from controllers.hitting import HittingLPError, max_hitting_velocity
 from controllers.kinematics import ArmKinematics, IKError
 from envs import constants as C
+from envs.obs_layout import OBS_SIZE, OBS_SIZE_WITH_OPPONENT_EE, OPPONENT_EE_XY, PUCK_XY, Q_DOT_PART, Q_PART
 
-_N = C.N_JOINTS
 OWN_HALF_X = C.GEOMETRY.centre_x_robot  # robot-frame x of the centre line (1.51 m)
 
 
@@ -185,15 +185,15 @@ class BaselineAgent:
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=float)
-        if obs.ndim != 1 or obs.shape[0] < 6 + 2 * _N or not np.isfinite(obs).all():
+        if obs.ndim != 1 or obs.shape[0] < OBS_SIZE or not np.isfinite(obs).all():
             raise ValueError(f"baseline needs a finite 20- or 23-float observation, got {obs}")
         # The opponent's end-effector, where the env provides it (`EnvConfig.opponent_ee_in_obs`).
-        with_defender = self.config.shoot_against_defender and obs.shape[0] >= 6 + 2 * _N + 3
+        with_defender = self.config.shoot_against_defender and obs.shape[0] >= OBS_SIZE_WITH_OPPONENT_EE
         if not self._lined_up:  # a committed hit keeps the shot it was lined up for
-            self._defender = obs[6 + 2 * _N : 6 + 2 * _N + 2].copy() if with_defender else None
+            self._defender = obs[OPPONENT_EE_XY].copy() if with_defender else None
         skill = self.config.skill
-        q = obs[6 : 6 + _N]
-        puck_obs = obs[0:2].copy()
+        q = obs[Q_PART]
+        puck_obs = obs[PUCK_XY].copy()
         if skill.observation_noise > 0:
             puck_obs += self._rng.normal(0.0, skill.observation_noise, 2)
         self._delay.append(puck_obs)
@@ -214,7 +214,7 @@ class BaselineAgent:
         # Only a hit runs at the QP's full joint speeds; other moves keep a margin, so the arm's
         # overshoot when it brakes out of a fast hit stays inside the limits.
         speed_scale = 1.0 if self._lined_up else self.config.move_speed_scale
-        return self.qp.command(q, obs[6 + _N : 6 + 2 * _N], p_des, v_des, self._q_rest, speed_scale)
+        return self.qp.command(q, obs[Q_DOT_PART], p_des, v_des, self._q_rest, speed_scale)
 
     # ------------------------------------------------------------------ modes
     def _wanted_mode(self, puck: np.ndarray, puck_vel: np.ndarray, ee_pos: np.ndarray) -> tuple[Mode, bool]:

@@ -14,8 +14,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from controllers.base import Controller
-from envs import constants as C
-from envs.parallel_env import OBS_SIZE, OBS_SIZE_WITH_OPPONENT_EE
+from envs.obs_layout import OBS_SIZE, OBS_SIZE_WITH_OPPONENT_EE, Q_PART
 
 
 @runtime_checkable
@@ -50,7 +49,7 @@ class HierarchicalAgent:
             raise ValueError(f"{self.name}: observation must have at least {width} floats, got shape {obs.shape}")
         obs = obs[:width]
         if self._fresh:  # the controller starts from the arm's state at the episode's start
-            self.controller.reset(obs[6 : 6 + C.N_JOINTS].astype(float))
+            self.controller.reset(obs[Q_PART].astype(float))
             self._fresh = False
         choose = getattr(self.policy, "choose", None)
         choice = choose(obs) if choose is not None else None

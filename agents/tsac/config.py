@@ -10,7 +10,7 @@ import torch
 from agents.hierarchical.low_level import LowLevel
 from agents.tsac.option_frame import OptionFrame
 from envs import constants as C
-from envs.parallel_env import OBS_SIZE, OBS_SIZE_WITH_OPPONENT_EE
+from envs.obs_layout import OBS_SIZE, OBS_SIZE_WITH_OPPONENT_EE
 
 
 class EntropyBonus(enum.Enum):

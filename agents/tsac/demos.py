@@ -19,9 +19,7 @@ from dataclasses import dataclass
 from agents.rl.nstep import rows_to_batch
 from agents.rl.replay import Batch
 from agents.tsac.option_frame import OptionFrame, option_for_target
-
-Q_PART = slice(6, 13)
-"""The joint positions q1..q7 in an observation (DESIGN.md, thesis Table 4.3)."""
+from envs.obs_layout import Q_PART
 
 
 @dataclass(frozen=True)

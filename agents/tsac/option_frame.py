@@ -32,11 +32,7 @@ import numpy as np
 
 from agents.baseline.tracker import TrackerConfig, predict_crossing
 from envs import constants as C
-
-PUCK_XY = slice(0, 2)
-"""The observed puck (x, y), robot frame, in an observation (thesis Table 4.3)."""
-PUCK_VEL_XY = slice(3, 5)
-"""The observed puck velocity (x_dot, y_dot), robot frame, m/s."""
+from envs.obs_layout import PUCK_VEL_XY, PUCK_XY
 
 PUCK_OFFSET_LOW: tuple[float, float] = (-0.7, -0.9)
 """Offset box (m): from the box's front edge (x 1.31) back to its rear (0.61), and from

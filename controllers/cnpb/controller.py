@@ -41,8 +41,7 @@ from controllers.hitting import HittingLPError, max_hitting_velocity
 from controllers.kinematics import ArmKinematics, IKConfig, IKError
 from envs import constants as C
 from envs.constraints import N_CONSTRAINTS, constraint_slices
-
-Q_PART = slice(6, 6 + C.N_JOINTS)
+from envs.obs_layout import Q_PART
 _GOAL_IK = IKConfig(max_iterations=60)
 
 
