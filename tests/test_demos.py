@@ -7,9 +7,10 @@ import torch
 from agents import HoldAgent
 from agents.rl.replay import Batch
 from agents.tsac import TsacConfig, TsacLearner
-from agents.tsac.demos import Q_PART, DemoConfig, collect_demos
+from agents.tsac.demos import DemoConfig, collect_demos
 from agents.tsac.losses import bc_loss
 from controllers.kinematics import ArmKinematics
+from envs.obs_layout import Q_PART
 from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
 
 

@@ -8,6 +8,7 @@ from pettingzoo.utils import parallel_to_aec
 from agents import HoldAgent, RandomWalkAgent
 from envs import REWARD_TERMS, AirHockeyParallelEnv, EnvConfig, RewardConfig, ServeConfig, ServeMode
 from envs import constants as C
+from envs import obs_layout as L
 from envs.rendering import rendering_available
 
 
@@ -116,12 +117,17 @@ def test_the_fault_term_goes_to_the_player_who_faults():
     assert totals == {"home": 0.0, "away": -50.0}
 
 
-def test_mirrored_state_gives_identical_observations():
+def _staging_env(seed):
+    """An env with the opponent's end-effector observed, and arm states (q, q_dot), (2, 7)
+    each, near home to stage."""
     env = AirHockeyParallelEnv(EnvConfig(opponent_ee_in_obs=True))
     env.reset(seed=0)
-    rng = np.random.default_rng(1)
-    q = C.Q_HOME + rng.normal(0, 0.2, (2, C.N_JOINTS))
-    q_dot = rng.normal(0, 0.3, (2, C.N_JOINTS))
+    rng = np.random.default_rng(seed)
+    return env, C.Q_HOME + rng.normal(0, 0.2, (2, C.N_JOINTS)), rng.normal(0, 0.3, (2, C.N_JOINTS))
+
+
+def test_mirrored_state_gives_identical_observations():
+    env, q, q_dot = _staging_env(1)
     puck, puck_vel, yaw = np.array([-0.31, 0.17]), np.array([0.8, -0.4]), 0.7
 
     def observe(swap):
@@ -137,6 +143,26 @@ def test_mirrored_state_gives_identical_observations():
     # Everything but the wrapped yaw is bit-identical.
     keep = [i for i in range(original["home"].size) if i != 2]
     np.testing.assert_array_equal(original["home"][keep], mirrored["away"][keep])
+
+
+def test_each_named_part_of_the_observation_holds_what_it_names():
+    env, q, q_dot = _staging_env(2)
+    env.sim.set_arms(q, q_dot)
+    env.sim.set_puck(np.array([-0.31, 0.17]), np.array([0.8, -0.4]), yaw=0.7)
+    home = env._observations()["home"]
+    assert home.shape == (L.OBS_SIZE_WITH_OPPONENT_EE,)
+    # Home's frame is the world moved to home's base (x along the table, toward away).
+    home_base_x = C.BASE_POS_WORLD["home"][0]
+    np.testing.assert_allclose(home[L.PUCK_XY], [-0.31 - home_base_x, 0.17], atol=1e-6)
+    assert home[L.PUCK_X] == home[L.PUCK_XY][0]
+    np.testing.assert_allclose(home[L.PUCK_VEL_XY], [0.8, -0.4], atol=1e-6)
+    np.testing.assert_allclose(home[L.Q_PART], q[0], atol=1e-6)
+    np.testing.assert_allclose(home[L.Q_DOT_PART], q_dot[0], atol=1e-6)
+    np.testing.assert_allclose(home[L.OPPONENT_EE_PART], env.sim.opponent_ee_pos()[0], atol=1e-6)
+    np.testing.assert_array_equal(home[L.OPPONENT_EE_XY], home[L.OPPONENT_EE_PART][:2])
+    # The parts tile the observation: no float is named twice or left unnamed.
+    parts = (L.PUCK_PART, L.Q_PART, L.Q_DOT_PART, L.OPPONENT_EE_PART)
+    assert [(p.start, p.stop) for p in parts] == [(0, 6), (6, 13), (13, 20), (20, 23)]
 
 
 def test_one_policy_plays_either_side_unchanged():

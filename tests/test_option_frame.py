@@ -7,17 +7,27 @@ import numpy as np
 import pytest
 
 from agents import HoldAgent
+from agents.baseline import BaselineSkill
+from agents.baseline.tracker import TrackerConfig, predict_crossing
 from agents.hierarchical import HierarchicalAgent
 from agents.hierarchical.low_level import HIT_ANGLE_MAX_RAD, LowLevel
 from agents.tsac import TsacConfig
-from agents.tsac.demos import Q_PART, DemoConfig, collect_demos
-from agents.tsac.option_frame import OptionFrame, option_box, option_for_target, option_target
+from agents.tsac.demos import DemoConfig, collect_demos
+from agents.tsac.option_frame import (
+    INTERCEPT_LINE_X,
+    OptionFrame,
+    frame_anchor,
+    option_box,
+    option_for_target,
+    option_target,
+)
 from agents.tsac.policy import ActingMode, new_policy
 from controllers.atacom import AtacomController
 from controllers.cnpb.controller import CnpbController
 from controllers.cnpb.shipped import load_shipped_planner
 from controllers.kinematics import ArmKinematics
 from envs import constants as C
+from envs.obs_layout import PUCK_VEL_XY, Q_PART
 from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
 
 LOW, HIGH = np.array(C.GEOMETRY.option_low), np.array(C.GEOMETRY.option_high)
@@ -151,14 +161,11 @@ def test_a_puck_frame_cnpb_agent_gives_cnpb_the_target_and_plays_clean():
 
 def _moving(puck_xy, puck_vel_xy):
     obs = _obs(puck_xy)
-    obs[3:5] = puck_vel_xy
+    obs[PUCK_VEL_XY] = puck_vel_xy
     return obs
 
 
 def test_intercept_options_are_offsets_from_where_an_incoming_puck_crosses_the_defend_line():
-    from agents.baseline import BaselineSkill
-    from agents.tsac.option_frame import INTERCEPT_LINE_X, frame_anchor
-
     assert INTERCEPT_LINE_X == BaselineSkill().defend_line_x  # the baseline's line, by design
     # Hand-computed: a puck at (1.2, 0.1) coming straight at 1 m/s slides v0 (1 - exp(-c t)) / c
     # (c = 0.5 1/s), so it covers the 0.4 m to x = 0.8 in t = -2 ln(0.8) = 0.446 s < 1.5 s, at y 0.1.
@@ -167,7 +174,6 @@ def test_intercept_options_are_offsets_from_where_an_incoming_puck_crosses_the_d
     np.testing.assert_allclose(option_target(OptionFrame.INTERCEPT, incoming, [0.05, -0.2]), [0.85, -0.1])
     np.testing.assert_allclose(option_target(OptionFrame.PUCK, incoming, [0.05, -0.2]), [1.25, -0.1])
     # Angled: y at the crossing is the tracker's (bounce-aware) prediction, here off the rim.
-    from agents.baseline.tracker import TrackerConfig, predict_crossing
     angled = _moving([1.3, 0.3], [-1.0, 1.0])
     crossing = predict_crossing((1.3, 0.3), (-1.0, 1.0), 0.8, TrackerConfig(), horizon_s=1.5)
     assert crossing.bounces == 1
