@@ -3,7 +3,7 @@
 The one definition of the layout: the env writes it, and agents, controllers, tasks and the
 league read it through these names instead of bare indices.
 
-    [0:3]   puck x, y (m), yaw (rad)          PUCK_PART = [0:6], PUCK_XY = [0:2]
+    [0:3]   puck x, y (m), yaw (rad, [-pi, pi)) PUCK_PART = [0:6], PUCK_XY = [0:2]
     [3:6]   puck x_dot, y_dot (m/s), yaw rate  PUCK_VEL_XY = [3:5]
     [6:13]  joint positions q1..q7 (rad)       Q_PART
     [13:20] joint velocities (rad/s)           Q_DOT_PART

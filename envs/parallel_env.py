@@ -1,12 +1,8 @@
 """Two-player air hockey as a PettingZoo `ParallelEnv` (agents `home` and `away`).
 
-Observation (per agent, float32, its own base frame; thesis Table 4.3; `envs.obs_layout`
-names each part)
-    [0:3]   puck x, y (m), yaw (rad, wrapped to [-pi, pi))
-    [3:6]   puck x_dot, y_dot (m/s), yaw rate (rad/s)
-    [6:13]  joint positions q1..q7 (rad)
-    [13:20] joint velocities (rad/s)
-    [20:23] opponent end-effector x, y, z (m) — only with `EnvConfig.opponent_ee_in_obs`
+Observation (per agent, float32, its own base frame; thesis Table 4.3): the layout in
+`envs.obs_layout` — the puck (x, y, yaw wrapped to [-pi, pi), and their rates), q1..q7,
+q_dot1..q_dot7, and the opponent's end-effector with `EnvConfig.opponent_ee_in_obs`.
 The away robot is turned 180 degrees, so a state and its mirror give identical observations
 and one policy plays either side unchanged.
 
