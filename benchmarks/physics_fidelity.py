@@ -8,13 +8,15 @@ strikes of a resting puck at 0.5, 1.0 and 1.5 m/s, free-flight decay along x and
 spin a bounce gives. Each profile's medians are printed beside the two reference columns
 (shared/DESIGN.md); `--json` prints, per profile, the medians under the keys
 rim_normal_restitution, rim_tangential_ratio, mallet_out_in_ratio, decay_x_per_s,
-decay_y_per_s and the per-case values.
+decay_y_per_s and the per-case values. Then what the decay means for a game: straight shots
+from the serve's range at the opponent's goal, and the speed each arrives with (`shot_cases`).
 """
 from __future__ import annotations
 
 import argparse
 import json
 import math
+from dataclasses import asdict
 
 import envs  # noqa: F401  (MUJOCO_GL before mujoco)
 from envs import physics_probe as probe
@@ -37,13 +39,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
     args = parser.parse_args(argv)
     profiles = list(PhysicsProfile) if args.profile == "all" else [PhysicsProfile(args.profile)]
-    reports = {}
+    reports, shots = {}, {}
     for profile in profiles:
         sim = AirHockeySim(physics=PROFILES[profile])
         reports[profile.value] = probe.measure(sim)
+        shots[profile.value] = probe.shot_reaches(sim)
         sim.close()
     if args.json:
-        print(json.dumps({name: r.to_json() for name, r in reports.items()}, indent=2))
+        print(json.dumps({name: {**r.to_json(), "shot_cases": [asdict(c) for c in shots[name]]}
+                          for name, r in reports.items()}, indent=2))
         return 0
     names = list(reports)
     print(f"{'figure':24s}{'challenge sim':>15s}{'real table':>12s}" + "".join(f"{n:>13s}" for n in names))
@@ -58,6 +62,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name}: strikes (commanded m/s: mallet at contact, puck out, ratio)")
         for s in report.strikes:
             print(f"  {s.commanded_m_s:3.1f}: {s.mallet_speed_m_s:6.3f} {s.puck_speed_m_s:6.3f} {s.out_in_ratio:6.3f}")
+        print(f"{name}: straight shots at the goal (from x m, home's frame; speed m/s: speed at the goal, "
+              f"or where it stopped)")
+        for x in sorted({c.start_x_robot for c in shots[name]}):
+            cells = [f"{c.speed_m_s:4.2f} -> " + (f"{c.arrival_speed_m_s:4.2f}" if c.arrival_speed_m_s is not None
+                                                  else f"stop at {c.stop_x_robot:4.2f}")
+                     for c in shots[name] if c.start_x_robot == x]
+            print(f"  {x:4.2f}: " + "   ".join(cells))
     return 0
 
 

@@ -182,6 +182,46 @@ def free_flight_decay(sim: AirHockeySim, axis: int, speed_m_s: float = 1.0, dura
     return float(-math.log(sim.puck_vel_world[axis] / speed_m_s) / (steps * C.CONTROL_DT_S))
 
 
+# --------------------------------------------------------------------------- shot reach
+SHOT_STARTS_X_ROBOT = (0.81, 1.06, 1.31)
+"""Where a straight shot starts, home's frame (m): the REST serve's x range and its middle."""
+SHOT_SPEEDS_M_S = (0.6, 0.95, 1.5, 2.1)
+"""From slow, through the learned agents' median strike (~0.95), to the baseline's (~2.1)."""
+
+
+@dataclass(frozen=True)
+class ShotReach:
+    start_x_robot: float
+    speed_m_s: float
+    arrival_speed_m_s: float | None
+    """The puck's speed when its edge reaches the opponent's end rim, where a goal crosses;
+    None where it stops short."""
+    stop_x_robot: float | None
+    """Where it came to rest (home's frame, m); None where it arrived."""
+
+
+def shot_reach(sim: AirHockeySim, start_x_robot: float, speed_m_s: float, max_s: float = 20.0) -> ShotReach:
+    """Send the puck from `start_x_robot` on home's axis straight at the opponent's goal at
+    `speed_m_s`, the arms aside: does it get there, and how fast? (With free-flight decay c
+    per second a puck loses c m/s per metre it travels.)"""
+    g = C.GEOMETRY
+    start = np.array([start_x_robot - g.base_x, 0.0])
+    sim.reset(_serve(start, (speed_m_s, 0.0)), arm_q=ARMS_ASIDE_Q)
+    hold = _hold(ARMS_ASIDE_Q)
+    arrival_x_world = g.half_length - g.puck_radius
+    for _ in range(int(max_s / C.CONTROL_DT_S)):
+        sim.step(hold)
+        if sim.puck_pos_world[0] >= arrival_x_world:
+            return ShotReach(start_x_robot, speed_m_s, float(sim.puck_vel_world[0]), None)
+        if np.hypot(*sim.puck_vel_world) < 0.005:  # 0.01 m of travel left at c = 0.5
+            break
+    return ShotReach(start_x_robot, speed_m_s, None, float(sim.puck_pos_world[0] + g.base_x))
+
+
+def shot_reaches(sim: AirHockeySim, starts=SHOT_STARTS_X_ROBOT, speeds=SHOT_SPEEDS_M_S) -> tuple[ShotReach, ...]:
+    return tuple(shot_reach(sim, x, v) for x in starts for v in speeds)
+
+
 # --------------------------------------------------------------------------- report
 @dataclass(frozen=True)
 class FidelityReport:

@@ -58,6 +58,28 @@ def test_strikes_are_faster_than_the_mallet_and_head_on_bounces_do_not_spin(repo
             assert abs(bounce.spin_after_rad_s) > 1.0
 
 
+@pytest.mark.parametrize("profile", list(PhysicsProfile), ids=lambda p: p.value)
+def test_a_straight_shot_loses_the_decay_rate_in_m_s_per_metre_it_travels(profile):
+    """dv/dt = -c v means dv/dx = -c: hand-computed arrival speeds at the opponent's goal, or
+    the rest point v0 / c beyond the start where that is short of it."""
+    c = TARGETS[profile]["decay_x_per_s"]
+    g = C.GEOMETRY
+    arrival_x_robot = g.base_x + g.half_length - g.puck_radius  # 2.45235
+    sim = AirHockeySim(physics=PROFILES[profile])
+    try:
+        for start, speed in ((1.06, 1.5), (1.31, 0.95), (0.81, 0.6)):
+            shot = probe.shot_reach(sim, start, speed)
+            expected = speed - c * (arrival_x_robot - start)
+            if expected > 0.02:
+                assert shot.stop_x_robot is None
+                assert shot.arrival_speed_m_s == pytest.approx(expected, abs=0.03), shot
+            else:
+                assert shot.arrival_speed_m_s is None
+                assert shot.stop_x_robot == pytest.approx(start + speed / c, abs=0.03), shot
+    finally:
+        sim.close()
+
+
 def test_the_scene_files_hold_the_default_profile():
     """The MJCF's own contact values are the `challenge` profile's, so the model opened in a
     viewer plays like the env."""
