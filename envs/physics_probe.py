@@ -205,6 +205,11 @@ def shot_reach(sim: AirHockeySim, start_x_robot: float, speed_m_s: float, max_s:
     `speed_m_s`, the arms aside: does it get there, and how fast? (With free-flight decay c
     per second a puck loses c m/s per metre it travels.)"""
     g = C.GEOMETRY
+    if not speed_m_s > 0.0:
+        raise ValueError(f"a shot needs a positive speed, got {speed_m_s}")
+    if not g.own_end_x_robot + g.puck_radius <= start_x_robot < g.centre_x_robot:
+        raise ValueError(f"a shot starts in home's half, x in [{g.own_end_x_robot + g.puck_radius:.3f}, "
+                         f"{g.centre_x_robot}) m, got {start_x_robot}")
     start = np.array([start_x_robot - g.base_x, 0.0])
     sim.reset(_serve(start, (speed_m_s, 0.0)), arm_q=ARMS_ASIDE_Q)
     hold = _hold(ARMS_ASIDE_Q)

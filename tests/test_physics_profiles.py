@@ -76,6 +76,9 @@ def test_a_straight_shot_loses_the_decay_rate_in_m_s_per_metre_it_travels(profil
             else:
                 assert shot.arrival_speed_m_s is None
                 assert shot.stop_x_robot == pytest.approx(start + speed / c, abs=0.03), shot
+        for start, speed in ((1.06, 0.0), (1.06, float("nan")), (1.6, 1.0), (0.5, 1.0)):
+            with pytest.raises(ValueError, match="shot"):
+                probe.shot_reach(sim, start, speed)
     finally:
         sim.close()
 
