@@ -1,6 +1,6 @@
 """Measurements of the table's physics in the sim itself, with no agents: rim bounces, mallet
-strikes and free flight, each staged by setting the puck's state directly and (for strikes)
-driving one mallet along a scripted joint trajectory.
+strikes, free flight and straight shots at the goal, each staged by setting the puck's state
+directly and (for strikes) driving one mallet along a scripted joint trajectory.
 
 The figures are those the 2023 challenge simulator and the identified real table are
 described by (shared/DESIGN.md): the share of the normal and of the tangential speed a rim
