@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from envs import constants as C
+from envs.frames import position_robot_to_world, position_world_to_robot
 from envs.serve import Serve
 from envs.sim import AirHockeySim
 
@@ -194,8 +195,8 @@ class ShotReach:
     start_x_robot: float
     speed_m_s: float
     arrival_speed_m_s: float | None
-    """The puck's speed when its edge reaches the opponent's end rim, where a goal crosses;
-    None where it stops short."""
+    """The puck's speed when its edge reaches the opponent's end line (its centre then
+    0.03 m short of scoring); None where it stops short."""
     stop_x_robot: float | None
     """Where it came to rest (home's frame, m); None where it arrived."""
 
@@ -210,7 +211,7 @@ def shot_reach(sim: AirHockeySim, start_x_robot: float, speed_m_s: float, max_s:
     if not g.own_end_x_robot + g.puck_radius <= start_x_robot < g.centre_x_robot:
         raise ValueError(f"a shot starts in home's half, x in [{g.own_end_x_robot + g.puck_radius:.3f}, "
                          f"{g.centre_x_robot}) m, got {start_x_robot}")
-    start = np.array([start_x_robot - g.base_x, 0.0])
+    start = position_robot_to_world(np.array([start_x_robot, 0.0]), "home")
     sim.reset(_serve(start, (speed_m_s, 0.0)), arm_q=ARMS_ASIDE_Q)
     hold = _hold(ARMS_ASIDE_Q)
     arrival_x_world = g.half_length - g.puck_radius
@@ -220,7 +221,7 @@ def shot_reach(sim: AirHockeySim, start_x_robot: float, speed_m_s: float, max_s:
             return ShotReach(start_x_robot, speed_m_s, float(sim.puck_vel_world[0]), None)
         if np.hypot(*sim.puck_vel_world) < 0.005:  # 0.01 m of travel left at c = 0.5
             break
-    return ShotReach(start_x_robot, speed_m_s, None, float(sim.puck_pos_world[0] + g.base_x))
+    return ShotReach(start_x_robot, speed_m_s, None, float(position_world_to_robot(sim.puck_pos_world, "home")[0]))
 
 
 def shot_reaches(sim: AirHockeySim, starts=SHOT_STARTS_X_ROBOT, speeds=SHOT_SPEEDS_M_S) -> tuple[ShotReach, ...]:

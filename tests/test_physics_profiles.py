@@ -64,7 +64,7 @@ def test_a_straight_shot_loses_the_decay_rate_in_m_s_per_metre_it_travels(profil
     the rest point v0 / c beyond the start where that is short of it."""
     c = TARGETS[profile]["decay_x_per_s"]
     g = C.GEOMETRY
-    arrival_x_robot = g.base_x + g.half_length - g.puck_radius  # 2.45235
+    arrival_x_robot = g.opponent_end_x_robot - g.puck_radius  # 2.45235
     sim = AirHockeySim(physics=PROFILES[profile])
     try:
         for start, speed in ((1.06, 1.5), (1.31, 0.95), (0.81, 0.6)):
