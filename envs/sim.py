@@ -301,7 +301,7 @@ class AirHockeySim:
 
     # ------------------------------------------------------------------ step
     def step(self, commands: np.ndarray) -> StepResult:
-        """Advance one control step. `commands` is (2, 2, 7): [robot][q_des, q_dot_des].
+        """Advance one control step. `commands` is (2, 2, 7): `[robot][q_des, q_dot_des]`.
 
         Written with ufuncs, operators and plain slices rather than numpy's slower function
         wrappers: this runs once per control step and its cost is the env's Python overhead.

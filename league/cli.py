@@ -1,19 +1,14 @@
 """`league`: the command line of the air hockey league.
 
-    league play A B [--steps N] [--seed S] [--video out.mp4] [--video-size WxH] [--camera broadcast|top]
-                    [--snapshot out.png] [--json]
-    league tournament [--agents all|A,B,...] [--steps N] [--seeds K] [--workers W] [--out DIR] [--local]
-    league train --task hit|defend|game [--opponent NAME] [--algo tsac|sac] [--steps N] [--run-dir DIR]
-                 [--beta learned|fixed:B] [--seed S] [--warmup N] [--utd R] [--demos N] [--resume DIR]
-    league plot RUN_DIR [--out PNG]
-    league start [--pool-size 4] [--preset P] [--epochs N] [--steps-per-epoch N] [--workers N]
-                 [--fixed A,B,...] [--learner-threads T] [--address ADDR] [--run-dir DIR] [--resume] [--local]
-    league status [--run-dir DIR]
-    league pool list [--run-dir DIR]
-    league zoo list
+    league start [--pool-size 4] [--preset P] ...     train by self-play (the league service)
+    league train --task hit|defend|game ...           train on one task against a fixed opponent
+    league play A B [--steps N] [--video out.mp4]     a match between two agents
+    league tournament [--agents all|A,B,...]          round robin with ratings
+    league status | pool list | zoo list | plot RUN_DIR | cnpb train|eval
 
-The CLI is the only place that parses flags; every command builds a frozen config and calls
-library code.
+The flags live in `league.cli_parser` (and the documentation's CLI reference is rendered
+from it); this module runs the commands. The CLI is the only place that parses flags; every
+command builds a frozen config and calls library code.
 """
 
 from __future__ import annotations
@@ -26,92 +21,7 @@ import sys
 from dataclasses import asdict, replace
 from pathlib import Path
 
-
-def _int_at_least(minimum: int, what: str):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a {what} integer, got {text!r}") from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(f"expected a {what} integer, got {value}")
-        return value
-
-    return parse
-
-
-_positive_int = _int_at_least(1, "positive")
-_non_negative_int = _int_at_least(0, "non-negative")
-
-
-def _path_ending(suffixes: tuple[str, ...], what: str):
-    """An argparse type: a path whose suffix is one of `suffixes`."""
-    def parse(text: str) -> Path:
-        path = Path(text)
-        if path.suffix.lower() not in suffixes:
-            raise argparse.ArgumentTypeError(f"{what} must end in {' or '.join(suffixes)}, got {text!r}")
-        return path
-
-    return parse
-
-
-_video_path = _path_ending((".mp4", ".gif"), "video")
-_png_path = _path_ending((".png",), "snapshot")
-
-
-#: The largest frame the scene's offscreen buffer holds (envs/assets/scene.xml).
-MAX_VIDEO_SIZE = (1920, 1080)
-
-
-def _video_size(text: str) -> tuple[int, int]:
-    try:
-        width, height = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"video size must be WIDTHxHEIGHT, e.g. 1280x720, got {text!r}") from None
-    if not (16 <= width <= MAX_VIDEO_SIZE[0] and 16 <= height <= MAX_VIDEO_SIZE[1]):
-        raise argparse.ArgumentTypeError(
-            f"video size must be within 16x16 .. {MAX_VIDEO_SIZE[0]}x{MAX_VIDEO_SIZE[1]}, got {text!r}")
-    return width, height
-
-
-def _beta(text: str) -> float | None:
-    """'learned' -> None; 'fixed:B' with B in [0, 1] -> B."""
-    if text == "learned":
-        return None
-    head, _, value = text.partition(":")
-    try:
-        beta = float(value)
-    except ValueError:
-        beta = float("nan")
-    if head != "fixed" or not 0.0 <= beta <= 1.0:
-        raise argparse.ArgumentTypeError(f"--beta must be 'learned' or 'fixed:B' with B in [0, 1], got {text!r}")
-    return beta
-
-
-def _float_in(inside, expected: str):
-    """An argparse type: a float for which `inside(value)` holds (NaN never does)."""
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            value = float("nan")
-        if not inside(value):
-            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
-        return value
-
-    return parse
-
-
-_ratio = _float_in(lambda v: 0.0 < v <= 64.0, "a ratio in (0, 64]")
-_learning_rate = _float_in(lambda v: 0.0 < v <= 1.0, "a learning rate in (0, 1]")
-_penalty = _float_in(lambda v: -1e4 <= v <= 0.0, "a penalty in [-10000, 0]")
-_pseudo_games = _float_in(lambda v: 0.0 <= v <= 1e6, "a number of pseudo-games in [0, 1e6]")
-
-
-def _add_reward_flags(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--fault-reward", type=_penalty, default=None,
-                        help="reward when the learner faults, e.g. -66.7 (a third of a goal, the 2023 "
-                             "challenge's rule); default 0, the thesis: a fault only ends the episode")
+from league.cli_parser import MAX_VIDEO_SIZE, build_parser  # noqa: F401  (MAX_VIDEO_SIZE: re-exported)
 
 
 def _reward_config(args: argparse.Namespace, base: dict | None = None):
@@ -122,60 +32,6 @@ def _reward_config(args: argparse.Namespace, base: dict | None = None):
 
     reward = from_json(RewardConfig, base or {})
     return reward if args.fault_reward is None else replace(reward, fault=args.fault_reward)
-
-
-def _widths(text: str) -> tuple[int, ...]:
-    try:
-        widths = tuple(int(w) for w in text.split(","))
-    except ValueError:
-        widths = ()
-    if not widths or any(w <= 0 for w in widths):
-        raise argparse.ArgumentTypeError(f"expected positive layer widths like 256,256,256, got {text!r}")
-    return widths
-
-
-def _add_learner_flags(parser: argparse.ArgumentParser) -> None:
-    """The TSAC learner's settings, shared by `league train` and `league start`."""
-    from agents.hierarchical.low_level import LowLevel
-    from agents.tsac import TerminalValue, TsacForm
-    from agents.tsac.option_frame import OptionFrame
-
-    parser.add_argument("--beta", type=_beta, default=argparse.SUPPRESS,
-                        help="'learned' (default) or 'fixed:B', e.g. fixed:0.5")
-    parser.add_argument("--warmup", type=_non_negative_int, default=None,
-                        help="critic, actor and termination warm-up in env steps (default 20000, thesis)")
-    parser.add_argument("--utd", type=_ratio, default=None, help="learner updates per env step (default 1)")
-    parser.add_argument("--mc-samples", type=_positive_int, default=None,
-                        help="Monte Carlo samples of the termination's V (default 50)")
-    parser.add_argument("--termination-every", type=_positive_int, default=None,
-                        help="update the learned termination (and its Monte Carlo V) on every k-th learner update "
-                             "only, the critic and actor on every one (default 1, thesis)")
-    parser.add_argument("--n-step", type=_positive_int, default=None,
-                        help="rewards per critic target: n-step returns bootstrapped at the option held n steps "
-                             "later (default 1, thesis)")
-    parser.add_argument("--terminal-value", choices=tuple(v.value for v in TerminalValue), default=None,
-                        help="what an episode's end is worth beyond its reward: zero (default, thesis) or play-on "
-                             "(the minibatch's mean value of playing on: the rules serve again after every end; "
-                             "--preset fast's)")
-    parser.add_argument("--alpha-lr", type=_learning_rate, default=None,
-                        help="learning rate of the entropy temperature alpha (default 1e-5, thesis; SAC's is 3e-4)")
-    parser.add_argument("--form", choices=tuple(f.value for f in TsacForm), default=None,
-                        help="TSAC's value estimates: the thesis code's (default) or its literal equations")
-    parser.add_argument("--option-frame", choices=tuple(f.value for f in OptionFrame), default=None,
-                        help="what an option names: the target point (table: thesis, default), an offset from the puck "
-                             "(puck), or an offset from the puck or, while it comes at the player, from where it will "
-                             "cross the defend line (intercept)")
-    parser.add_argument("--low-level", choices=tuple(k.value for k in LowLevel), default=None,
-                        help="what the options drive: atacom (default, options [x, y]) or cnpb (the shipped CNP-B "
-                             "planner, options [x, y, rho, eta]; thesis Table 3.1)")
-    parser.add_argument("--opponent-ee", action="store_const", const=True, default=None,
-                        help="the policy also observes the opponent's end-effector (23 floats, the 2023 challenge's "
-                             "observation; default: thesis Table 4.3's 20); the scripted opponents still play on 20")
-    parser.add_argument("--hidden", type=_widths, default=None, help="hidden layer widths, e.g. 256,256,256 (default, thesis)")
-    parser.add_argument("--batch-size", type=_positive_int, default=None, help="learner minibatch (default 256)")
-    parser.add_argument("--device", default=None,
-                        help="the learner's device: auto (default: CUDA where torch sees a GPU, else the CPU), cpu, "
-                             "cuda or cuda:N; on --resume the run's own unless given")
 
 
 def _learner_config(args: argparse.Namespace, base: dict | None = None):
@@ -220,175 +76,6 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
     if args.batch_size is not None:
         overrides["batch_size"] = args.batch_size
     return replace(from_json(TsacConfig, base or {}), **overrides)
-
-
-def build_parser() -> argparse.ArgumentParser:
-    from agents.algorithms import algorithm_names
-    from agents.registry import agent_names
-    from agents.tsac import ActingMode
-    from envs.constants import VIDEO_CAMERAS
-    from envs.physics import PhysicsProfile
-    from league.pool import Sampling, WinBy
-
-    acting_choices = tuple(m.value for m in ActingMode)
-    physics_choices = tuple(p.value for p in PhysicsProfile)
-
-    parser = argparse.ArgumentParser(prog="league", description="Self-play league for robotic air hockey.")
-    commands = parser.add_subparsers(dest="command", required=True)
-
-    play = commands.add_parser("play", help="play a match between two agents and print the result")
-    play.add_argument("home", help=f"agent on the home side: a name ({', '.join(agent_names())}), a checkpoint "
-                                   "or run path, or a pool id of --run-dir")
-    play.add_argument("away", help="agent on the away side")
-    play.add_argument("--run-dir", type=Path, default=None, help="league run whose pool ids (snapshot-e0003) name agents")
-    play.add_argument("--steps", type=_positive_int, default=3000, help="control steps, 50 per s (default 3000)")
-    play.add_argument("--seed", type=int, default=0, help="seed of the env and agents (default 0)")
-    play.add_argument("--video", type=_video_path, default=None, help="write an .mp4 or .gif of the match")
-    play.add_argument("--video-size", type=_video_size, default=(1280, 720), metavar="WxH",
-                      help="frame size of --video and --snapshot (default 1280x720)")
-    play.add_argument("--camera", choices=VIDEO_CAMERAS, default=VIDEO_CAMERAS[0],
-                      help="'broadcast' (default: the table and both arms from the side) or 'top' (straight down)")
-    play.add_argument("--snapshot", type=_png_path, default=None, help="write a .png of one frame of the match")
-    play.add_argument("--snapshot-step", type=_non_negative_int, default=None,
-                      help="the step --snapshot shows (default: the match's middle)")
-    play.add_argument("--json", action="store_true", help="print the result as JSON")
-    play.add_argument("--opponent-ee", action="store_true",
-                      help="observations carry the opponent's end-effector (23 floats, as the 2023 challenge's): "
-                           "the baseline aims past the defender; other agents see the 20 floats as always")
-    play.add_argument("--physics", choices=physics_choices, default=PhysicsProfile.CHALLENGE.value,
-                      help="the table's physics profile (default challenge: the 2023 challenge simulator's)")
-    play.add_argument("--acting", choices=acting_choices, default=None,
-                      help="how learned agents act: 'mean' (default: termination sampled from beta, mean option), "
-                           "'sample' (as in training) or 'threshold' (beta > 0.5 ends an option)")
-
-    tour = commands.add_parser("tournament", help="round robin: every pair, each seed, both sides")
-    tour.add_argument("--agents", default="all",
-                      help="'all' (baseline, baseline-weak, hold, the shipped zoo:NAME agents, and every pool "
-                           "snapshot and checkpoint of the --run-dir folders) or a comma-separated list of names "
-                           "and checkpoint paths")
-    tour.add_argument("--run-dir", type=Path, action="append", default=[],
-                      help="a league or training run whose agents 'all' includes (repeatable)")
-    tour.add_argument("--steps", type=_positive_int, default=120_000, help="control steps per game (default 120000)")
-    tour.add_argument("--seeds", type=_positive_int, default=3, help="seeds per pair (default 3)")
-    tour.add_argument("--workers", type=_positive_int, default=2, help="games in parallel (default 2)")
-    tour.add_argument("--out", type=Path, default=Path("tournament"), help="output folder (default ./tournament)")
-    tour.add_argument("--local", action="store_true", help="play in-process instead of on Ray")
-    tour.add_argument("--physics", choices=physics_choices, default=PhysicsProfile.CHALLENGE.value,
-                      help="the table's physics profile (default challenge)")
-    tour.add_argument("--acting", choices=acting_choices, default=None,
-                      help="how learned agents act (default mean; see league play --help)")
-
-    train = commands.add_parser("train", help="train a learned agent on a task against a fixed opponent")
-    train.add_argument("--task", choices=("hit", "defend", "game"), default="hit", help="task (default hit, the serve)")
-    train.add_argument("--opponent", default="baseline", help="a registered agent (default baseline)")
-    train.add_argument("--algo", choices=algorithm_names(), default="tsac",
-                       help="tsac: hierarchical TSAC over ATACOM; sac: flat SAC in joint space (default tsac)")
-    train.add_argument("--steps", type=_positive_int, default=None, help="env steps to train (default 100000)")
-    train.add_argument("--run-dir", type=Path, default=None, help="output folder (default runs/ALGO-TASK-seedS)")
-    train.add_argument("--seed", type=int, default=0, help="seed of the run (default 0)")
-    train.add_argument("--epoch-steps", type=_positive_int, default=20_000, help="env steps per epoch (default 20000)")
-    _add_learner_flags(train)
-    _add_reward_flags(train)
-    train.add_argument("--threads", type=_positive_int, default=2, help="torch threads (default 2)")
-    train.add_argument("--demos", type=_non_negative_int, default=0,
-                       help="TSAC: transitions of the baseline's play of the task turned into options and mixed "
-                            "into every minibatch (default 0: none)")
-    train.add_argument("--demo-fraction", type=float, default=0.5,
-                       help="share of each minibatch drawn from the demonstrations (default 0.5)")
-    train.add_argument("--demo-lead", type=_positive_int, default=1,
-                       help="a demonstration's option is the baseline's end-effector this many control steps "
-                            "ahead (default 1)")
-    train.add_argument("--bc-weight", type=float, default=0.0,
-                       help="keep a behaviour-cloning term on the demonstrations in the actor's loss, weighted "
-                            "as TD3+BC (0.4 is its alpha 2.5; default 0: none; needs --demos)")
-    train.add_argument("--bc-updates", type=_non_negative_int, default=0,
-                       help="behaviour-cloning updates of the actor on the demonstrations before training; the "
-                            "cloned actor then acts from the first step (default 0: none; needs --demos)")
-    train.add_argument("--resume", type=Path, default=None, metavar="RUN_DIR",
-                       help="continue the run in RUN_DIR from its latest checkpoint (--steps: new total)")
-    train.add_argument("--no-progress", action="store_true", help="no progress bar")
-
-    from league.service import PRESETS
-
-    start = commands.add_parser("start", help="train by self-play against an evolving pool (the league service)")
-    start.add_argument("--pool-size", type=_positive_int, default=4, help="snapshots kept in the pool (default 4)")
-    start.add_argument("--preset", choices=tuple(PRESETS), default="sl-origin",
-                       help="thesis recipe: SL = self-learning, CL = curriculum line / reward (default sl-origin); "
-                            "fast: the best recipe measured here (README), flags given still win")
-    start.add_argument("--epochs", type=_positive_int, default=None,
-                       help="epochs to train (default 10, --preset fast 25; with --resume: the run's own total unless given)")
-    start.add_argument("--steps-per-epoch", type=_positive_int, default=None,
-                       help="env steps per epoch (default 20000, thesis; --preset fast: 10000)")
-    start.add_argument("--workers", type=_positive_int, default=2, help="match workers (default 2)")
-    start.add_argument("--address", default=None, help="Ray cluster to join, host:port (default: RAY_ADDRESS, else a local Ray)")
-    start.add_argument("--run-dir", type=Path, default=Path("runs/league"), help="run folder (default runs/league)")
-    start.add_argument("--resume", action="store_true", help="continue the run in --run-dir from its latest checkpoint")
-    start.add_argument("--local", action="store_true", help="workers in this process, no Ray (debugging)")
-    start.add_argument("--dashboard-host", default="127.0.0.1",
-                       help="interface of the embedded Ray's dashboard (default 127.0.0.1; 0.0.0.0 exposes it)")
-    start.add_argument("--pretrain-epochs", type=_non_negative_int, default=None,
-                       help="SL presets: epochs against the baseline only before the pool joins "
-                            "(default: the thesis's 100, or half of --epochs when that is less; --preset fast: 7)")
-    start.add_argument("--fixed", default=None,
-                       help="permanent opponents, comma-separated agent names with the baseline among them "
-                            "(default baseline; a ladder: baseline,baseline-weak,hold, best with --sampling pfsp-hard; "
-                            "--preset fast: that ladder)")
-    start.add_argument("--sampling", choices=tuple(s.value for s in Sampling), default=None,
-                       help="opponent sampling (default uniform, thesis; --preset fast: pfsp-hard)")
-    start.add_argument("--win-by", choices=tuple(w.value for w in WinBy), default=None,
-                       help="what beats an opponent in the win rates PFSP samples by: result (default: a goal or "
-                            "its fault, a draw half) or goals (only more goals than conceded)")
-    start.add_argument("--win-rate-prior", type=_pseudo_games, default=2.0, metavar="N",
-                       help="pseudo-games at P = 0.5 added to each opponent's win rate before PFSP weighs it "
-                            "(default 2; 0: the raw rate, where one won episode gives PFSP-hard weight 0)")
-    _add_learner_flags(start)
-    _add_reward_flags(start)
-    start.add_argument("--eval-episodes", type=_non_negative_int, default=4, help="evaluation episodes per epoch (default 4)")
-    start.add_argument("--learner-threads", type=_positive_int, default=2,
-                       help="torch threads of the learner in the driver (default 2: at the thesis settings the "
-                            "learner bounds the rate and the match workers need little CPU)")
-    start.add_argument("--eval-mode", choices=acting_choices, default=None,
-                       help="how the learner acts in the evaluation (default mean; see league play --help)")
-    start.add_argument("--seed", type=int, default=0)
-
-    status = commands.add_parser("status", help="summarise a league run")
-    status.add_argument("--run-dir", type=Path, default=Path("runs/league"))
-
-    pool = commands.add_parser("pool", help="the opponent pool of a league run")
-    pool_commands = pool.add_subparsers(dest="pool_command", required=True)
-    pool_list = pool_commands.add_parser("list", help="print the pool")
-    pool_list.add_argument("--run-dir", type=Path, default=Path("runs/league"))
-
-    zoo = commands.add_parser("zoo", help="the trained agents shipped with the package (zoo:NAME)")
-    zoo_commands = zoo.add_subparsers(dest="zoo_command", required=True)
-    zoo_commands.add_parser("list", help="print the shipped agents with their 40-minute results")
-
-    cnpb = commands.add_parser("cnpb", help="the CNP-B planner (B-spline low level): train, evaluate, export")
-    cnpb_commands = cnpb.add_subparsers(dest="cnpb_command", required=True)
-    cnpb_train = cnpb_commands.add_parser("train", help="train the planner on the constraint losses")
-    cnpb_train.add_argument("--steps", type=_positive_int, default=None, help="gradient steps (default 3000)")
-    cnpb_train.add_argument("--strategy", choices=("fixed", "paired", "pretrained", "failures"), default="pretrained",
-                            help="thesis Table 3.3: fixed start/goal pairs (1), bank points paired afresh (2), half "
-                                 "the starts mid-motion on the planner's own plans (3, default), 3 with failed problems fed back (4)")
-    cnpb_train.add_argument("--points", type=_positive_int, default=2000, help="table points in the bank (default 2000)")
-    cnpb_train.add_argument("--batch-size", type=_positive_int, default=128, help="problems per step (default 128)")
-    cnpb_train.add_argument("--hidden", type=_widths, default=None, help="hidden layers (default 256,256,256)")
-    cnpb_train.add_argument("--seed", type=int, default=0)
-    cnpb_train.add_argument("--run-dir", type=Path, default=Path("runs/cnpb"), help="run folder (default runs/cnpb)")
-    cnpb_train.add_argument("--resume", action="store_true", help="continue the run in --run-dir (--steps: new total)")
-    cnpb_train.add_argument("--export", type=Path, default=None, help="also write the trained planner to this folder")
-    cnpb_train.add_argument("--threads", type=_positive_int, default=2, help="torch threads (default 2)")
-    cnpb_train.add_argument("--no-progress", action="store_true")
-    cnpb_eval = cnpb_commands.add_parser("eval", help="violation rate, losses and duration of a planner's plans")
-    cnpb_eval.add_argument("planner", type=Path, help="a planner folder (planner.json) or a CNP-B run folder")
-    cnpb_eval.add_argument("--problems", type=_positive_int, default=512, help="fresh start/goal pairs (default 512)")
-    cnpb_eval.add_argument("--seed", type=int, default=123)
-    cnpb_eval.add_argument("--json", action="store_true")
-
-    plot = commands.add_parser("plot", help="draw a training or league run's curves as PNG")
-    plot.add_argument("run_dir", type=Path)
-    plot.add_argument("--out", type=Path, default=None, help="PNG path (default RUN_DIR/training.png)")
-    return parser
 
 
 def _play(args: argparse.Namespace) -> int:
