@@ -39,6 +39,9 @@ theme:
         icon: material/brightness-4
         name: Light mode
 
+extra_css:
+  - stylesheets/extra.css
+
 markdown_extensions:
   - admonition
   - attr_list
@@ -70,6 +73,7 @@ plugins:
             merge_init_into_class: true
             show_signature_annotations: true
             separate_signature: true
+            show_labels: false
 
 nav:
   - Home: index.md

@@ -8,12 +8,13 @@ code. The documentation build calls `render_markdown()` (docs/hooks/build.py).
 from __future__ import annotations
 
 import argparse
+import html
 from collections.abc import Iterator
 
 from league.cli_parser import HelpFormatter, build_parser, default_text
 
-#: Width of the usage lines in the reference.
-USAGE_WIDTH = 96
+#: Width of the usage lines in the reference (the site's code blocks show ~80 columns).
+USAGE_WIDTH = 80
 
 
 def subcommands(parser: argparse.ArgumentParser, path: tuple[str, ...] = ()) -> Iterator[
@@ -37,6 +38,12 @@ def _cell(text: str) -> str:
     return " ".join(text.split()).replace("|", "\\|")
 
 
+def _code_cell(text: str) -> str:
+    """Code in a table cell: HTML, since a pipe inside a Markdown code span would end the
+    cell (and its backslash escape shows in Python-Markdown)."""
+    return f"<code>{html.escape(text).replace('|', '&#124;')}</code>"
+
+
 def _usage(parser: argparse.ArgumentParser) -> str:
     formatter = HelpFormatter(prog=parser.prog, width=USAGE_WIDTH)
     formatter.add_usage(parser.usage, parser._actions, parser._mutually_exclusive_groups)
@@ -45,23 +52,23 @@ def _usage(parser: argparse.ArgumentParser) -> str:
 
 def _argument(action: argparse.Action) -> str:
     if not action.option_strings:
-        return f"`{action.metavar or action.dest}`"
+        return _code_cell(action.metavar or action.dest)
     names = ", ".join(action.option_strings)
     if action.nargs == 0:
-        return f"`{names}`"
+        return _code_cell(names)
     if action.metavar is not None:
         value = action.metavar
     elif action.choices is not None:
         value = "{" + ",".join(str(c) for c in action.choices) + "}"
     else:
         value = action.dest.upper()
-    return f"`{names} {value}`"
+    return _code_cell(f"{names} {value}")
 
 
 def _command_section(path: tuple[str, ...], parser: argparse.ArgumentParser, summary: str) -> list[str]:
-    lines = [f"## league {' '.join(path)}", "", f"{summary[:1].upper()}{summary[1:]}.", ""]
-    if parser.description:
-        lines += [" ".join(parser.description.split()), ""]
+    lines = [f"## league {' '.join(path)}", ""]
+    text = parser.description or f"{summary[:1].upper()}{summary[1:]}."
+    lines += [" ".join(text.split()), ""]
     lines += ["```text", _usage(parser), "```", ""]
     for group in parser._action_groups:
         actions = [a for a in group._group_actions
@@ -72,7 +79,7 @@ def _command_section(path: tuple[str, ...], parser: argparse.ArgumentParser, sum
                   "|---|---|---|"]
         for action in actions:
             shown = default_text(action)
-            lines.append(f"| {_cell(_argument(action))} | {_cell(f'`{shown}`' if shown is not None else '—')} | "
+            lines.append(f"| {_argument(action)} | {_code_cell(shown) if shown is not None else '—'} | "
                          f"{_cell(action.help or '')} |")
         lines.append("")
     if parser.epilog:

@@ -118,17 +118,19 @@ def test_the_cli_reference_covers_every_subcommand_and_flag(commands):
         for action in sub._actions:
             for option in action.option_strings:
                 if option not in ("-h", "--help"):
-                    assert f"`{option}" in body, f"league {' '.join(path)}: {option} missing from the reference"
+                    assert f"<code>{option}" in body, f"league {' '.join(path)}: {option} missing from the reference"
 
 
 def test_the_reference_shows_defaults_and_groups():
     reference = render_markdown()
     start = reference.split("## league start\n", 1)[1].split("\n## league ", 1)[0]
-    assert "| `--pool-size N` | `4` |" in start and "| `--win-rate-prior N` | `2.0` |" in start
+    assert "| <code>--pool-size N</code> | <code>4</code> |" in start
+    assert "| <code>--win-rate-prior N</code> | <code>2.0</code> |" in start
     for group in ("**Recipe**", "**Opponents and pool**", "**Learner (TSAC", "**Reward**", "**Compute and run folder**"):
         assert group in start
     play = reference.split("## league play\n", 1)[1].split("\n## league ", 1)[0]
-    assert "| `--video-size WxH` | `1280x720` |" in play
+    assert "| <code>--video-size WxH</code> | <code>1280x720</code> |" in play
+    assert "<code>--video FILE.mp4&#124;FILE.gif</code>" in play  # a pipe would end the cell
 
 
 def test_every_subcommand_has_an_example_that_parses(parser, commands):
