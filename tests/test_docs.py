@@ -37,8 +37,8 @@ def commands(parser) -> dict[tuple[str, ...], argparse.ArgumentParser]:
 
 def command_lines(markdown: str) -> list[str]:
     """The `league ...` command lines of a Markdown page: inline code spans and code-block
-    lines (a prompt's `$ ` and a venv's `.venv/bin/` taken off; comments read too), each
-    cut where a pipe, chain or redirection begins."""
+    lines (a prompt's `$ ` and a venv's `.venv/bin/` taken off; comments, chained commands
+    and a diagram's columns read apart), each cut where a pipe or redirection begins."""
     candidates: list[str] = []
     fence = False
     for line in markdown.splitlines():
@@ -46,12 +46,12 @@ def command_lines(markdown: str) -> list[str]:
             fence = not fence
             continue
         if fence:
-            candidates += [part for part in re.split(r"\s&&\s|\s#\s", line)]
+            candidates += re.split(r"\s&&\s|\s#\s|\s{3,}", line.strip())
         else:
             candidates += re.findall(r"`([^`]+)`", line)
     found = []
     for text in candidates:
-        text = text.strip().removeprefix("$ ").replace(".venv/bin/league", "league").strip()
+        text = text.strip().lstrip("#").strip().removeprefix("$ ").replace(".venv/bin/league", "league").strip()
         if text.startswith("league "):
             found.append(_COMMAND_END.split(text + " ", maxsplit=1)[0].strip())
     return found
@@ -60,10 +60,11 @@ def command_lines(markdown: str) -> list[str]:
 def test_command_lines_are_found_in_spans_blocks_and_chains():
     page = ("Run `league start --preset fast` or `league train|start --fault-reward R`.\n"
             "```bash\n$ league play a b --steps 3 | head\npython3 -m venv .venv && .venv/bin/league start --pool-size 4\n"
-            "docker compose run --rm league   # league start --workers 2\nleague: 100%|###| 5/5\n```\n")
+            "docker compose run --rm league   # league start --workers 2\nleague: 100%|###| 5/5\n"
+            "    league zoo list          league status --run-dir r\n```\n")
     assert command_lines(page) == ["league start --preset fast", "league train|start --fault-reward R",
                                    "league play a b --steps 3", "league start --pool-size 4",
-                                   "league start --workers 2"]
+                                   "league start --workers 2", "league zoo list", "league status --run-dir r"]
 
 
 def _resolve(words: list[str], commands) -> list[tuple[tuple[str, ...], list[str]]] | None:
