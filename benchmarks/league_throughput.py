@@ -1,7 +1,8 @@
 """The league pipeline against its bounds: is it as fast as its slowest part allows?
 
     python benchmarks/league_throughput.py [--steps 1500] [--workers 2] [--beta learned|fixed:0.5]
-                                           [--termination-every 1] [--learner-threads 2] [--json]
+                                           [--termination-every 1] [--termination-value monte-carlo|network]
+                                           [--learner-threads 2] [--json]
 
 In one run, on an embedded Ray (the machine's CPUs), with the thesis learner settings (UTD 1,
 batch 256, 3 x 256, 50 MC samples for the termination's V, bfloat16):
@@ -13,7 +14,8 @@ batch 256, 3 x 256, 50 MC samples for the termination's V, bfloat16):
 The league cannot beat min(workers, learner / UTD) env steps/s; prints each bound, the
 league's rate and the ratio league / min(bounds) (target >= 0.85). `--beta fixed:0.5` keeps
 the termination alive at 0.5 (no V to estimate); `--termination-every K` learns it on every
-K-th update only (its V with it), the critic and actor on every one.
+K-th update only (its V with it), the critic and actor on every one; `--termination-value
+network` takes the learned termination's V from a learned state value instead of 50 samples.
 """
 
 from __future__ import annotations
@@ -42,6 +44,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--beta", type=_beta, default=None, help="learned (default, thesis) or fixed:B")
     parser.add_argument("--termination-every", type=int, default=1,
                         help="learn the termination on every k-th update only (default 1, thesis)")
+    parser.add_argument("--termination-value", choices=("monte-carlo", "network"), default="monte-carlo",
+                        help="the learned termination's V: the thesis's 50 samples (default) or a state value")
     parser.add_argument("--learner-threads", type=int, default=2)
     parser.add_argument("--device", default="auto", help="the learner's device: auto (default), cpu, cuda")
     parser.add_argument("--updates", type=int, default=150, help="updates timed for the learner's bare rate")
@@ -50,7 +54,10 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     if args.steps < 256 or min(args.workers, args.learner_threads, args.updates, args.termination_every) < 1:
         parser.error("--steps must be >= 256; --workers, --learner-threads, --updates and --termination-every >= 1")
-    overrides = ({} if args.beta is None else {"fixed_beta": args.beta}) | {"termination_every": args.termination_every}
+    from agents.tsac import TerminationValue
+
+    overrides = ({} if args.beta is None else {"fixed_beta": args.beta}) | {
+        "termination_every": args.termination_every, "termination_value": TerminationValue(args.termination_value)}
     from agents.rl.runtime import resolve_device
 
     try:
@@ -71,6 +78,7 @@ def main(argv: list[str] | None = None) -> None:
     bound = min(workers, learner)  # UTD 1: one update per env step
     result = {
         "beta": "learned" if args.beta is None else args.beta, "termination_every": args.termination_every,
+        "termination_value": args.termination_value,
         "learner_threads": args.learner_threads,
         "device": str(device),
         "workers": args.workers, "league_env_steps_per_s": league["env_steps_per_s"],
@@ -84,7 +92,9 @@ def main(argv: list[str] | None = None) -> None:
     beta = "learned" if args.beta is None else f"fixed {args.beta}"
     if args.beta is None and args.termination_every > 1:
         beta += f" once per {args.termination_every} updates"
-    print(f"thesis learner (UTD 1, batch 256, 3 x 256, 50 MC), beta {beta}, learner on {args.learner_threads} "
+    if args.beta is None:
+        beta += ", V from a state value" if args.termination_value == "network" else ", V over 50 MC options"
+    print(f"thesis learner (UTD 1, batch 256, 3 x 256), beta {beta}, learner on {args.learner_threads} "
           f"threads, device {device}, {args.workers} workers, {os.cpu_count()} CPUs")
     print(f"league    {league['env_steps_per_s']:7.1f} env steps/s  {league['updates_per_s']:7.1f} updates/s  "
           f"(beta mean {league['beta_mean']:.3g})")

@@ -39,7 +39,7 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
     else the thesis defaults, where a flag is absent."""
     from agents.config_json import from_json
     from agents.hierarchical.low_level import LowLevel
-    from agents.tsac import TerminalValue, TsacConfig, TsacForm
+    from agents.tsac import TerminalValue, TerminationValue, TsacConfig, TsacForm
     from agents.tsac.option_frame import OptionFrame, option_box
     from envs.obs_layout import OBS_SIZE_WITH_OPPONENT_EE
 
@@ -50,6 +50,8 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
         overrides["updates_per_step"] = args.utd
     if args.mc_samples is not None:
         overrides["mc_samples"] = args.mc_samples
+    if args.termination_value is not None:
+        overrides["termination_value"] = TerminationValue(args.termination_value)
     if args.termination_every is not None:
         overrides["termination_every"] = args.termination_every
     if args.n_step is not None:
@@ -329,25 +331,33 @@ def _start(args: argparse.Namespace) -> int:
               f"pool size {config.pool_size}, epochs {league.epoch}/{config.epochs}")
         if dashboard:
             print(f"dashboard {dashboard}  (token authentication: the browser asks for the token in ~/.ray/auth_token)")
+        import time
+
         from tqdm import tqdm
 
-        # The bar counts the learner's env steps, which only grow, and advances by update() so
-        # that tqdm's smoothed rate, not the warm-up's speed, sets the remaining time. Its total
-        # grows by each epoch's overshoot (an epoch's last episodes run past its budget).
+        from league.progress import SteadyRate, learner_warmup_steps
+
+        # The bar counts the learner's env steps, which only grow; its total grows by each
+        # epoch's overshoot (an epoch's last episodes run past its budget). The rate and the
+        # time left are the learner-bound rate since the warm-up ended (league.progress), not
+        # tqdm's, which would average in the warm-up's fast steps.
         def total(lg) -> int:
             return expected_total_steps(lg.learner.steps_seen, lg.epoch_steps, lg.epoch, config.epochs,
                                         config.steps_per_epoch)
 
         bar = tqdm(total=total(league), initial=league.learner.steps_seen, unit="step", mininterval=1.0,
-                   smoothing=0.05, dynamic_ncols=True, desc="league")
+                   dynamic_ncols=True, desc="league",
+                   bar_format="{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} [{elapsed}{postfix}]")
+        steady = SteadyRate(learner_warmup_steps(config.learner))
 
         def progress(lg) -> None:
             bar.total = total(lg)
             if lg.learner.steps_seen > bar.n:
                 bar.update(lg.learner.steps_seen - bar.n)
             t = lg.totals.s
-            bar.set_postfix(epoch=lg.epoch + 1, upd=lg.learner.updates, goals=f"{t['goals']}:{t['concedes']}",
-                            pool=len(lg.pool.entries), refresh=False)
+            estimate = steady.estimate(lg.learner.steps_seen, bar.total, time.monotonic())
+            bar.set_postfix_str(f"{estimate.text()}, epoch={lg.epoch + 1}, upd={lg.learner.updates}, "
+                                f"goals={t['goals']}:{t['concedes']}, pool={len(lg.pool.entries)}", refresh=False)
             bar.refresh()
 
         try:

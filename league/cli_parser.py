@@ -142,13 +142,16 @@ def _add_learner_flags(group) -> None:
     """The TSAC learner's settings, shared by `league train` and `league start`. Their
     defaults are None: the thesis's (or a preset's), which the help names."""
     from agents.hierarchical.low_level import LowLevel
-    from agents.tsac import TerminalValue, TsacForm
+    from agents.tsac import TerminalValue, TerminationValue, TsacForm
     from agents.tsac.option_frame import OptionFrame
 
     group.add_argument("--beta", type=_beta, default=argparse.SUPPRESS, metavar="learned|fixed:B",
                        help="the termination: 'learned' (default) or fixed at B, e.g. fixed:0.5")
     group.add_argument("--form", choices=tuple(f.value for f in TsacForm), default=None,
                        help="TSAC's value estimates: the thesis code's (default) or its literal equations")
+    group.add_argument("--termination-value", choices=tuple(v.value for v in TerminationValue), default=None,
+                       help="how the learned termination's advantage estimates V(s'): monte-carlo (default, thesis: "
+                            "the mean over --mc-samples fresh options) or network (a learned state value)")
     group.add_argument("--mc-samples", type=_positive_int, default=None, metavar="M",
                        help="Monte Carlo samples of the termination's V (default 50)")
     group.add_argument("--termination-every", type=_positive_int, default=None, metavar="K",

@@ -18,7 +18,7 @@ from agents.baseline.tracker import TrackerConfig
 from agents.config_json import from_json, to_json
 from agents.simple import RandomWalkConfig
 from agents.hierarchical.low_level import LowLevel
-from agents.tsac import TsacConfig
+from agents.tsac import TerminationValue, TsacConfig, TsacForm
 from agents.tsac.demos import DemoConfig
 from agents.tsac.learner import config_from_json
 from controllers.atacom import AtacomConfig
@@ -104,6 +104,10 @@ def perturbed(cls, base=None):
         # ... and ATACOM: CNP-B takes table-frame [x, y, rho, eta] (its config's round trip:
         # test_tsac_train's CNP-B run).
         changes["low_level"] = LowLevel.ATACOM
+        # ... and a state value only where the form is the code's (the literal form's V stays
+        # a Monte Carlo mean; a state value's own round trip: test_tsac_train).
+        if changes["form"] is TsacForm.LITERAL:
+            changes["termination_value"] = TerminationValue.MONTE_CARLO
         changes["obs_dim"] = 23  # the width that means the opponent's end-effector
         low, high = changes["option_frame"].option_box
         changes["option_low"], changes["option_high"] = tuple(0.9 * v for v in low), tuple(0.9 * v for v in high)
@@ -117,9 +121,10 @@ def test_every_config_round_trips_with_non_default_values_everywhere(cls):
     assert from_json(cls, json.loads(text)) == config
 
 
-ONE_OR_THE_OTHER = {TsacConfig: {"low_level"}}
+ONE_OR_THE_OTHER = {TsacConfig: {"low_level", "termination_value"}}
 """Fields that cannot leave their defaults together with the rest (CNP-B's options are
-table-frame, the perturbed frame is the puck's)."""
+table-frame, the perturbed frame is the puck's; a state value estimates the code form's V, the
+perturbed form is the literal one)."""
 
 
 def test_non_default_values_really_differ_from_the_defaults():

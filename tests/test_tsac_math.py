@@ -14,7 +14,7 @@ from torch.distributions.transforms import AffineTransform, TanhTransform
 from agents.flat_sac import flat_sac_config
 from agents.rl.networks import SquashedGaussianActor, TerminationNet
 from agents.rl.replay import Batch
-from agents.tsac import EntropyBonus, TerminalValue, TsacConfig, TsacForm, TsacLearner
+from agents.tsac import EntropyBonus, TerminalValue, TerminationValue, TsacConfig, TsacForm, TsacLearner
 from agents.tsac import losses
 from agents.tsac.config import Precision
 
@@ -345,3 +345,94 @@ def test_mc_value_with_beta_zero_and_one():
     fresh = torch.tensor([1.0, 2.0, 3.0, 4.0, 5.0, 6.0])
     logp = torch.ones(6)
     assert losses.mc_value(q_kept, none, fresh, logp, 0.5).tolist() == pytest.approx([1.5, 4.5])
+
+
+def test_the_state_values_target_loss_and_advantage_by_hand():
+    """TerminationValue.NETWORK: V_xi(s') replaces the mean over fresh options in A, and is
+    regressed onto min Q'(s', w') of the critic target's one fresh option. The tiny value
+    network is set to V(s) = 3 s + 1."""
+    learner = tiny_learner(termination_value=TerminationValue.NETWORK, value_hidden=(1,))
+    with torch.no_grad():
+        learner.value.net.weights[0].fill_(3.0)
+        learner.value.net.biases[0].fill_(1.0)
+        learner.value.net.weights[1].fill_(1.0)
+        learner.value.net.biases[1].fill_(0.0)
+    keep = torch.tensor([True, False])
+    # Only the critic target's B fresh options are drawn: no B x M Monte Carlo rows.
+    targets = learner.targets(BATCH, noise=torch.zeros(2, 1), keep=keep)
+    s2, w = (0.3, 0.5), (0.1, -0.2)
+    v = [3 * a + 1 for a in s2]
+    q_kept = [q1(a, b) for a, b in zip(s2, w)]
+    q_new = [q1(a, MEAN_OPTION) for a in s2]
+    assert targets.v_next.tolist() == pytest.approx(v, abs=1e-6)
+    assert targets.q_fresh.tolist() == pytest.approx(q_new, abs=1e-6)
+    adv = [min(max(q_kept[0] - v[0] + 0.1, -0.5), 0.5), min(max(q_new[1] - v[1] + 0.1, -0.5), 0.5)]
+    assert targets.advantage.tolist() == pytest.approx(adv, abs=1e-6)
+    # The critic target is the code form's, whatever estimates the advantage's V.
+    mc = tiny_learner().targets(BATCH, noise=torch.zeros(2 + 2 * 4, 1), keep=keep)
+    assert torch.equal(targets.y, mc.y)
+    # J_V = 1/2 mean (V - min Q'(s', w'))^2; its gradient on the output bias is mean(V - target).
+    v_pred = learner.value(BATCH.next_obs)
+    loss = losses.value_loss(v_pred, targets.q_fresh)
+    assert float(loss.detach()) == pytest.approx(0.5 * sum((a - b) ** 2 for a, b in zip(v, q_new)) / 2, abs=1e-6)
+    loss.backward()
+    assert float(learner.value.net.biases[1].grad) == pytest.approx(sum(a - b for a, b in zip(v, q_new)) / 2, abs=1e-6)
+
+
+def test_the_state_value_is_learned_in_the_critics_step_and_tracks_the_monte_carlo_value():
+    """Every update steps V_xi toward min Q'(s', w'); after a few hundred updates on fixed
+    critics it is close to the Monte Carlo mean over fresh options it stands in for."""
+    config = TsacConfig(hidden=(32, 32), batch_size=64, buffer_size=256, critic_warmup=0, actor_warmup=0,
+                        termination_warmup=0, precision=Precision.FLOAT32, critic_lr=0.0, actor_lr=0.0, value_lr=3e-3,
+                        termination_value=TerminationValue.NETWORK)
+    learner = TsacLearner(config, seed=0)
+    assert len(learner.critic_opt.param_groups) == 2  # the critics and the state value: one Adam step
+    g = torch.Generator().manual_seed(1)
+    n = 256
+    learner.add_batch(Batch.one_step(torch.randn(n, 20, generator=g), torch.rand(n, 2, generator=g) + 0.61,
+                                     torch.rand(n, 2, generator=g) * 0.4 + 0.7, torch.randn(n, generator=g),
+                                     torch.randn(n, 20, generator=g), torch.zeros(n)))
+    s2 = learner.buffer.sample(256, torch.Generator().manual_seed(2)).next_obs
+
+    def error() -> float:
+        with torch.no_grad():
+            mean, log_std = learner.actor.distribution(s2)
+            noise = torch.randn((256 * 200, 2), generator=torch.Generator().manual_seed(3))
+            w, _ = learner.actor.squash(mean.repeat_interleave(200, 0), log_std.repeat_interleave(200, 0), noise)
+            q = learner.critic_target(s2.repeat_interleave(200, 0), w).min(dim=0).values.view(256, 200).mean(1)
+            return float((learner.value(s2) - q).abs().mean() / q.abs().mean())
+
+    before = error()
+    metrics = [learner.update() for _ in range(400)]
+    assert all(math.isfinite(m.value_loss) for m in metrics) and metrics[-1].value_loss < metrics[0].value_loss
+    assert error() < 0.1 < before
+
+
+def test_the_thesis_50_sample_path_is_unchanged_by_the_state_value():
+    """The Monte Carlo learner has no state value and computes what it did before the state
+    value existed: these numbers are the commit before's (float32; its weights' sha256 after
+    the five updates matched bit for bit on the 2-core EPYC that wrote them)."""
+    config = TsacConfig(hidden=(32, 32), batch_size=32, buffer_size=500, critic_warmup=0, actor_warmup=0,
+                        termination_warmup=0, mc_samples=50, precision=Precision.FLOAT32)
+    learner = TsacLearner(config, seed=3)
+    assert learner.value is None and len(learner.critic_opt.param_groups) == 1
+    g = torch.Generator().manual_seed(3)
+    n = 200
+    learner.add_batch(Batch.one_step(torch.randn(n, 20, generator=g), torch.rand(n, 2, generator=g) * 0.5 + 0.7,
+                                     torch.rand(n, 2, generator=g) * 0.5 + 0.7, torch.randn(n, generator=g),
+                                     torch.randn(n, 20, generator=g), torch.zeros(n)))
+    metrics = [learner.update() for _ in range(5)][-1]
+    before = [1.3346316814422607, 0.6228199601173401, 0.3032042980194092, 0.00444767763838172, 0.3999803364276886,
+              -1.2419592142105103, 0.05133798345923424, -0.09283922612667084, 0.08697427809238434]
+    assert list(metrics[:9]) == pytest.approx(before, rel=1e-5, abs=1e-7)
+    assert math.isnan(metrics.value_loss)
+    with torch.no_grad():
+        assert float(sum(p.double().sum() for p in learner.critic.parameters())) == pytest.approx(-10.557399450102821, rel=1e-6)
+        assert float(sum(p.double().sum() for p in learner.termination.parameters())) == pytest.approx(-4.0453958843354485, rel=1e-6)
+
+
+def test_a_state_value_needs_the_code_form():
+    with pytest.raises(ValueError, match="code form"):
+        TsacConfig(form=TsacForm.LITERAL, termination_value=TerminationValue.NETWORK)
+    # Nothing to estimate with a fixed termination: no state value is built.
+    assert TsacLearner(TsacConfig(fixed_beta=0.5, termination_value=TerminationValue.NETWORK)).value is None

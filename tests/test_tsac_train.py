@@ -17,7 +17,7 @@ from agents.learned import load_learned_agent
 from agents.registry import make_agent
 from agents.rl.replay import Batch
 from agents.storage import CheckpointError
-from agents.tsac import ActingMode, TsacConfig, TsacLearner
+from agents.tsac import ActingMode, TerminationValue, TsacConfig, TsacLearner
 from envs.tasks import Task
 from league.cli import main
 from league.match import MatchConfig, play_match
@@ -32,8 +32,8 @@ def small_run(tmp_path: Path, name: str, steps: int, algo: str = "tsac", **kw) -
                        epoch_steps=300, learner=SMALL, torch_threads=1, seed=4, **kw)
 
 
-def filled_learner(seed: int = 0) -> TsacLearner:
-    learner = TsacLearner(replace(SMALL, critic_warmup=0, actor_warmup=0, termination_warmup=0), seed=seed)
+def filled_learner(seed: int = 0, **overrides) -> TsacLearner:
+    learner = TsacLearner(replace(SMALL, critic_warmup=0, actor_warmup=0, termination_warmup=0, **overrides), seed=seed)
     g = torch.Generator().manual_seed(seed)
     n = 200
     learner.add_batch(Batch.one_step(torch.randn(n, 20, generator=g), torch.rand(n, 2, generator=g),
@@ -55,8 +55,24 @@ def test_checkpoint_round_trip_gives_identical_actions_and_next_update(tmp_path)
     assert [a.option(obs).tolist() for _ in range(5)] == [b.option(obs).tolist() for _ in range(5)]
     with torch.no_grad():
         assert torch.equal(learner.actor.mode(torch.from_numpy(obs)[None]), loaded.actor.mode(torch.from_numpy(obs)[None]))
-    assert learner.update() == loaded.update()  # same batch, same noise, same optimiser state
-    assert learner.update() == loaded.update()
+    # Same batch, same noise, same optimiser state: equal metrics, bit for bit (NaN where a
+    # metric is not computed, e.g. the state value's loss of a Monte Carlo learner).
+    np.testing.assert_array_equal(learner.update(), loaded.update())
+    np.testing.assert_array_equal(learner.update(), loaded.update())
+
+
+def test_a_state_value_round_trips_through_a_checkpoint(tmp_path):
+    learner = filled_learner(termination_value=TerminationValue.NETWORK)
+    learner.save(tmp_path / "ckpt")
+    loaded = TsacLearner.load(tmp_path / "ckpt")
+    assert loaded.config.termination_value is TerminationValue.NETWORK
+    for a, b in zip(learner.value.parameters(), loaded.value.parameters()):
+        assert torch.equal(a, b)
+    first, again = learner.update(), loaded.update()
+    assert np.isfinite(first.value_loss)
+    np.testing.assert_array_equal(first, again)  # the value's Adam state came back too
+    for a, b in zip(learner.value.parameters(), loaded.value.parameters()):
+        assert torch.equal(a, b)
 
 
 def test_corrupted_or_truncated_checkpoint_names_the_file(tmp_path):

@@ -137,6 +137,17 @@ def log_prob_squashed(noise: torch.Tensor, log_std: torch.Tensor, u: torch.Tenso
     return (gaussian - log_dtanh - torch.log(half_range)).sum(-1)
 
 
+class StateValueNet(nn.Module):
+    """V(s): an MLP with a scalar head, forward (B, obs) -> (B,)."""
+
+    def __init__(self, obs_dim: int, hidden: Sequence[int]) -> None:
+        super().__init__()
+        self.net = StackedMLP(obs_dim, hidden, 1)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.net(obs)[0]
+
+
 class TerminationNet(nn.Module):
     """beta(s, w) in (0, 1): an MLP with a sigmoid head whose bias starts at `bias_init`
     (thesis code: -3, so beta starts near 0.05 and options last ~20 steps)."""

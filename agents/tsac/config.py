@@ -66,6 +66,26 @@ class TsacForm(enum.Enum):
     LITERAL = "literal"
 
 
+class TerminationValue(enum.Enum):
+    """How the termination's advantage A = Q'(s', w~) - V(s') + v (`TsacForm.CODE`) estimates
+    V(s') = E_{w' ~ pi_psi(.|s')} min_j Q'_j(s', w').
+
+    MONTE_CARLO  the thesis code's: the mean over `mc_samples` fresh options, batch x
+                 mc_samples extra target-critic rows an update (12,800 at the thesis's 50:
+                 ~7 GFLOP, most of the update).
+    NETWORK      a learned state value V_xi(s) (SAC's value network, Haarnoja et al. 2018),
+                 regressed every update onto min Q'(s', w') of the one fresh option the critic
+                 target draws anyway: an unbiased one-sample target of the same V, for one
+                 small MLP's forward and backward on the batch. Unlike SAC v1's it carries no
+                 entropy term: the advantage compares target-critic values, as the Monte Carlo
+                 mean does. No target copy of its own either: it is regressed onto the target
+                 critics, already the slow-moving values, and a second lag would only bias it.
+    """
+
+    MONTE_CARLO = "monte-carlo"
+    NETWORK = "network"
+
+
 class TerminalValue(enum.Enum):
     """What an episode's end (a goal, a concede, a fault, a stuck puck) is worth beyond its
     reward in the critic target.
@@ -129,6 +149,16 @@ class TsacConfig:
     termination's advantage (`TsacForm.CODE`), or from pi_Omega(.|s', w) (`TsacForm.LITERAL`,
     where V enters the critic target too)."""
     form: TsacForm = TsacForm.CODE
+    termination_value: TerminationValue = TerminationValue.MONTE_CARLO
+    """How the termination's advantage estimates V(s') (`TerminationValue`; code form): the
+    thesis's Monte Carlo mean over `mc_samples` options, or a learned state value."""
+    value_lr: float = 3e-4
+    """Learning rate of the state value V_xi (`TerminationValue.NETWORK`; the critics')."""
+    value_hidden: tuple[int, ...] = (64, 64)
+    """Hidden layers of the state value V_xi(s). Narrower than the critics: the learned
+    termination's own forward and backward already cost ~20 % of an update, and V(s), a
+    function of the state alone, as wide as a critic would cost as much again (measured:
+    `benchmarks/learner_update.py`)."""
     termination_every: int = 1
     """Update the termination on every k-th learner update only (TD3's delayed policy update,
     Fujimoto et al. 2018), the critic and the actor on every one; 1: every update (thesis
@@ -195,12 +225,18 @@ class TsacConfig:
         if self.low_level is LowLevel.CNPB and self.option_dim != 4:
             raise ValueError("the CNP-B low level takes 4-D options [x, y, rho, eta] (the target in either frame: "
                              f"option_frame.option_box(frame, LowLevel.CNPB.extra_box)), got {self.option_dim}-D")
+        if self.termination_value is TerminationValue.NETWORK and self.form is not TsacForm.CODE:
+            raise ValueError("a learned state value estimates the code form's V (TsacForm.CODE); the literal form's V "
+                             "over pi_Omega enters every critic target and stays a Monte Carlo mean")
+        if not self.value_lr > 0:  # also NaN
+            raise ValueError(f"value_lr must be > 0, got {self.value_lr}")
         if not self.bc_weight >= 0:  # also NaN
             raise ValueError(f"bc_weight must be >= 0, got {self.bc_weight}")
         if self.initial_alpha <= 0:
             raise ValueError(f"initial_alpha must be > 0, got {self.initial_alpha}")
-        if not self.hidden or any(h <= 0 for h in self.hidden):
-            raise ValueError(f"hidden layers must be positive, got {self.hidden}")
+        for name in ("hidden", "value_hidden"):
+            if not getattr(self, name) or any(h <= 0 for h in getattr(self, name)):
+                raise ValueError(f"TsacConfig.{name}: hidden layers must be positive, got {getattr(self, name)}")
 
     @property
     def observes_opponent_ee(self) -> bool:

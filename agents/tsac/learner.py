@@ -10,6 +10,9 @@ this CPU (DESIGN.md: overhead, not arithmetic, dominates):
     the code form's (s', w), (s', w') and the termination's B x M fresh options; in the
     literal form only the fresh options of the Monte Carlo V(s') (a kept option's value is
     Q(s', w), computed once per row, `losses.mc_value`);
+  * with `TerminationValue.NETWORK` the termination's V(s') is a learned state value
+    instead of those B x M rows, regressed onto the fresh option's value the critic target
+    computes anyway (one small MLP's forward and backward, in the critics' Adam step);
   * targets, V and the advantage are computed under `no_grad`, the actor's loss runs
     through detached critic weights (no graph into the critics), fused Adam, one foreach
     lerp for the Polyak update;
@@ -32,12 +35,12 @@ import torch
 
 from agents.algorithms import checkpoint_kind
 from agents.config_json import from_json, to_json
-from agents.rl.networks import SquashedGaussianActor, TerminationNet, TwinCritic, twin_forward
+from agents.rl.networks import SquashedGaussianActor, StateValueNet, TerminationNet, TwinCritic, twin_forward
 from agents.rl.optim import adam, load_optimizer_state, optimizer_state, polyak
 from agents.rl.replay import Batch, ReplayBuffer
 from agents.storage import CheckpointError, atomic_write_json, expect_tensors, load_tensors, read_json, save_tensors
 from agents.tsac import losses
-from agents.tsac.config import EntropyBonus, Precision, TerminalValue, TsacConfig, TsacForm
+from agents.tsac.config import EntropyBonus, Precision, TerminalValue, TerminationValue, TsacConfig, TsacForm
 
 
 class TsacMetrics(NamedTuple):
@@ -52,6 +55,8 @@ class TsacMetrics(NamedTuple):
     """Mean beta(s', w) on the batch."""
     q_mean: float
     advantage_mean: float
+    value_loss: float
+    """The state value's regression loss (`TerminationValue.NETWORK`; NaN otherwise)."""
 
 
 class Targets(NamedTuple):
@@ -67,6 +72,9 @@ class Targets(NamedTuple):
     option_judged: torch.Tensor
     """The option (B, d) at which A and the termination loss's beta are taken: w (literal
     form), or w~ ~ pi_Omega(.|s', w) (code form)."""
+    q_fresh: torch.Tensor | None = None
+    """min_j Q'_j(s', w') of the code form's one fresh option (B,): the state value's
+    regression target."""
 
 
 class TsacLearner:
@@ -85,9 +93,14 @@ class TsacLearner:
         self.critic = TwinCritic(cfg.obs_dim, cfg.option_dim, cfg.hidden).to(dev)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.termination = TerminationNet(cfg.obs_dim, cfg.option_dim, cfg.hidden, cfg.termination_bias_init).to(dev)
+        # Drawn after the others, so they start as they always did.
+        self.value = (StateValueNet(cfg.obs_dim, cfg.value_hidden).to(dev) if self.learns_state_value(cfg) else None)
+        """V_xi(s) of the termination's advantage (`TerminationValue.NETWORK`), else None."""
         self.log_alpha = torch.nn.Parameter(torch.tensor(float(np.log(cfg.initial_alpha)), device=dev))
         on_cuda = dev.type == "cuda"
-        self.critic_opt = adam([{"params": self.critic.parameters(), "lr": cfg.critic_lr}], capturable=on_cuda)
+        value_group = [] if self.value is None else [{"params": self.value.parameters(), "lr": cfg.value_lr}]
+        self.critic_opt = adam([{"params": self.critic.parameters(), "lr": cfg.critic_lr}, *value_group],
+                               capturable=on_cuda)
         self.policy_opt = adam([
             {"params": self.actor.parameters(), "lr": cfg.actor_lr},
             {"params": [self.log_alpha], "lr": cfg.alpha_lr},
@@ -114,6 +127,11 @@ class TsacLearner:
         self._metric_sums = torch.zeros(len(TsacMetrics._fields), dtype=torch.float64, device=dev)
         self._metric_counts = torch.zeros(len(TsacMetrics._fields), dtype=torch.int64, device=dev)
         self._undrained = 0
+
+    @staticmethod
+    def learns_state_value(config: TsacConfig) -> bool:
+        """A learned termination whose advantage takes V(s') from a state-value network."""
+        return config.fixed_beta is None and config.termination_value is TerminationValue.NETWORK
 
     # ------------------------------------------------------------------ data
     def add(self, obs, option_prev, option, reward: float, next_obs, done: bool, option_boot=None,
@@ -297,11 +315,16 @@ class TsacLearner:
         else:
             with torch.no_grad():
                 beta_next = self.beta(batch.next_obs, batch.option_boot)
-        targets = self.targets(batch, beta_next.detach(), with_advantage=learn_termination)
+        nan = torch.full((), float("nan"), device=self.device)
+        v_pred = None if self.value is None else self.value(batch.next_obs)
+        targets = self.targets(batch, beta_next.detach(), with_advantage=learn_termination,
+                               v_next=None if v_pred is None else v_pred.detach())
         q_pred = self.critic(batch.obs, batch.option)
         critic_loss = losses.critic_loss(q_pred, targets.y)
+        value_loss = nan if v_pred is None else losses.value_loss(v_pred, targets.q_fresh)
+        # The state value's parameters are a group of the critics' Adam: one step for both.
         self.critic_opt.zero_grad(set_to_none=True)
-        critic_loss.backward()
+        (critic_loss if v_pred is None else critic_loss + value_loss).backward()
         self.critic_opt.step()
 
         # Actor, temperature and termination have disjoint parameters and losses that do
@@ -309,7 +332,6 @@ class TsacLearner:
         # keep their learning rates; a parameter without a gradient is left alone).
         policy_loss = torch.zeros((), device=self.device)
         actor_loss = alpha_loss = termination_loss = policy_loss
-        nan = torch.full((), float("nan"), device=self.device)
         entropy = nan
         if not learn_termination and self._termination_live():
             termination_loss = nan  # a delayed step: the epoch's mean is over the steps that learn it
@@ -338,22 +360,27 @@ class TsacLearner:
         return torch.stack([  # TsacMetrics' order
             critic_loss.detach(), actor_loss.detach(), alpha_loss.detach(), termination_loss.detach(),
             self.log_alpha.detach().exp(), entropy, targets.beta_next.mean(), q_pred.detach().mean(),
-            targets.advantage.mean() if targets.advantage is not None else nan,
+            targets.advantage.mean() if targets.advantage is not None else nan, value_loss.detach(),
         ]).float()
 
     @torch.no_grad()
     def targets(self, batch: Batch, beta_next: torch.Tensor | None = None, with_advantage: bool | None = None,
-                noise: torch.Tensor | None = None, keep: torch.Tensor | None = None) -> Targets:
+                noise: torch.Tensor | None = None, keep: torch.Tensor | None = None,
+                v_next: torch.Tensor | None = None) -> Targets:
         """Critic target y, beta(s', w), V(s') and A for a batch, in the config's `TsacForm`.
         beta(s', w) (B,), the keep decisions `keep` and the fresh options' `noise` may be
         given; else they are computed or drawn (their shapes: `_code_targets`,
-        `_literal_targets`)."""
+        `_literal_targets`). `v_next` (B,): the termination's V(s') from the state value
+        (code form), in place of the Monte Carlo mean; with a state value and no `v_next`,
+        the state value is evaluated here."""
         if with_advantage is None:
             with_advantage = self.config.fixed_beta is None  # A only serves the termination's loss
         if beta_next is None:
             beta_next = self.beta(batch.next_obs, batch.option_boot)
         if self.config.form is TsacForm.CODE:
-            return self._code_targets(batch, beta_next, with_advantage, noise, keep)
+            if v_next is None and with_advantage and self.value is not None:
+                v_next = self.value(batch.next_obs)
+            return self._code_targets(batch, beta_next, with_advantage, noise, keep, v_next)
         return self._literal_targets(batch, beta_next, with_advantage, noise, keep)
 
     def _discount(self, batch: Batch) -> torch.Tensor | float:
@@ -372,21 +399,23 @@ class TsacLearner:
         return None
 
     def _code_targets(self, batch: Batch, beta_next: torch.Tensor, with_advantage: bool,
-                      noise: torch.Tensor | None, keep: torch.Tensor | None) -> Targets:
+                      noise: torch.Tensor | None, keep: torch.Tensor | None, v_next: torch.Tensor | None) -> Targets:
         """`TsacForm.CODE`. noise (B + B M, d): rows 0..B-1 draw the critic target's fresh
         w' (which also serves as w~ where the option ends), row B + b M + m the m-th option of
-        V(s'_b); keep (B,) bool: w~ keeps w. One target-critic pass over 2B (+ B M) rows."""
+        V(s'_b) (only B rows where `v_next` is given); keep (B,) bool: w~ keeps w. One
+        target-critic pass over 2B (+ B M) rows."""
         cfg = self.config
         alpha = self.log_alpha.exp()
         s2, w = batch.next_obs, batch.option_boot
         n, m = s2.shape[0], cfg.mc_samples
+        monte_carlo = with_advantage and v_next is None
         mean2, log_std2 = self.actor.distribution(s2)
         if noise is None:
-            noise = torch.randn((n + (n * m if with_advantage else 0), cfg.option_dim), generator=self.generator,
+            noise = torch.randn((n + (n * m if monte_carlo else 0), cfg.option_dim), generator=self.generator,
                                 device=self.device)
         w_fresh, log_prob_fresh = self.actor.squash(mean2, log_std2, noise[:n])
         x = [torch.cat([s2, w], dim=1), torch.cat([s2, w_fresh], dim=1)]
-        if with_advantage:
+        if monte_carlo:
             w_v, _ = self.actor.squash(mean2.repeat_interleave(m, 0), log_std2.repeat_interleave(m, 0), noise[n:])
             x.append(torch.cat([s2.repeat_interleave(m, 0), w_v], dim=1))
         q = twin_forward(torch.cat(x), self.critic_target.params(), 2).min(dim=0).values
@@ -398,13 +427,13 @@ class TsacLearner:
         y = losses.critic_target(batch.reward, batch.done, self._discount(batch), u_next,
                                   self._entropy_current(batch, alpha), self._terminal_value(u_next, batch.done))
         if not with_advantage:
-            return Targets(y, beta_next, q_new - entropy_new, None, w)
+            return Targets(y, beta_next, q_new - entropy_new, None, w, q_new)
         if keep is None:
             keep = torch.rand(n, generator=self.generator, device=self.device) >= beta_next
         judged = torch.where(keep.unsqueeze(1), w, w_fresh)
-        v_fresh = q[2 * n :].view(n, m).mean(dim=1)
+        v_fresh = q[2 * n :].view(n, m).mean(dim=1) if monte_carlo else v_next
         adv = losses.clipped_advantage(torch.where(keep, q_kept, q_new), v_fresh, cfg.adv_bonus, cfg.adv_clip)
-        return Targets(y, beta_next, v_fresh, adv, judged)
+        return Targets(y, beta_next, v_fresh, adv, judged, q_new)
 
     def _literal_targets(self, batch: Batch, beta_next: torch.Tensor, with_advantage: bool,
                          noise: torch.Tensor | None, keep: torch.Tensor | None) -> Targets:
@@ -443,7 +472,9 @@ class TsacLearner:
 
     # ------------------------------------------------------------------ checkpoints
     def _modules(self) -> dict[str, torch.nn.Module]:
-        return {"actor": self.actor, "critic": self.critic, "critic_target": self.critic_target, "termination": self.termination}
+        modules = {"actor": self.actor, "critic": self.critic, "critic_target": self.critic_target,
+                   "termination": self.termination}
+        return modules if self.value is None else modules | {"value": self.value}
 
     def _optimizers(self) -> dict[str, torch.optim.Optimizer]:
         return {"critic_opt": self.critic_opt, "policy_opt": self.policy_opt}
@@ -521,7 +552,8 @@ class TsacLearner:
 
 
 #: What a checkpoint written before a field existed meant by its absence.
-LEGACY_FIELDS = {"form": TsacForm.LITERAL.value, "precision": Precision.FLOAT32.value}
+LEGACY_FIELDS = {"form": TsacForm.LITERAL.value, "precision": Precision.FLOAT32.value,
+                 "termination_value": TerminationValue.MONTE_CARLO.value}
 
 
 def config_to_json(config: TsacConfig) -> dict:

@@ -62,6 +62,12 @@ def critic_loss(q_pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     return 0.5 * (q_pred - target.unsqueeze(0)).pow(2).mean(dim=1).sum()
 
 
+def value_loss(v_pred: torch.Tensor, v_target: torch.Tensor) -> torch.Tensor:
+    """J_V = E[1/2 (V_xi(s') - min_j Q'_j(s', w'))^2], w' ~ pi_psi(.|s') one fresh option per
+    row: its minimiser is E_pi min Q'(s', .), the V of the termination's advantage."""
+    return 0.5 * (v_pred - v_target.detach()).pow(2).mean()
+
+
 def actor_loss(alpha: float | torch.Tensor, log_prob: torch.Tensor, q_min: torch.Tensor) -> torch.Tensor:
     """J_pi = E[alpha log pi(w~|s) - min_j Q_j(s, w~)]  (Eqs. 3.10, 3.13)."""
     return (alpha * log_prob - q_min).mean()
