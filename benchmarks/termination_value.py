@@ -1,6 +1,7 @@
 """How well each estimate of the termination's V(s') does, on a trained run's own states.
 
-    python benchmarks/termination_value.py RUN_DIR [--states 2048] [--reference 1000] [--seed 0] [--json]
+    python benchmarks/termination_value.py RUN_DIR [--states 2048] [--reference 1000] [--fit 64,64 256,256,256]
+                                           [--fit-updates 3000] [--seed 0] [--json]
 
 V(s') = E_{w' ~ pi_psi(.|s')} min_j Q'_j(s', w') is what the termination's advantage
 A = Q'(s', w~) - V(s') + v compares a kept option against (the thesis code's form). On
@@ -11,6 +12,9 @@ and target critics, each estimate is set against a `--reference`-sample Monte Ca
   network    the run's learned state value V_xi(s') (`TerminationValue.NETWORK`), if it has one
   mean       the critic at the policy's mean option, min Q'(s', tanh(mu)) (one row a state)
   mc-4       the mean over 4 fresh options
+  fit-W,W    a state value of those hidden widths fitted afresh here (`--fit`), on the run's
+             frozen actor and target critics, with the learner's loss for `--fit-updates`
+             minibatches of 256: what another width would give, on the same run
 
 For each: bias and spread of (estimate - reference) and its RMSE, beside the reference's own
 spread across states (the scale an estimator has to resolve); and the sign agreement of the
@@ -26,7 +30,8 @@ from pathlib import Path
 
 import torch
 
-from agents.rl.networks import twin_forward
+from agents.rl.networks import StateValueNet, twin_forward
+from agents.tsac import losses
 from agents.storage import CheckpointError, latest_checkpoint
 from agents.tsac.learner import TsacLearner
 
@@ -52,8 +57,27 @@ def min_q(learner: TsacLearner, s2: torch.Tensor, w: torch.Tensor) -> torch.Tens
     return twin_forward(torch.cat([s2, w], dim=1), learner.critic_target.params(), 2).min(dim=0).values
 
 
+def fit_state_value(learner: TsacLearner, hidden: tuple[int, ...], updates: int, seed: int) -> StateValueNet:
+    """A state value fitted as the learner fits its own (`losses.value_loss` onto one fresh
+    option's min Q' per row), on the run's replay with its actor and critics frozen."""
+    torch.manual_seed(seed)
+    value = StateValueNet(learner.config.obs_dim, hidden)
+    optimiser = torch.optim.Adam(value.parameters(), lr=learner.config.value_lr)
+    generator = torch.Generator().manual_seed(seed)
+    for _ in range(updates):
+        s2 = learner.buffer.sample(learner.config.batch_size, generator).next_obs
+        with torch.no_grad():
+            target = min_q(learner, s2, learner.actor.sample(s2, generator)[0])
+        loss = losses.value_loss(value(s2), target)
+        optimiser.zero_grad(set_to_none=True)
+        loss.backward()
+        optimiser.step()
+    return value
+
+
 @torch.no_grad()
-def compare(learner: TsacLearner, states: int, reference_samples: int, seed: int) -> dict:
+def compare(learner: TsacLearner, states: int, reference_samples: int, seed: int,
+            fitted: dict[str, StateValueNet] | None = None) -> dict:
     generator = torch.Generator().manual_seed(seed)
     batch = learner.buffer.sample(states, generator)
     s2, w = batch.next_obs, batch.option_boot
@@ -62,6 +86,8 @@ def compare(learner: TsacLearner, states: int, reference_samples: int, seed: int
                  "mc-4": mc_values(learner, s2, 4, generator)}
     if learner.value is not None:
         estimates["network"] = learner.value(s2)
+    for name, value in (fitted or {}).items():
+        estimates[name] = value(s2)
     # The option the advantage judges, as the learner draws it: keep w with 1 - beta(s', w),
     # else a fresh option.
     beta = learner.beta(s2, w)
@@ -91,9 +117,18 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("run_dir", type=Path, help="a training or league run with checkpoints/latest")
     parser.add_argument("--states", type=int, default=2048, help="replayed transitions compared")
     parser.add_argument("--reference", type=int, default=1000, help="fresh options of the reference V")
+    parser.add_argument("--fit", nargs="*", default=[], metavar="W,W",
+                        help="hidden widths of state values to fit afresh on the run (e.g. 64,64 256,256,256)")
+    parser.add_argument("--fit-updates", type=int, default=3000, help="minibatches each fitted state value sees")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
+    try:
+        widths = [tuple(int(w) for w in spec.split(",")) for spec in args.fit]
+    except ValueError:
+        parser.error(f"--fit takes widths like 64,64, got {args.fit}")
+    if any(not w or min(w) <= 0 for w in widths) or args.fit_updates < 1:
+        parser.error("--fit widths must be positive and --fit-updates >= 1")
     if args.states < 2 or args.reference < 50:
         parser.error("--states must be >= 2 and --reference >= 50")
     checkpoint = latest_checkpoint(args.run_dir / "checkpoints")
@@ -106,7 +141,8 @@ def main(argv: list[str] | None = None) -> None:
     if len(learner.buffer) < args.states:
         parser.error(f"{checkpoint} holds {len(learner.buffer)} transitions, fewer than --states {args.states}")
     torch.set_num_threads(2)
-    result = compare(learner, args.states, args.reference, args.seed) | {"checkpoint": str(checkpoint)}
+    fitted = {f"fit-{','.join(map(str, w))}": fit_state_value(learner, w, args.fit_updates, args.seed) for w in widths}
+    result = compare(learner, args.states, args.reference, args.seed, fitted) | {"checkpoint": str(checkpoint)}
     if args.json:
         print(json.dumps(result, indent=2))
         return

@@ -14,12 +14,12 @@ import pandas as pd
 import pytest
 
 from agents.learned import load_learned_agent
-from agents.tsac import ActingMode, TsacConfig
+from agents.tsac import ActingMode, TerminationValue, TsacConfig
 from envs.tasks import Task
 from league.train import TrainConfig, Trainer
 from league.train.serve_eval import serve_success_rate
 
-def _serve_run(tmp_path: Path, termination_every: int) -> None:
+def _serve_run(tmp_path: Path, termination_every: int = 1, **learner_overrides) -> None:
     # Warm-ups shortened from the thesis's 20,000: critic, actor and termination learn after
     # 10,000 steps of uniformly random options. The termination is learned in the thesis
     # code's form (TsacForm.CODE, the default) with the thesis's 50 samples for its V: beta
@@ -27,7 +27,7 @@ def _serve_run(tmp_path: Path, termination_every: int) -> None:
     # serve stays at 0.1-0.4; with 10 samples this seed's run ended at 0.35 with beta alive:
     # README, "The termination: literal vs code form").
     learner = TsacConfig(critic_warmup=10_000, actor_warmup=10_000, termination_warmup=10_000, buffer_size=100_000,
-                         termination_every=termination_every)
+                         termination_every=termination_every, **learner_overrides)
     config = TrainConfig(run_dir=tmp_path / "serve", task=Task.HIT, opponent="hold", steps=30_000,
                          epoch_steps=2_000, learner=learner, seed=0, torch_threads=1)
     Trainer(config).run(progress=False)
@@ -65,3 +65,12 @@ def test_tsac_with_a_delayed_termination_learns_the_serve_within_30000_steps(tmp
     # --termination-every 4`, 0.8 first reached at 29,246 steps, last 40 episodes 0.825,
     # policy 0.87 on 30 serves, beta 0.33 after 20,000 steps (README, "Levers beyond the thesis").
     _serve_run(tmp_path, termination_every=4)
+
+
+@pytest.mark.slow
+def test_tsac_with_a_state_value_learns_the_serve_within_30000_steps(tmp_path: Path):
+    # The termination on every update, its V from a learned state value instead of 50 fresh
+    # options (TerminationValue.NETWORK): the serve learned on the thesis's cadence, at the
+    # speed of a fixed termination (docs: "The learned termination at a fixed one's speed").
+    _serve_run(tmp_path, termination_value=TerminationValue.NETWORK)
+
