@@ -113,6 +113,7 @@ nav:
       - Levers beyond the thesis: experiments/levers.md
       - Acting modes: experiments/acting-modes.md
       - "Termination: literal vs code": experiments/termination-form.md
+      - "Termination: a state value for V": experiments/termination-value.md
       - CNP-B against ATACOM: experiments/cnpb-vs-atacom.md
       - The baseline's attack: experiments/baseline-attack.md
   - Project history: history.md

@@ -1,7 +1,7 @@
 """The league pipeline against its bounds: is it as fast as its slowest part allows?
 
     python benchmarks/league_throughput.py [--steps 1500] [--workers 2] [--beta learned|fixed:0.5]
-                                           [--termination-every 1] [--termination-value monte-carlo|network]
+                                           [--termination-every 1] [--termination-value monte-carlo|antithetic|network]
                                            [--learner-threads 2] [--json]
 
 In one run, on an embedded Ray (the machine's CPUs), with the thesis learner settings (UTD 1,
@@ -15,7 +15,8 @@ The league cannot beat min(workers, learner / UTD) env steps/s; prints each boun
 league's rate and the ratio league / min(bounds) (target >= 0.85). `--beta fixed:0.5` keeps
 the termination alive at 0.5 (no V to estimate); `--termination-every K` learns it on every
 K-th update only (its V with it), the critic and actor on every one; `--termination-value
-network` takes the learned termination's V from a learned state value instead of 50 samples.
+antithetic|network` takes the learned termination's V from the critic target's fresh option and
+its mirror, or from a learned state value, instead of 50 samples.
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--beta", type=_beta, default=None, help="learned (default, thesis) or fixed:B")
     parser.add_argument("--termination-every", type=int, default=1,
                         help="learn the termination on every k-th update only (default 1, thesis)")
-    parser.add_argument("--termination-value", choices=("monte-carlo", "network"), default="monte-carlo",
+    parser.add_argument("--termination-value", choices=("monte-carlo", "antithetic", "network"), default="monte-carlo",
                         help="the learned termination's V: the thesis's 50 samples (default) or a state value")
     parser.add_argument("--learner-threads", type=int, default=2)
     parser.add_argument("--device", default="auto", help="the learner's device: auto (default), cpu, cuda")
@@ -93,7 +94,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.beta is None and args.termination_every > 1:
         beta += f" once per {args.termination_every} updates"
     if args.beta is None:
-        beta += ", V from a state value" if args.termination_value == "network" else ", V over 50 MC options"
+        beta += {"network": ", V from a state value", "antithetic": ", V from an antithetic pair"}.get(args.termination_value, ", V over 50 MC options")
     print(f"thesis learner (UTD 1, batch 256, 3 x 256), beta {beta}, learner on {args.learner_threads} "
           f"threads, device {device}, {args.workers} workers, {os.cpu_count()} CPUs")
     print(f"league    {league['env_steps_per_s']:7.1f} env steps/s  {league['updates_per_s']:7.1f} updates/s  "

@@ -15,7 +15,8 @@ networks, thesis Table 4.4), it times
       termination's advantage) with the termination learned (initial beta ~0.05) and with
       beta fixed at 0.5 (no V needed: the target alone); and, in the machine's default
       precision, the learned termination updated on every 4th update only
-      (`termination_every`, its V with it), and the learned termination with its V from a
+      (`termination_every`, its V with it), and the learned termination with its V from the
+      critic target's fresh option and its mirror (`TerminationValue.ANTITHETIC`) or from a
       learned state value (`TerminationValue.NETWORK`) instead of the 50 samples;
   (d) tsac literal: Eqs. 3.5/3.21 literally, V over pi_Omega in every critic target, at the
       initial beta and at beta 0.5 (25 fresh options per row), bfloat16 only;
@@ -185,8 +186,10 @@ def main() -> None:
         updates[f"tsac, beta 0.5 ({tag})"] = ours(replace(tsac, fixed_beta=0.5))
     delayed = TsacConfig(termination_every=4)  # the machine's default precision
     updates[f"tsac, 50 MC, learned beta every 4th ({delayed.precision.value})"] = ours(delayed)
-    network = TsacConfig(termination_value=TerminationValue.NETWORK)
-    updates[f"tsac, state value, learned beta ({network.precision.value})"] = ours(network)
+    for value in (TerminationValue.ANTITHETIC, TerminationValue.NETWORK):
+        config = TsacConfig(termination_value=value)
+        name = "antithetic pair" if value is TerminationValue.ANTITHETIC else "state value"
+        updates[f"tsac, {name}, learned beta ({config.precision.value})"] = ours(config)
     literal = TsacConfig(form=TsacForm.LITERAL)
     updates["tsac literal, 50 MC, initial beta (bfloat16)"] = ours(literal)
     updates["tsac literal, 50 MC, beta 0.5 (bfloat16)"] = ours(replace(literal, fixed_beta=0.5))

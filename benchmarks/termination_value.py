@@ -11,7 +11,11 @@ and target critics, each estimate is set against a `--reference`-sample Monte Ca
   mc-50      the thesis's estimate: the mean over 50 fresh options (12,800 critic rows a batch)
   network    the run's learned state value V_xi(s') (`TerminationValue.NETWORK`), if it has one
   mean       the critic at the policy's mean option, min Q'(s', tanh(mu)) (one row a state)
-  mc-4       the mean over 4 fresh options
+  mc-K       the mean over K = 1, 2, 4 fresh options
+  mc-K antithetic  the same in pairs drawn from noise e and -e (K = 2, 4)
+  antithetic pair  the critic target's own fresh option w' = f(e) (which the advantage judges
+             where the option ends) and its mirror f(-e): one extra critic row a state
+             (`TerminationValue.ANTITHETIC`)
   fit-W,W    a state value of those hidden widths fitted afresh here (`--fit`), on the run's
              frozen actor and target critics, with the learner's loss for `--fit-updates`
              minibatches of 256: what another width would give, on the same run
@@ -37,15 +41,20 @@ from agents.tsac.learner import TsacLearner
 
 
 def mc_values(learner: TsacLearner, s2: torch.Tensor, samples: int, generator: torch.Generator,
-              chunk_rows: int = 262_144) -> torch.Tensor:
-    """The mean of min Q' over `samples` fresh options per state (B,), in chunks of states."""
+              chunk_rows: int = 262_144, antithetic: bool = False) -> torch.Tensor:
+    """The mean of min Q' over `samples` fresh options per state (B,), in chunks of states;
+    `antithetic`: the options in pairs drawn from noise e and -e (an even `samples`)."""
     mean, log_std = learner.actor.distribution(s2)
     per_chunk = max(chunk_rows // samples, 1)
     out = []
     for start in range(0, s2.shape[0], per_chunk):
         rows = slice(start, start + per_chunk)
         n = s2[rows].shape[0]
-        noise = torch.randn((n * samples, learner.config.option_dim), generator=generator)
+        if antithetic:
+            half = torch.randn((n, samples // 2, learner.config.option_dim), generator=generator)
+            noise = torch.cat([half, -half], dim=1).reshape(n * samples, -1)
+        else:
+            noise = torch.randn((n * samples, learner.config.option_dim), generator=generator)
         w, _ = learner.actor.squash(mean[rows].repeat_interleave(samples, 0), log_std[rows].repeat_interleave(samples, 0), noise)
         x = torch.cat([s2[rows].repeat_interleave(samples, 0), w], dim=1)
         q = twin_forward(x, learner.critic_target.params(), 2).min(dim=0).values
@@ -82,16 +91,23 @@ def compare(learner: TsacLearner, states: int, reference_samples: int, seed: int
     batch = learner.buffer.sample(states, generator)
     s2, w = batch.next_obs, batch.option_boot
     reference = mc_values(learner, s2, reference_samples, generator)
-    estimates = {"mc-50": mc_values(learner, s2, 50, generator), "mean": min_q(learner, s2, learner.actor.mode(s2)),
-                 "mc-4": mc_values(learner, s2, 4, generator)}
+    estimates = {"mc-50": mc_values(learner, s2, 50, generator), "mean": min_q(learner, s2, learner.actor.mode(s2))}
+    for k in (1, 2, 4):
+        estimates[f"mc-{k}"] = mc_values(learner, s2, k, generator)
+    for k in (2, 4):
+        estimates[f"mc-{k} antithetic"] = mc_values(learner, s2, k, generator, antithetic=True)
     if learner.value is not None:
         estimates["network"] = learner.value(s2)
     for name, value in (fitted or {}).items():
         estimates[name] = value(s2)
     # The option the advantage judges, as the learner draws it: keep w with 1 - beta(s', w),
-    # else a fresh option.
+    # else the critic target's fresh option w' = f(e).
     beta = learner.beta(s2, w)
-    fresh, _ = learner.actor.sample(s2, generator)
+    mean, log_std = learner.actor.distribution(s2)
+    noise = torch.randn(mean.shape, generator=generator)
+    fresh, _ = learner.actor.squash(mean, log_std, noise)
+    # The antithetic estimate: the fresh option's value and its mirror f(-e)'s, averaged.
+    estimates["antithetic pair"] = 0.5 * (min_q(learner, s2, fresh) + min_q(learner, s2, learner.actor.squash(mean, log_std, -noise)[0]))
     keep = torch.rand(states, generator=generator) >= beta
     q_judged = min_q(learner, s2, torch.where(keep.unsqueeze(1), w, fresh))
     bonus = learner.config.adv_bonus
@@ -149,9 +165,9 @@ def main(argv: list[str] | None = None) -> None:
     print(f"{checkpoint}: {args.states} replayed states, reference V over {args.reference} fresh options "
           f"(mean {result['reference_mean']:.2f}, spread across states {result['reference_spread_across_states']:.2f}), "
           f"beta mean {result['beta_mean']:.3f}")
-    print(f"{'estimate':10s} {'bias':>8s} {'spread':>8s} {'rmse':>8s}   sign of A agrees with: reference  mc-50")
+    print(f"{'estimate':18s} {'bias':>8s} {'spread':>8s} {'rmse':>8s}   sign of A agrees with: reference  mc-50")
     for name, e in result["estimates"].items():
-        print(f"{name:10s} {e['bias']:8.3f} {e['spread']:8.3f} {e['rmse']:8.3f}   "
+        print(f"{name:18s} {e['bias']:8.3f} {e['spread']:8.3f} {e['rmse']:8.3f}   "
               f"{e['sign_agreement_with_reference']:26.3f} {e['sign_agreement_with_mc_50']:6.3f}")
 
 

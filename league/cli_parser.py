@@ -151,7 +151,8 @@ def _add_learner_flags(group) -> None:
                        help="TSAC's value estimates: the thesis code's (default) or its literal equations")
     group.add_argument("--termination-value", choices=tuple(v.value for v in TerminationValue), default=None,
                        help="how the learned termination's advantage estimates V(s'): monte-carlo (default, thesis: "
-                            "the mean over --mc-samples fresh options) or network (a learned state value)")
+                            "the mean over --mc-samples fresh options), antithetic (the critic target's fresh option "
+                            "and its mirror: ~4 x faster) or network (a learned state value)")
     group.add_argument("--mc-samples", type=_positive_int, default=None, metavar="M",
                        help="Monte Carlo samples of the termination's V (default 50)")
     group.add_argument("--termination-every", type=_positive_int, default=None, metavar="K",

@@ -74,3 +74,10 @@ def test_tsac_with_a_state_value_learns_the_serve_within_30000_steps(tmp_path: P
     # speed of a fixed termination (docs: "The learned termination at a fixed one's speed").
     _serve_run(tmp_path, termination_value=TerminationValue.NETWORK)
 
+
+@pytest.mark.slow
+def test_tsac_with_an_antithetic_value_learns_the_serve_within_30000_steps(tmp_path: Path):
+    # The termination on every update, its V the mean of the critic target's fresh option and
+    # its mirror (TerminationValue.ANTITHETIC): one critic row a state instead of 50.
+    _serve_run(tmp_path, termination_value=TerminationValue.ANTITHETIC)
+

@@ -436,3 +436,37 @@ def test_a_state_value_needs_the_code_form():
         TsacConfig(form=TsacForm.LITERAL, termination_value=TerminationValue.NETWORK)
     # Nothing to estimate with a fixed termination: no state value is built.
     assert TsacLearner(TsacConfig(fixed_beta=0.5, termination_value=TerminationValue.NETWORK)).value is None
+
+
+def test_the_antithetic_pairs_value_and_advantage_by_hand():
+    """TerminationValue.ANTITHETIC: V(s') = (Q'(s', f(e)) + Q'(s', f(-e))) / 2 with f(e) the
+    critic target's own fresh option; no noise beyond its B rows is drawn."""
+    learner = tiny_learner(termination_value=TerminationValue.ANTITHETIC)
+    keep = torch.tensor([True, False])
+    noise = torch.tensor([[0.7], [-1.2]])
+    targets = learner.targets(BATCH, noise=noise, keep=keep)
+    s2, w = (0.3, 0.5), (0.1, -0.2)
+    sigma = math.exp(LOG_STD)
+    fresh = [math.tanh(0.5 + sigma * e) for e in (0.7, -1.2)]
+    mirror = [math.tanh(0.5 - sigma * e) for e in (0.7, -1.2)]
+    v = [(q1(a, f) + q1(a, g)) / 2 for a, f, g in zip(s2, fresh, mirror)]
+    assert targets.v_next.tolist() == pytest.approx(v, abs=1e-5)
+    # Kept: Q'(s', w) - V + v. Ended: the fresh option judged against its pair, (Q'(f) - Q'(g)) / 2 + v.
+    adv = [q1(s2[0], w[0]) - v[0] + 0.1, (q1(s2[1], fresh[1]) - q1(s2[1], mirror[1])) / 2 + 0.1]
+    assert targets.advantage.tolist() == pytest.approx([max(min(a, 0.5), -0.5) for a in adv], abs=1e-5)
+    # The critic target is the code form's, whatever estimates the advantage's V.
+    mc = tiny_learner().targets(BATCH, noise=torch.cat([noise, torch.zeros(2 * 4, 1)]), keep=keep)
+    assert torch.equal(targets.y, mc.y)
+    assert learner.value is None  # nothing learned for it
+
+
+def test_the_antithetic_learner_draws_only_the_critic_targets_noise():
+    """One (B, d) normal draw for the fresh options and B uniforms for the keep decisions,
+    as with a fixed termination's target plus its keeps: no B x M Monte Carlo draw."""
+    learner = tiny_learner(termination_value=TerminationValue.ANTITHETIC)
+    replica = torch.Generator().set_state(learner.generator.get_state())
+    targets = learner.targets(BATCH)
+    torch.randn((2, 1), generator=replica)
+    torch.rand(2, generator=replica)
+    assert torch.equal(learner.generator.get_state(), replica.get_state())
+    assert targets.advantage is not None and bool(torch.isfinite(targets.advantage).all())

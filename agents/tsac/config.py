@@ -73,6 +73,13 @@ class TerminationValue(enum.Enum):
     MONTE_CARLO  the thesis code's: the mean over `mc_samples` fresh options, batch x
                  mc_samples extra target-critic rows an update (12,800 at the thesis's 50:
                  ~7 GFLOP, most of the update).
+    ANTITHETIC   the mean of the critic target's own fresh option w' = f(mu + sigma e) and its
+                 mirror f(mu - sigma e): one extra target-critic row a state, no new draw. The
+                 pair cancels the first-order noise of Q in e, so it estimates V about as well as
+                 two independent antithetic samples (measured: sign agreement of A with the
+                 50-sample estimate 0.89 against 0.58 for NETWORK; docs, "Termination: a state
+                 value for V"). Where the option ends, w~ = w' and A = (Q'(w') - Q'(w'_mirror))/2
+                 + v, exact for Q linear in e (it leaves out Q's curvature across the pair).
     NETWORK      a learned state value V_xi(s) (SAC's value network, Haarnoja et al. 2018),
                  regressed every update onto min Q'(s', w') of the one fresh option the critic
                  target draws anyway: an unbiased one-sample target of the same V, for one
@@ -83,6 +90,7 @@ class TerminationValue(enum.Enum):
     """
 
     MONTE_CARLO = "monte-carlo"
+    ANTITHETIC = "antithetic"
     NETWORK = "network"
 
 

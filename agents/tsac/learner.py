@@ -10,9 +10,11 @@ this CPU (DESIGN.md: overhead, not arithmetic, dominates):
     the code form's (s', w), (s', w') and the termination's B x M fresh options; in the
     literal form only the fresh options of the Monte Carlo V(s') (a kept option's value is
     Q(s', w), computed once per row, `losses.mc_value`);
-  * with `TerminationValue.NETWORK` the termination's V(s') is a learned state value
-    instead of those B x M rows, regressed onto the fresh option's value the critic target
-    computes anyway (one small MLP's forward and backward, in the critics' Adam step);
+  * with `TerminationValue.ANTITHETIC` the termination's V(s') is the mean of the critic
+    target's fresh option and its mirror: B rows more in that pass instead of B x M; with
+    `TerminationValue.NETWORK` a learned state value, regressed onto the fresh option's value
+    the critic target computes anyway (one small MLP's forward and backward, in the critics'
+    Adam step);
   * targets, V and the advantage are computed under `no_grad`, the actor's loss runs
     through detached critic weights (no graph into the critics), fused Adam, one foreach
     lerp for the Polyak update;
@@ -402,13 +404,15 @@ class TsacLearner:
                       noise: torch.Tensor | None, keep: torch.Tensor | None, v_next: torch.Tensor | None) -> Targets:
         """`TsacForm.CODE`. noise (B + B M, d): rows 0..B-1 draw the critic target's fresh
         w' (which also serves as w~ where the option ends), row B + b M + m the m-th option of
-        V(s'_b) (only B rows where `v_next` is given); keep (B,) bool: w~ keeps w. One
-        target-critic pass over 2B (+ B M) rows."""
+        V(s'_b) (only the B rows with `TerminationValue.ANTITHETIC`, whose V takes w' and its
+        mirror, or where `v_next` is given); keep (B,) bool: w~ keeps w. One target-critic
+        pass over 2B (+ B M, or + B) rows."""
         cfg = self.config
         alpha = self.log_alpha.exp()
         s2, w = batch.next_obs, batch.option_boot
         n, m = s2.shape[0], cfg.mc_samples
-        monte_carlo = with_advantage and v_next is None
+        monte_carlo = with_advantage and v_next is None and cfg.termination_value is TerminationValue.MONTE_CARLO
+        mirror = with_advantage and v_next is None and cfg.termination_value is TerminationValue.ANTITHETIC
         mean2, log_std2 = self.actor.distribution(s2)
         if noise is None:
             noise = torch.randn((n + (n * m if monte_carlo else 0), cfg.option_dim), generator=self.generator,
@@ -418,6 +422,8 @@ class TsacLearner:
         if monte_carlo:
             w_v, _ = self.actor.squash(mean2.repeat_interleave(m, 0), log_std2.repeat_interleave(m, 0), noise[n:])
             x.append(torch.cat([s2.repeat_interleave(m, 0), w_v], dim=1))
+        elif mirror:
+            x.append(torch.cat([s2, self.actor.squash(mean2, log_std2, -noise[:n])[0]], dim=1))
         q = twin_forward(torch.cat(x), self.critic_target.params(), 2).min(dim=0).values
         q_kept, q_new = q[:n], q[n : 2 * n]
         entropy_new = alpha * log_prob_fresh if cfg.entropy_bonus is EntropyBonus.NEXT else torch.zeros(n, device=self.device)
@@ -431,7 +437,12 @@ class TsacLearner:
         if keep is None:
             keep = torch.rand(n, generator=self.generator, device=self.device) >= beta_next
         judged = torch.where(keep.unsqueeze(1), w, w_fresh)
-        v_fresh = q[2 * n :].view(n, m).mean(dim=1) if monte_carlo else v_next
+        if monte_carlo:
+            v_fresh = q[2 * n :].view(n, m).mean(dim=1)
+        elif mirror:
+            v_fresh = 0.5 * (q_new + q[2 * n :])
+        else:
+            v_fresh = v_next
         adv = losses.clipped_advantage(torch.where(keep, q_kept, q_new), v_fresh, cfg.adv_bonus, cfg.adv_clip)
         return Targets(y, beta_next, v_fresh, adv, judged, q_new)
 
