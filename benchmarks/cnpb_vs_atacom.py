@@ -112,13 +112,14 @@ def train_serve(low_level: str, steps: int, seed: int, run_dir: str) -> dict:
 
     from agents.hierarchical.low_level import LowLevel
     from agents.learned import load_learned_agent
-    from agents.tsac import ActingMode, TsacConfig
+    from agents.tsac import ActingMode, TerminationValue, TsacConfig
     from envs.tasks import Task
     from league.train import TrainConfig, Trainer
     from league.train.serve_eval import serve_success_rate
 
     kind, warmup = LowLevel(low_level), steps // 3
-    learner = TsacConfig(critic_warmup=warmup, actor_warmup=warmup, termination_warmup=warmup, buffer_size=100_000,
+    learner = TsacConfig(termination_value=TerminationValue.MONTE_CARLO,  # the thesis's V, as measured
+                         critic_warmup=warmup, actor_warmup=warmup, termination_warmup=warmup, buffer_size=100_000,
                          low_level=kind, option_low=kind.option_box[0], option_high=kind.option_box[1])
     config = TrainConfig(run_dir=Path(run_dir), task=Task.HIT, opponent="hold", steps=steps, epoch_steps=2_000,
                          learner=learner, seed=seed, torch_threads=1)

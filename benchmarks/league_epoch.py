@@ -12,14 +12,21 @@ from dataclasses import replace
 from pathlib import Path
 
 
+def thesis_learner():
+    """The thesis learner these benchmarks time: TSAC's defaults with the thesis's 50-sample
+    V for a learned termination (flags may change either)."""
+    from agents.tsac import TerminationValue, TsacConfig
+
+    return replace(TsacConfig(), termination_value=TerminationValue.MONTE_CARLO)
+
+
 def league_epoch(steps: int, workers: int, seed: int, algo: str = "tsac", overrides: dict | None = None,
                  league_overrides: dict | None = None) -> dict:
     """One timed league epoch of `steps` env steps after a warm-up epoch of as many (embedded
     Ray, `workers` match workers against the baseline); its rates from its epochs.csv."""
-    from agents.tsac import TsacConfig
     from league.service import League, LeagueConfig
 
-    learner = replace(TsacConfig(), critic_warmup=steps, actor_warmup=steps, termination_warmup=steps,
+    learner = replace(thesis_learner(), critic_warmup=steps, actor_warmup=steps, termination_warmup=steps,
                       **(overrides or {}))
     with tempfile.TemporaryDirectory() as tmp:
         config = LeagueConfig(run_dir=Path(tmp) / "league", epochs=2, steps_per_epoch=steps, workers=workers,
@@ -36,11 +43,10 @@ def learner_rate(updates: int, threads: int, overrides: dict | None = None, devi
     random transitions (`learner_update.project_learner`; the update's cost does not depend
     on the data)."""
     from agents.rl.runtime import configure_torch
-    from agents.tsac import TsacConfig
     from learner_update import project_learner
 
     configure_torch(threads)
-    learner = project_learner(replace(TsacConfig(), **(overrides or {})), device)
+    learner = project_learner(replace(thesis_learner(), **(overrides or {})), device)
     for _ in range(8):  # allocator and kernels warm (on CUDA: the graph's warm-ups and capture)
         learner.update_async()
     learner.drain_metrics()
@@ -56,12 +62,11 @@ def worker_rate(steps: int, workers: int, seed: int, algo: str = "tsac", overrid
     """The match workers' bare env steps/s: the league's Ray actors playing the learner's
     (fresh) policy with ATACOM against the baseline, episodes back to back, nothing learned."""
     from agents.algorithms import algorithm
-    from agents.tsac import TsacConfig
     from envs.rewards import RewardConfig
     from league.workers import OpponentSpec, RayExecutor
 
     kind = algorithm(algo)
-    config = kind.make_config(replace(TsacConfig(), **(overrides or {})))
+    config = kind.make_config(replace(thesis_learner(), **(overrides or {})))
     learner = kind.new_learner(config, seed)
     executor = RayExecutor(workers, kind.config_to_json(config), horizon, run_name="throughput", cpus=1, kind=algo)
     weights = executor.put(learner.policy_tensors())

@@ -180,11 +180,11 @@ def main() -> None:
     updates = {"reference eager SAC": ReferenceSac(7, device).update}
     for precision in (Precision.FLOAT32, Precision.BFLOAT16):
         tag = precision.value
-        tsac = TsacConfig(precision=precision)
+        tsac = TsacConfig(precision=precision, termination_value=TerminationValue.MONTE_CARLO)
         updates[f"sac path ({tag})"] = ours(flat_sac_config(precision=precision))
         updates[f"tsac, 50 MC, learned beta ({tag})"] = ours(tsac)
         updates[f"tsac, beta 0.5 ({tag})"] = ours(replace(tsac, fixed_beta=0.5))
-    delayed = TsacConfig(termination_every=4)  # the machine's default precision
+    delayed = TsacConfig(termination_every=4, termination_value=TerminationValue.MONTE_CARLO)  # default precision
     updates[f"tsac, 50 MC, learned beta every 4th ({delayed.precision.value})"] = ours(delayed)
     for value in (TerminationValue.ANTITHETIC, TerminationValue.NETWORK):
         config = TsacConfig(termination_value=value)

@@ -117,7 +117,9 @@ def compare(learner: TsacLearner, states: int, reference_samples: int, seed: int
 
     result = {"states": states, "reference_samples": reference_samples,
               "reference_mean": float(reference.mean()), "reference_spread_across_states": float(reference.std()),
-              "beta_mean": float(beta.mean()), "estimates": {}}
+              "beta_mean": float(beta.mean()), "beta_quantiles_10_50_90": [float(q) for q in beta.quantile(torch.tensor([0.1, 0.5, 0.9]))],
+              "beta_share_below_0.1": float((beta < 0.1).float().mean()), "beta_share_above_0.9": float((beta > 0.9).float().mean()),
+              "estimates": {}}
     for name, v in estimates.items():
         error = v - reference
         result["estimates"][name] = {
@@ -165,6 +167,9 @@ def main(argv: list[str] | None = None) -> None:
     print(f"{checkpoint}: {args.states} replayed states, reference V over {args.reference} fresh options "
           f"(mean {result['reference_mean']:.2f}, spread across states {result['reference_spread_across_states']:.2f}), "
           f"beta mean {result['beta_mean']:.3f}")
+    q10, q50, q90 = result["beta_quantiles_10_50_90"]
+    print(f"beta(s', w) on those states: 10/50/90 % quantiles {q10:.3f} / {q50:.3f} / {q90:.3f}, "
+          f"{result['beta_share_below_0.1']:.0%} below 0.1, {result['beta_share_above_0.9']:.0%} above 0.9")
     print(f"{'estimate':18s} {'bias':>8s} {'spread':>8s} {'rmse':>8s}   sign of A agrees with: reference  mc-50")
     for name, e in result["estimates"].items():
         print(f"{name:18s} {e['bias']:8.3f} {e['spread']:8.3f} {e['rmse']:8.3f}   "

@@ -148,13 +148,15 @@ def _add_learner_flags(group) -> None:
     group.add_argument("--beta", type=_beta, default=argparse.SUPPRESS, metavar="learned|fixed:B",
                        help="the termination: 'learned' (default) or fixed at B, e.g. fixed:0.5")
     group.add_argument("--form", choices=tuple(f.value for f in TsacForm), default=None,
-                       help="TSAC's value estimates: the thesis code's (default) or its literal equations")
+                       help="TSAC's value estimates: the thesis code's (default) or its literal equations (with "
+                            "--termination-value monte-carlo)")
     group.add_argument("--termination-value", choices=tuple(v.value for v in TerminationValue), default=None,
-                       help="how the learned termination's advantage estimates V(s'): monte-carlo (default, thesis: "
-                            "the mean over --mc-samples fresh options), antithetic (the critic target's fresh option "
-                            "and its mirror: ~4 x faster) or network (a learned state value)")
+                       help="how the learned termination's advantage estimates V(s'): antithetic (default: the "
+                            "critic target's fresh option and its mirror, ~4.5 x faster), monte-carlo (thesis: the "
+                            "mean over --mc-samples fresh options) or network (a learned state value)")
     group.add_argument("--mc-samples", type=_positive_int, default=None, metavar="M",
-                       help="Monte Carlo samples of the termination's V (default 50)")
+                       help="Monte Carlo samples of the termination's V with --termination-value monte-carlo, "
+                            "and of the literal form's (default 50)")
     group.add_argument("--termination-every", type=_positive_int, default=None, metavar="K",
                        help="update the learned termination (and its Monte Carlo V) on every k-th learner update "
                             "only, the critic and actor on every one (default 1, thesis)")

@@ -104,8 +104,8 @@ def perturbed(cls, base=None):
         # ... and ATACOM: CNP-B takes table-frame [x, y, rho, eta] (its config's round trip:
         # test_tsac_train's CNP-B run).
         changes["low_level"] = LowLevel.ATACOM
-        # ... and a state value only where the form is the code's (the literal form's V stays
-        # a Monte Carlo mean; a state value's own round trip: test_tsac_train).
+        # ... and the literal form's V stays a Monte Carlo mean (the other estimators' round
+        # trips: test_tsac_train).
         if changes["form"] is TsacForm.LITERAL:
             changes["termination_value"] = TerminationValue.MONTE_CARLO
         changes["obs_dim"] = 23  # the width that means the opponent's end-effector
@@ -121,10 +121,9 @@ def test_every_config_round_trips_with_non_default_values_everywhere(cls):
     assert from_json(cls, json.loads(text)) == config
 
 
-ONE_OR_THE_OTHER = {TsacConfig: {"low_level", "termination_value"}}
+ONE_OR_THE_OTHER = {TsacConfig: {"low_level"}}
 """Fields that cannot leave their defaults together with the rest (CNP-B's options are
-table-frame, the perturbed frame is the puck's; a state value estimates the code form's V, the
-perturbed form is the literal one)."""
+table-frame, the perturbed frame is the puck's)."""
 
 
 def test_non_default_values_really_differ_from_the_defaults():
@@ -146,9 +145,16 @@ def test_league_config_keeps_a_custom_curriculum_through_json():
 
 def test_a_checkpoint_written_before_the_code_form_reads_as_the_literal_form():
     obj = to_json(TsacConfig())
-    del obj["form"], obj["precision"]
+    del obj["form"], obj["precision"], obj["termination_value"]  # none of them existed yet
     config = config_from_json(obj)
     assert config.form.value == "literal" and config.precision.value == "float32"
+    assert config.termination_value.value == "monte-carlo"
+
+
+def test_a_checkpoint_written_before_the_termination_value_reads_as_the_thesis_estimate():
+    obj = to_json(TsacConfig())
+    del obj["termination_value"], obj["value_lr"], obj["value_hidden"]
+    assert config_from_json(obj).termination_value.value == "monte-carlo"
 
 
 @pytest.mark.parametrize(("change", "message"), [

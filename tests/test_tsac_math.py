@@ -26,6 +26,7 @@ def tiny_learner(**overrides) -> TsacLearner:
     """1-D state, 1-D option in [-1, 1], one hidden unit, weights set so that
     Q1(s, w) = s + w + 2, Q2(s, w) = 2 s + w + 2 (positive pre-activations: ReLU is the
     identity), the actor's Gaussian is N(0.5, exp(-1.5)^2) for every s, beta = 0.5."""
+    overrides = {"termination_value": TerminationValue.MONTE_CARLO} | overrides  # the thesis's V unless asked
     config = TsacConfig(obs_dim=1, option_low=(-1.0,), option_high=(1.0,), hidden=(1,), gamma=GAMMA,
                         initial_alpha=ALPHA, mc_samples=4, buffer_size=16, critic_warmup=0, actor_warmup=0,
                         termination_warmup=0, precision=Precision.FLOAT32, **overrides)
@@ -413,7 +414,8 @@ def test_the_thesis_50_sample_path_is_unchanged_by_the_state_value():
     value existed: these numbers are the commit before's (float32; its weights' sha256 after
     the five updates matched bit for bit on the 2-core EPYC that wrote them)."""
     config = TsacConfig(hidden=(32, 32), batch_size=32, buffer_size=500, critic_warmup=0, actor_warmup=0,
-                        termination_warmup=0, mc_samples=50, precision=Precision.FLOAT32)
+                        termination_warmup=0, mc_samples=50, precision=Precision.FLOAT32,
+                        termination_value=TerminationValue.MONTE_CARLO)
     learner = TsacLearner(config, seed=3)
     assert learner.value is None and len(learner.critic_opt.param_groups) == 1
     g = torch.Generator().manual_seed(3)
@@ -432,8 +434,10 @@ def test_the_thesis_50_sample_path_is_unchanged_by_the_state_value():
 
 
 def test_a_state_value_needs_the_code_form():
-    with pytest.raises(ValueError, match="code form"):
-        TsacConfig(form=TsacForm.LITERAL, termination_value=TerminationValue.NETWORK)
+    for value in (TerminationValue.NETWORK, TerminationValue.ANTITHETIC):
+        with pytest.raises(ValueError, match="code form"):
+            TsacConfig(form=TsacForm.LITERAL, termination_value=value)
+    assert TsacConfig(form=TsacForm.LITERAL, termination_value=TerminationValue.MONTE_CARLO).mc_samples == 50
     # Nothing to estimate with a fixed termination: no state value is built.
     assert TsacLearner(TsacConfig(fixed_beta=0.5, termination_value=TerminationValue.NETWORK)).value is None
 

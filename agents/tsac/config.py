@@ -154,12 +154,14 @@ class TsacConfig:
     """v of A = Q(s', w) - V(s') + v (Eq. 3.20): favours keeping the option when Q ~ V."""
     mc_samples: int = 50
     """Options drawn for the Monte Carlo V(s') (Eq. 3.21): fresh from pi_psi for the
-    termination's advantage (`TsacForm.CODE`), or from pi_Omega(.|s', w) (`TsacForm.LITERAL`,
-    where V enters the critic target too)."""
+    termination's advantage (`TsacForm.CODE` with `TerminationValue.MONTE_CARLO`), or from
+    pi_Omega(.|s', w) (`TsacForm.LITERAL`, where V enters the critic target too)."""
     form: TsacForm = TsacForm.CODE
-    termination_value: TerminationValue = TerminationValue.MONTE_CARLO
-    """How the termination's advantage estimates V(s') (`TerminationValue`; code form): the
-    thesis's Monte Carlo mean over `mc_samples` options, or a learned state value."""
+    termination_value: TerminationValue = TerminationValue.ANTITHETIC
+    """How the termination's advantage estimates V(s') (`TerminationValue`; code form):
+    default the antithetic pair of the critic target's fresh option (4.5 x the update rate of
+    the thesis's estimate, its advantage's sign agreeing 89-92 % with it; docs, "Termination: a
+    state value for V"); MONTE_CARLO is the thesis's mean over `mc_samples` options."""
     value_lr: float = 3e-4
     """Learning rate of the state value V_xi (`TerminationValue.NETWORK`; the critics')."""
     value_hidden: tuple[int, ...] = (64, 64)
@@ -233,9 +235,10 @@ class TsacConfig:
         if self.low_level is LowLevel.CNPB and self.option_dim != 4:
             raise ValueError("the CNP-B low level takes 4-D options [x, y, rho, eta] (the target in either frame: "
                              f"option_frame.option_box(frame, LowLevel.CNPB.extra_box)), got {self.option_dim}-D")
-        if self.termination_value is TerminationValue.NETWORK and self.form is not TsacForm.CODE:
-            raise ValueError("a learned state value estimates the code form's V (TsacForm.CODE); the literal form's V "
-                             "over pi_Omega enters every critic target and stays a Monte Carlo mean")
+        if self.termination_value is not TerminationValue.MONTE_CARLO and self.form is not TsacForm.CODE:
+            raise ValueError(f"termination_value {self.termination_value.value!r} estimates the code form's V "
+                             "(TsacForm.CODE); the literal form's V over pi_Omega enters every critic target and stays "
+                             "a Monte Carlo mean (termination_value 'monte-carlo')")
         if not self.value_lr > 0:  # also NaN
             raise ValueError(f"value_lr must be > 0, got {self.value_lr}")
         if not self.bc_weight >= 0:  # also NaN
