@@ -25,6 +25,7 @@ import argparse
 import json
 import os
 
+from agents.tsac import TerminationValue
 from league_epoch import learner_rate, league_epoch, worker_rate
 
 
@@ -45,8 +46,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--beta", type=_beta, default=None, help="learned (default, thesis) or fixed:B")
     parser.add_argument("--termination-every", type=int, default=1,
                         help="learn the termination on every k-th update only (default 1, thesis)")
-    parser.add_argument("--termination-value", choices=("monte-carlo", "antithetic", "network"), default="monte-carlo",
-                        help="the learned termination's V: the thesis's 50 samples (default) or a state value")
+    parser.add_argument("--termination-value", choices=tuple(v.value for v in TerminationValue),
+                        default=TerminationValue.MONTE_CARLO.value,
+                        help="the learned termination's V: the thesis's 50 samples (default), the antithetic pair "
+                             "or a state value")
     parser.add_argument("--learner-threads", type=int, default=2)
     parser.add_argument("--device", default="auto", help="the learner's device: auto (default), cpu, cuda")
     parser.add_argument("--updates", type=int, default=150, help="updates timed for the learner's bare rate")
@@ -55,8 +58,6 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     if args.steps < 256 or min(args.workers, args.learner_threads, args.updates, args.termination_every) < 1:
         parser.error("--steps must be >= 256; --workers, --learner-threads, --updates and --termination-every >= 1")
-    from agents.tsac import TerminationValue
-
     overrides = ({} if args.beta is None else {"fixed_beta": args.beta}) | {
         "termination_every": args.termination_every, "termination_value": TerminationValue(args.termination_value)}
     from agents.rl.runtime import resolve_device
@@ -94,7 +95,9 @@ def main(argv: list[str] | None = None) -> None:
     if args.beta is None and args.termination_every > 1:
         beta += f" once per {args.termination_every} updates"
     if args.beta is None:
-        beta += {"network": ", V from a state value", "antithetic": ", V from an antithetic pair"}.get(args.termination_value, ", V over 50 MC options")
+        beta += {TerminationValue.MONTE_CARLO.value: ", V over 50 MC options",
+                 TerminationValue.ANTITHETIC.value: ", V from an antithetic pair",
+                 TerminationValue.NETWORK.value: ", V from a state value"}[args.termination_value]
     print(f"thesis learner (UTD 1, batch 256, 3 x 256), beta {beta}, learner on {args.learner_threads} "
           f"threads, device {device}, {args.workers} workers, {os.cpu_count()} CPUs")
     print(f"league    {league['env_steps_per_s']:7.1f} env steps/s  {league['updates_per_s']:7.1f} updates/s  "
