@@ -411,8 +411,9 @@ class TsacLearner:
         alpha = self.log_alpha.exp()
         s2, w = batch.next_obs, batch.option_boot
         n, m = s2.shape[0], cfg.mc_samples
-        monte_carlo = with_advantage and v_next is None and cfg.termination_value is TerminationValue.MONTE_CARLO
-        mirror = with_advantage and v_next is None and cfg.termination_value is TerminationValue.ANTITHETIC
+        estimates_v = with_advantage and v_next is None  # the advantage's V is computed here
+        monte_carlo = estimates_v and cfg.termination_value is TerminationValue.MONTE_CARLO
+        mirror = estimates_v and cfg.termination_value is TerminationValue.ANTITHETIC
         mean2, log_std2 = self.actor.distribution(s2)
         if noise is None:
             noise = torch.randn((n + (n * m if monte_carlo else 0), cfg.option_dim), generator=self.generator,
