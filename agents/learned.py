@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from agents.storage import LATEST, CheckpointError, latest_checkpoint, sha256_file
+from checkpoints.files import LATEST, CheckpointError, latest_checkpoint, sha256_file
 
 
 def resolve_checkpoint(path: Path) -> Path:
@@ -33,7 +33,7 @@ def load_learned_agent(path: Path, mode=None, seed: int | None = None, name: str
     checkpoint's `kind`, `agents.algorithms`); `mode`: an `ActingMode` (default `EVAL_MODE`)."""
     from agents.algorithms import algorithm, checkpoint_kind
     from agents.tsac.policy import EVAL_MODE, policy_meta
-    from agents.storage import load_tensors
+    from checkpoints.files import load_tensors
 
     folder = resolve_checkpoint(path)
     meta, state = policy_meta(folder)

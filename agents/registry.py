@@ -75,7 +75,7 @@ def make_agent(name: str, acting=None) -> Agent:
     if folder is None:
         raise _unknown(name)
     from agents.learned import load_learned_agent
-    from agents.storage import CheckpointError
+    from checkpoints.files import CheckpointError
 
     try:
         return load_learned_agent(folder, mode=acting, name=name if name.startswith("zoo:") else None)

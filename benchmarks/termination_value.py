@@ -36,7 +36,7 @@ import torch
 
 from agents.rl.networks import StateValueNet, twin_forward
 from agents.tsac import losses
-from agents.storage import CheckpointError, latest_checkpoint
+from checkpoints.files import CheckpointError, latest_checkpoint
 from agents.tsac.learner import TsacLearner
 
 

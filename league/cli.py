@@ -27,7 +27,7 @@ from league.cli_parser import MAX_VIDEO_SIZE, build_parser  # noqa: F401  (MAX_V
 def _reward_config(args: argparse.Namespace, base: dict | None = None):
     """The `RewardConfig` of a new run: `base` (a recipe's reward fields), else the thesis
     reward, with the reward flags on top."""
-    from agents.config_json import from_json
+    from checkpoints.config_json import from_json
     from envs.rewards import RewardConfig
 
     reward = from_json(RewardConfig, base or {})
@@ -37,7 +37,7 @@ def _reward_config(args: argparse.Namespace, base: dict | None = None):
 def _learner_config(args: argparse.Namespace, base: dict | None = None):
     """The `TsacConfig` the learner flags ask for: `base` (a recipe's settings, JSON values),
     else the thesis defaults, where a flag is absent."""
-    from agents.config_json import from_json
+    from checkpoints.config_json import from_json
     from agents.hierarchical.low_level import LowLevel
     from agents.tsac import TerminalValue, TerminationValue, TsacConfig, TsacForm
     from agents.tsac.option_frame import OptionFrame, option_box
@@ -153,7 +153,7 @@ def pool_agent_path(run_dir: Path | None, name: str) -> str:
 def run_agents(run_dir: Path) -> list[Path]:
     """The learned agents of a run directory: a league run's pool snapshots, a training
     run's latest checkpoint. A folder that is neither is a ValueError."""
-    from agents.storage import latest_checkpoint
+    from checkpoints.files import latest_checkpoint
     from league.pool import OpponentPool, PoolError
 
     if (run_dir / "pool" / "manifest.json").is_file():
@@ -212,7 +212,7 @@ def _tournament(args: argparse.Namespace) -> int:
 
 
 def _train(args: argparse.Namespace) -> int:
-    from agents.storage import CheckpointError
+    from checkpoints.files import CheckpointError
     from envs.tasks import Task
     from agents.tsac.demos import DemoConfig
     from league.train import Trainer, TrainConfig, resume_config, summary_line
@@ -447,7 +447,7 @@ def _cnpb(args: argparse.Namespace) -> int:
     from dataclasses import replace as dc_replace
 
     from agents.rl.runtime import configure_torch
-    from agents.storage import CheckpointError
+    from checkpoints.files import CheckpointError
     from controllers.cnpb.dataset import DatasetConfig, Strategy
     from controllers.cnpb.network import PlannerConfig
     from controllers.cnpb.training import CnpbTrainConfig

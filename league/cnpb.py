@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from agents.config_json import from_json, to_json
-from agents.storage import CheckpointError, atomic_write_json, load_tensors, read_json, save_tensors
+from checkpoints.config_json import from_json, to_json
+from checkpoints.files import CheckpointError, atomic_write_json, load_tensors, read_json, save_tensors
 from controllers.cnpb.bspline import SplineBasis
 from controllers.cnpb.dataset import DatasetConfig, build_bank, draw_pairs
 from controllers.cnpb.losses import LOSS_TERMS, ConstraintLosses

@@ -12,7 +12,7 @@ import io
 import os
 from pathlib import Path
 
-from agents.storage import atomic_write_bytes
+from checkpoints.files import atomic_write_bytes
 
 
 def fmt(value) -> str:

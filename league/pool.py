@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.storage import CheckpointError, atomic_write_json, read_json, sha256_file
+from checkpoints.files import CheckpointError, atomic_write_json, read_json, sha256_file
 
 MANIFEST = "manifest.json"
 BASELINE_ID = "baseline"

@@ -9,7 +9,7 @@
             .multi_agent(policies=policies, policy_mapping_fn=mapping_fn).build_algo())
 
 The env's spaces are flat boxes (observation 20 or 23 floats, action 14), so RLlib's default
-models take them as they are. `env_config` is an `EnvConfig` as JSON (`agents.config_json`):
+models take them as they are. `env_config` is an `EnvConfig` as JSON (`checkpoints.config_json`):
 a key `EnvConfig` lacks is an error naming it.
 """
 
@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from typing import Callable
 
-from agents.config_json import from_json
+from checkpoints.config_json import from_json
 from envs import AirHockeyParallelEnv, EnvConfig
 from envs import constants as C
 

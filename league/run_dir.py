@@ -1,13 +1,13 @@
 """A run's folder, shared by `league train` and `league start`: the config file that
 `--resume` continues, the CSV logs (rows logged after the checkpoint dropped on resume) and
-the checkpoints with `latest` (written atomically: `agents.storage.commit_checkpoint`).
+the checkpoints with `latest` (written atomically: `checkpoints.files.commit_checkpoint`).
 Ctrl-C and SIGTERM save through the owner's `save_checkpoint` (`league.cli`)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from agents.storage import LATEST, CheckpointError, atomic_write_json, commit_checkpoint, latest_checkpoint
+from checkpoints.files import LATEST, CheckpointError, atomic_write_json, commit_checkpoint, latest_checkpoint
 from league.csv_log import CsvLog
 
 

@@ -35,8 +35,8 @@ from pathlib import Path
 import numpy as np
 
 from agents.algorithms import algorithm
-from agents.config_json import from_json, to_json
-from agents.storage import CheckpointError, atomic_write_json, read_json
+from checkpoints.config_json import from_json, to_json
+from checkpoints.files import CheckpointError, atomic_write_json, read_json
 from agents.rl.runtime import resolve_device
 from agents.tsac import TerminalValue, TsacConfig
 from agents.tsac.learner import LEGACY_FIELDS

@@ -15,7 +15,7 @@ import pytest
 from agents.baseline.agent import BaselineConfig, BaselineSkill
 from agents.baseline.joint_qp import JointQPConfig
 from agents.baseline.tracker import TrackerConfig
-from agents.config_json import from_json, to_json
+from checkpoints.config_json import from_json, to_json
 from agents.simple import RandomWalkConfig
 from agents.hierarchical.low_level import LowLevel
 from agents.tsac import TerminationValue, TsacConfig, TsacForm

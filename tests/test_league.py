@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import torch
 
-from agents.storage import sha256_file
+from checkpoints.files import sha256_file
 from agents.tsac import TerminalValue, TsacConfig, TsacLearner
 from envs.rewards import RewardConfig
 from league.cli import main

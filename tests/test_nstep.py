@@ -122,7 +122,7 @@ def test_a_league_worker_returns_n_step_rows_cut_at_each_episode_end():
 
 def test_a_replay_file_written_before_n_step_rows_loads_as_one_step_rows(tmp_path):
     from agents.rl.replay import ReplayBuffer
-    from agents.storage import save_tensors
+    from checkpoints.files import save_tensors
 
     g = torch.Generator().manual_seed(3)
     old = {"obs": torch.randn(5, 4, generator=g), "option_prev": torch.rand(5, 2, generator=g),

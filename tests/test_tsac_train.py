@@ -16,7 +16,7 @@ import torch
 from agents.learned import load_learned_agent
 from agents.registry import make_agent
 from agents.rl.replay import Batch
-from agents.storage import CheckpointError
+from checkpoints.files import CheckpointError
 from agents.tsac import ActingMode, TerminationValue, TsacConfig, TsacLearner
 from envs.tasks import Task
 from league.cli import main

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from agents.registry import make_agent
-from agents.storage import sha256_file
+from checkpoints.files import sha256_file
 from agents.zoo import ZooError, zoo_cards, zoo_folder, zoo_names
 from league.cli import main
 

@@ -17,7 +17,7 @@ from typing import NamedTuple
 import numpy as np
 import torch
 
-from agents.storage import CheckpointError, expect_tensors, load_tensors, save_tensors
+from checkpoints.files import CheckpointError, expect_tensors, load_tensors, save_tensors
 
 
 class Batch(NamedTuple):

@@ -36,11 +36,12 @@ import numpy as np
 import torch
 
 from agents.algorithms import checkpoint_kind
-from agents.config_json import from_json, to_json
+from checkpoints.config_json import from_json, to_json
 from agents.rl.networks import SquashedGaussianActor, StateValueNet, TerminationNet, TwinCritic, twin_forward
-from agents.rl.optim import adam, load_optimizer_state, optimizer_state, polyak
+from agents.rl.optim import adam, polyak
+from checkpoints.optimizer_state import load_optimizer_state, optimizer_state
 from agents.rl.replay import Batch, ReplayBuffer
-from agents.storage import CheckpointError, atomic_write_json, expect_tensors, load_tensors, read_json, save_tensors
+from checkpoints.files import CheckpointError, atomic_write_json, expect_tensors, load_tensors, read_json, save_tensors
 from agents.tsac import losses
 from agents.tsac.config import EntropyBonus, Precision, TerminalValue, TerminationValue, TsacConfig, TsacForm
 

@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from agents.rl.networks import SquashedGaussianActor, TerminationNet
-from agents.storage import expect_tensors, read_json
+from checkpoints.files import expect_tensors, read_json
 from agents.tsac.config import TsacConfig
 from agents.tsac.option_frame import option_target
 
@@ -135,7 +135,7 @@ POLICY_JSON = "policy.json"
 def save_policy(folder: Path, config: TsacConfig, tensors: dict[str, torch.Tensor], kind: str = "tsac") -> str:
     """Write an acting-only snapshot (a pool entry): `policy.safetensors` + `policy.json`
     naming the algorithm `kind`; returns the weights' sha256."""
-    from agents.storage import atomic_write_json, save_tensors
+    from checkpoints.files import atomic_write_json, save_tensors
     from agents.tsac.learner import config_to_json
 
     folder = Path(folder)

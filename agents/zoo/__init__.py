@@ -67,7 +67,7 @@ def zoo_names(zoo_dir: Path = ZOO_DIR) -> tuple[str, ...]:
 
 def zoo_folder(name: str, zoo_dir: Path = ZOO_DIR) -> Path:
     """The checked policy folder of `zoo:NAME` (or NAME); a `ZooError` names the known ones."""
-    from agents.storage import sha256_file
+    from checkpoints.files import sha256_file
 
     short = name.removeprefix(ZOO_PREFIX)
     folder = zoo_dir / short

@@ -6,8 +6,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from agents.config_json import from_json
-from agents.storage import CheckpointError, expect_tensors, load_tensors, read_json
+from checkpoints.config_json import from_json
+from checkpoints.files import CheckpointError, expect_tensors, load_tensors, read_json
 from controllers.cnpb.network import CnpbNetwork, PlannerConfig
 
 PLANNER_JSON, PLANNER_WEIGHTS = "planner.json", "planner.safetensors"

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
-from agents.rl.optim import load_optimizer_state, optimizer_state
+from checkpoints.optimizer_state import load_optimizer_state, optimizer_state
 from controllers.cnpb.bspline import SplineBasis
 from controllers.cnpb.dataset import DatasetConfig, Pairs, PointBank, Strategy, build_bank, cat_pairs, draw_pairs, take
 from controllers.cnpb.losses import LOSS_TERMS, ConstraintLosses, LossConfig, LossWeights

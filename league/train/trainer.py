@@ -35,12 +35,12 @@ from pathlib import Path
 import numpy as np
 
 from agents.algorithms import algorithm
-from agents.config_json import from_json, to_json
+from checkpoints.config_json import from_json, to_json
 from agents.hierarchical.low_level import LowLevel
 from agents.registry import make_agent
 from agents.rl.nstep import NStep
 from agents.rl.runtime import resolve_device
-from agents.storage import CheckpointError, atomic_write_json, read_json
+from checkpoints.files import CheckpointError, atomic_write_json, read_json
 from agents.tsac import TsacConfig
 from agents.tsac.demos import DemoConfig, collect_demos
 from agents.tsac.learner import LEGACY_FIELDS
