@@ -281,7 +281,7 @@ def test_with_the_defender_in_view_the_shot_goes_past_it_and_scores():
     reachable, the one passing nearest its edge), and scores in >= 16 of 20 (19-20 measured;
     16 of 20 without the defender in view: the straight shot hits a defender at the centre)."""
     from agents.baseline.planner import CONTACT_DISTANCE
-    from agents.baseline.tracker import predict_crossing
+    from controllers.skills.tracker import predict_crossing
     from envs import EnvConfig
 
     env, agent = AirHockeyParallelEnv(EnvConfig(opponent_ee_in_obs=True)), BaselineAgent()
@@ -294,7 +294,7 @@ def test_with_the_defender_in_view_the_shot_goes_past_it_and_scores():
             checked = False
             while env.agents:
                 action = agent.act(observations["home"])
-                if agent._lined_up and not checked:
+                if agent.skills.lined_up and not checked:
                     strike, seen = agent.strike, observations["home"][20:22]
                     np.testing.assert_allclose(seen, [2 * C.BASE_POS_WORLD["away"][0] - 0.65, -y], atol=2e-3)
                     puck = strike.hit + strike.direction * CONTACT_DISTANCE

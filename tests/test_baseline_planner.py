@@ -10,10 +10,10 @@ from agents.baseline.planner import (
     CONTACT_DISTANCE,
     OPPONENT_GOAL_X,
     OPPONENT_HOME,
-    Path,
     shot_directions,
 )
-from agents.baseline.tracker import TrackerConfig, predict_crossing
+from controllers.skills.path import Path
+from controllers.skills.tracker import TrackerConfig, predict_crossing
 from envs import constants as C
 
 
@@ -60,7 +60,7 @@ def test_bank_shots_are_aimed_at_the_middle_of_the_scoring_window(puck):
 def test_defender_margin_by_hand():
     from agents.baseline.planner import (CONTACT_DISTANCE, COVERED_MARGIN, DEFENDER_COVER_MARGIN, DEFENDER_SPEED,
                                          defender_margin)
-    from agents.baseline.tracker import TrackerConfig
+    from controllers.skills.tracker import TrackerConfig
 
     model = TrackerConfig(damping_rate=0.0)
     puck, direction = np.array([1.5, 0.0]), np.array([1.0, 0.0])

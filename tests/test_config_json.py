@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 
 from agents.baseline.agent import BaselineConfig, BaselineSkill
-from agents.baseline.joint_qp import JointQPConfig
-from agents.baseline.tracker import TrackerConfig
+from controllers.skills.joint_qp import JointQPConfig
+from controllers.skills.tracker import TrackerConfig
 from checkpoints.config_json import from_json, to_json
 from agents.simple import RandomWalkConfig
 from agents.hierarchical.low_level import LowLevel

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from agents.baseline.hit_postures import TABLE_PATH, HitPostureTable, PostureGrid, best_posture
+from controllers.skills.hit_postures import TABLE_PATH, HitPostureTable, PostureGrid, best_posture
 from controllers.hitting import max_hitting_velocity
 from controllers.kinematics import ArmKinematics
 from envs import constants as C

@@ -8,7 +8,7 @@ import pytest
 
 from agents import HoldAgent
 from agents.baseline import BaselineSkill
-from agents.baseline.tracker import TrackerConfig, predict_crossing
+from controllers.skills.tracker import TrackerConfig, predict_crossing
 from agents.hierarchical import HierarchicalAgent
 from agents.hierarchical.low_level import HIT_ANGLE_MAX_RAD, LowLevel
 from agents.tsac import TsacConfig

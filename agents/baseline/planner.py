@@ -1,8 +1,6 @@
 """Hit planning and end-effector paths for the baseline (pure functions, robot frame).
 
-A path is a cubic Hermite curve in the table plane from the end-effector's current position
-and velocity to a waypoint reached at a given time with a given velocity; the baseline
-replans it every few steps from where it is (receding horizon). Shots aim at the opponent's
+The paths the mallet follows are the motor skills' (`controllers.skills`). Shots aim at the opponent's
 goal straight or off a long rim (the mirror trick), the hitting point is where the mallet
 touches the puck along the shot, and the speed comes from the hitting-velocity LP.
 """
@@ -15,7 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agents.baseline.tracker import TrackerConfig, predict_crossing
+from controllers.skills.path import clip_to_workspace
+from controllers.skills.tracker import TrackerConfig, predict_crossing
 from envs import constants as C
 
 #: The opponent's goal line and home position (its mallet's usual place) in our frame.
@@ -36,37 +35,6 @@ WALL_Y = C.TABLE_HALF_WIDTH - C.PUCK_RADIUS
 CORNER_DEPTH = 0.06
 CORNER_WIDTH = 0.1
 CORNER_ANGLES_DEG = (45.0, 35.0, 55.0, 25.0, 65.0)
-
-
-@dataclass(frozen=True)
-class Path:
-    """p(t) = cubic Hermite from (p0, v0) at t = 0 to (p1, v1) at t = duration, then a
-    follow-through: on at v1 for `coast_s` (a mallet lagging the path still meets the puck at
-    speed), then decelerating to rest over `settle_s`."""
-
-    p0: np.ndarray
-    v0: np.ndarray
-    p1: np.ndarray
-    v1: np.ndarray
-    duration: float
-    settle_s: float = 0.0
-    coast_s: float = 0.0
-
-    def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        T = self.duration
-        if t >= T:
-            if self.settle_s <= 0.0:
-                return self.p1.copy(), np.zeros(2)
-            coast = min(t - T, self.coast_s)
-            tau = min(t - T - coast, self.settle_s)
-            a = -self.v1 / self.settle_s
-            return self.p1 + self.v1 * (coast + tau) + 0.5 * a * tau * tau, self.v1 + a * tau
-        s = t / T
-        h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
-        d00, d10, d01, d11 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1, -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
-        pos = h00 * self.p0 + h10 * T * self.v0 + h01 * self.p1 + h11 * T * self.v1
-        vel = (d00 * self.p0 + d01 * self.p1) / T + d10 * self.v0 + d11 * self.v1
-        return pos, vel
 
 
 def shot_directions(
@@ -182,10 +150,6 @@ def _clearance(start: np.ndarray, mirrored_target: np.ndarray, point: np.ndarray
 def hitting_point(puck: np.ndarray, direction: np.ndarray) -> np.ndarray:
     """Mallet centre at contact for a hit along `direction`."""
     return puck - direction * CONTACT_DISTANCE
-
-
-def clip_to_workspace(p: np.ndarray, x_range: tuple[float, float], y_abs_max: float) -> np.ndarray:
-    return np.array([min(max(p[0], x_range[0]), x_range[1]), min(max(p[1], -y_abs_max), y_abs_max)])
 
 
 def _inside(p: np.ndarray, x_range: tuple[float, float], y_abs_max: float, tol: float = 1e-9) -> bool:

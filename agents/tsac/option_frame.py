@@ -30,7 +30,7 @@ import enum
 
 import numpy as np
 
-from agents.baseline.tracker import TrackerConfig, predict_crossing
+from controllers.skills.tracker import TrackerConfig, predict_crossing
 from envs import constants as C
 from envs.obs_layout import PUCK_VEL_XY, PUCK_XY
 

@@ -6,7 +6,7 @@ The arm is redundant: the same mallet position is reached by a family of posture
 fastest hit along a direction differs across it by ~1.5x (median LP speed 0.77 m/s from the
 IK solution nearest the home pose, 1.17 m/s from the best of 30 restarts, over 15 random
 points and directions at 0.8 x the joint speed limits). Searching at run time costs ~20 ms, so
-the table is built once (`python -m agents.baseline.hit_postures`, ~1 min) and shipped as an
+the table is built once (`python -m controllers.skills.hit_postures`, ~1 min) and shipped as an
 npz next to this file (arrays only, loaded without pickle).
 """
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from agents.baseline.tracker import PuckTracker, TrackerConfig, predict_crossing, predict_position
+from controllers.skills.tracker import PuckTracker, TrackerConfig, predict_crossing, predict_position
 from envs import constants as C
 from envs.sim import AirHockeySim
 
