@@ -177,8 +177,9 @@ def _add_learner_flags(group) -> None:
                             "(puck), or an offset from the puck or, while it comes at the player, from where it will "
                             "cross the defend line (intercept)")
     group.add_argument("--low-level", choices=tuple(k.value for k in LowLevel), default=None,
-                       help="what the options drive: atacom (default, options [x, y]) or cnpb (the shipped CNP-B "
-                            "planner, options [x, y, rho, eta]; thesis Table 3.1)")
+                       help="what the options drive: atacom (default, thesis; options [x, y]), cnpb (the shipped "
+                            "CNP-B planner, options [x, y, rho, eta]; thesis Table 3.1) or skills (the baseline's "
+                            "motor skills: move, meet, line up and strike; options [x, y, rho, eta])")
     group.add_argument("--opponent-ee", action="store_const", const=True, default=None,
                        help="the policy also observes the opponent's end-effector (23 floats, the 2023 challenge's "
                             "observation; default: thesis Table 4.3's 20); the scripted opponents still play on 20")
@@ -309,8 +310,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_reward_flags(train.add_argument_group("reward"))
     demos = train.add_argument_group("demonstrations (TSAC)")
     demos.add_argument("--demos", type=_non_negative_int, default=0, metavar="N",
-                       help="transitions of the baseline's play of the task turned into options and mixed "
-                            "into every minibatch (default 0: none)")
+                       help="transitions of the baseline's play of the task turned into options (over "
+                            "--low-level skills: its own skill calls) and mixed into every minibatch (default 0: none)")
     demos.add_argument("--demo-fraction", type=float, default=0.5, metavar="F",
                        help="share of each minibatch drawn from the demonstrations")
     demos.add_argument("--demo-lead", type=_positive_int, default=1, metavar="K",

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from controllers.skills.motor import CONTACT_DISTANCE
 from controllers.skills.path import clip_to_workspace
 from controllers.skills.tracker import TrackerConfig, predict_crossing
 from envs import constants as C
@@ -22,7 +23,6 @@ OPPONENT_GOAL_X = C.GEOMETRY.opponent_end_x_robot
 OPPONENT_HOME = np.array([2 * C.BASE_POS_WORLD["away"][0] - 0.65, 0.0])
 #: Where an opponent like ours intercepts: its defend line (0.8 m in its frame), in ours.
 OPPONENT_DEFEND_X = 2 * C.BASE_POS_WORLD["away"][0] - 0.8
-CONTACT_DISTANCE = C.PUCK_RADIUS + C.MALLET_RADIUS
 #: |y| (m) where bank shots cross the goal line. A bank shot comes down at 30-40 degrees; it
 #: scores past a mallet at the opponent's home spot only between ~0.01-0.03 m (nearer the
 #: centre it meets the mallet) and ~0.085 m (nearer the rim it meets the goal's corner), so it

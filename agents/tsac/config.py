@@ -134,8 +134,8 @@ class TsacConfig:
     the offset box, `OptionFrame.PUCK.option_box`)."""
     low_level: LowLevel = LowLevel.ATACOM
     """The controller the options drive (`agents.hierarchical.low_level`): ATACOM with (x, y)
-    options, or CNP-B with [x, y, ρ, η] (then option_low/high are the frame's (x, y) box and
-    `LowLevel.CNPB.extra_box`: `option_frame.option_box(frame, LowLevel.CNPB.extra_box)`)."""
+    options, or CNP-B or the motor skills with [x, y, ρ, η] (then option_low/high are the
+    frame's (x, y) box and the low level's `extra_box`: `option_frame.option_box(frame, LowLevel.SKILLS.extra_box)`)."""
     hidden: tuple[int, ...] = (256, 256, 256)
     """Hidden layers of the critics, the actor and the termination network (Table 4.4)."""
     gamma: float = 0.995
@@ -232,9 +232,10 @@ class TsacConfig:
         if self.option_frame.is_offset and not all(l < 0 < h for l, h in zip(self.option_low[:2], self.option_high[:2])):
             raise ValueError(f"an option box of offsets ({self.option_frame.value} frame) must contain 0 in (x, y), got {self.option_low}, "
                              f"{self.option_high} (OptionFrame.PUCK.option_box is the default offset box)")
-        if self.low_level is LowLevel.CNPB and self.option_dim != 4:
-            raise ValueError("the CNP-B low level takes 4-D options [x, y, rho, eta] (the target in either frame: "
-                             f"option_frame.option_box(frame, LowLevel.CNPB.extra_box)), got {self.option_dim}-D")
+        if self.option_dim != 2 + len(self.low_level.extra_box[0]):
+            raise ValueError(f"the {self.low_level.value} low level takes {2 + len(self.low_level.extra_box[0])}-D options "
+                             f"(the frame's (x, y), then its own entries: option_frame.option_box(frame, "
+                             f"LowLevel.{self.low_level.name}.extra_box)), got {self.option_dim}-D")
         if self.termination_value is not TerminationValue.MONTE_CARLO and self.form is not TsacForm.CODE:
             raise ValueError(f"termination_value {self.termination_value.value!r} estimates the code form's V "
                              "(TsacForm.CODE); the literal form's V over pi_Omega enters every critic target and stays "

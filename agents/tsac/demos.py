@@ -7,6 +7,10 @@ the episode's last step; x, y in the robot frame, clipped to the option box; as 
 from the puck in `OptionFrame.PUCK`) — one step ahead, the target ATACOM would have had to
 be given to move the mallet there; further ahead, where the demonstrator's move is going
 (through the puck, during a strike).
+Over the motor skills (`LowLevel.SKILLS`) the demonstrator must act through them itself
+(the scripted baseline does): the option of step t is the skill call it made at t
+(`MotorSkills.last_option`, its (x, y) in the learner's frame), exactly what the learner's
+low level would have been given to do the same.
 The learner keeps them in a demo buffer and draws a fixed share of every minibatch from it
 (RLPD's symmetric sampling; Ball et al. 2023), so the critic sees real shots from the start;
 optionally the actor is first cloned from them (`DemoConfig.bc_updates`).
@@ -16,6 +20,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
+import numpy as np
+
+from agents.hierarchical.low_level import LowLevel
 from agents.rl.nstep import rows_to_batch
 from agents.rl.replay import Batch
 from agents.tsac.option_frame import OptionFrame, option_for_target
@@ -50,14 +59,30 @@ class DemoConfig:
             raise ValueError("behaviour cloning needs demonstrations (demo steps > 0)")
 
 
-def collect_demos(config: DemoConfig, env, frame: OptionFrame, seed: int) -> Batch:
+def skill_demo_option(frame: OptionFrame, obs: np.ndarray, skill_option: np.ndarray) -> np.ndarray:
+    """A skill call's option [x, y, ρ, η] (robot frame) as the learner's option in `frame`:
+    (x, y) through the frame, ρ wrapped into [-π, π), η into [0, 1]."""
+    xy = option_for_target(frame, obs, skill_option[:2])
+    rho = (float(skill_option[2]) + math.pi) % math.tau - math.pi
+    return np.array([*xy, rho, min(max(float(skill_option[3]), 0.0), 1.0)])
+
+
+def collect_demos(config: DemoConfig, env, frame: OptionFrame, seed: int,
+                  low_level: LowLevel = LowLevel.ATACOM) -> Batch:
     """`config.steps` transitions of the demonstrator playing `env` (an `AirHockeyTaskEnv`,
-    whose opponent is already set), episodes seeded from `seed` on; options in `frame`."""
+    whose opponent is already set), episodes seeded from `seed` on; options in `frame` for
+    `low_level` (ATACOM: the end-effector `lead_steps` ahead; SKILLS: its own skill calls)."""
     from agents.base import observation_for
     from agents.registry import make_agent
     from controllers.kinematics import ArmKinematics
 
     demonstrator = make_agent(config.demonstrator)
+    skills = low_level is LowLevel.SKILLS
+    if skills and not hasattr(demonstrator, "skills"):
+        raise ValueError(f"demonstrations for the skills low level come from a player over the motor skills (the "
+                         f"baseline); {config.demonstrator!r} is not one")
+    if low_level not in (LowLevel.ATACOM, LowLevel.SKILLS):
+        raise ValueError(f"demonstrations are options for the atacom or skills low level, not {low_level.value}")
     kinematics = ArmKinematics()
     rows: list[Batch] = []
     episode = 0
@@ -65,17 +90,23 @@ def collect_demos(config: DemoConfig, env, frame: OptionFrame, seed: int) -> Bat
         obs, _ = env.reset(seed=seed + episode)
         demonstrator.reset(seed=seed + episode)
         steps = []  # (obs, reward, next_obs, terminated) of this episode
+        skill_options = []  # the skill call of each step (SKILLS)
         done = False
         while not done and len(rows) + len(steps) < config.steps:
-            next_obs, reward, terminated, truncated, _ = env.step(demonstrator.act(observation_for(demonstrator, obs, share_opponent_ee=False)))
+            command = demonstrator.act(observation_for(demonstrator, obs, share_opponent_ee=False))
+            if skills:
+                skill_options.append(skill_demo_option(frame, obs, demonstrator.skills.last_option))
+            next_obs, reward, terminated, truncated, _ = env.step(command)
             steps.append((obs, reward, next_obs, terminated))
             obs, done = next_obs, terminated or truncated
         # The end-effector at s_{t+1}, ..., s_T: the option of step t is the one lead_steps on.
-        ee_xy = [kinematics.ee_pos(next_obs[Q_PART])[:2] for _, _, next_obs, _ in steps]
+        ee_xy = [] if skills else [kinematics.ee_pos(next_obs[Q_PART])[:2] for _, _, next_obs, _ in steps]
         option_prev = None
         for t, (obs, reward, next_obs, terminated) in enumerate(steps):
-            ahead = ee_xy[min(t + config.lead_steps - 1, len(steps) - 1)]
-            option = option_for_target(frame, obs, ahead)
+            if skills:
+                option = skill_options[t]
+            else:
+                option = option_for_target(frame, obs, ee_xy[min(t + config.lead_steps - 1, len(steps) - 1)])
             # a 1-step row (bootstrapped at its own option): valid whatever the learner's n-step setting
             rows.append(Batch(obs, option if option_prev is None else option_prev, option, reward, next_obs,
                               float(terminated), option, 1.0))

@@ -35,6 +35,12 @@ from controllers.skills.joint_qp import JointQPConfig, JointVelocityQP
 from controllers.skills.path import Path, clip_to_workspace
 from envs import constants as C
 
+CONTACT_DISTANCE = C.PUCK_RADIUS + C.MALLET_RADIUS
+"""Mallet centre to puck centre at contact (m)."""
+SPEED_MAX_M_S = 2.2
+"""The speed (m/s) an option's η = 1 names: the baseline's cap on a smash
+(`BaselineSkill.max_hit_speed`)."""
+
 
 @dataclass(frozen=True)
 class MotorConfig:
@@ -97,6 +103,9 @@ class MotorSkills:
         self.hit_speed = 0.0
         """The committed strike's planned speed at contact (m/s)."""
         self.q_rest = C.Q_HOME.copy()
+        self.last_option: np.ndarray | None = None
+        """[x, y, ρ, η] naming the last skill call as a `SkillController` option (robot frame):
+        what makes a scripted player's choices demonstrations for a learner."""
 
     # ------------------------------------------------------------------ state
     def ee_state(self, q_measured: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -108,12 +117,16 @@ class MotorSkills:
     # ------------------------------------------------------------------ skills
     def move(self, ee_pos: np.ndarray, ee_vel: np.ndarray, target: np.ndarray, duration_s: float) -> None:
         """To `target`, arriving at rest after `duration_s`."""
+        self.last_option = np.array([target[0], target[1], 0.0, 0.0])
         self._new_path(ee_pos, ee_vel, target, np.zeros(2), duration_s)
 
     def meet(self, ee_pos: np.ndarray, ee_vel: np.ndarray, target: np.ndarray, velocity: np.ndarray,
              duration_s: float, settle_s: float = 0.15, coast_s: float = 0.04) -> None:
         """At `target` after `duration_s` with `velocity` (m/s), then on for `coast_s` and to
         rest over `settle_s`."""
+        speed = float(np.linalg.norm(velocity))
+        direction = velocity / speed if speed > 0 else np.array([1.0, 0.0])
+        self.last_option = _contact_option(target, direction, speed)
         self._new_path(ee_pos, ee_vel, target, velocity, duration_s, settle_s, coast_s)
 
     def strike(self, ee_pos: np.ndarray, ee_vel: np.ndarray, hit: np.ndarray, direction: np.ndarray,
@@ -124,6 +137,7 @@ class MotorSkills:
         the hitting LP's maximum there. `stop_short`: no coast through the contact and only a
         short settle (a clear into our own corner must not follow the puck in)."""
         cfg = self.config
+        self.last_option = _contact_option(hit, direction, min(speed_cap, SPEED_MAX_M_S))
         if self.hit_done and self.path is not None:
             return  # the follow-through runs; the caller decides what comes next
         if not self.lined_up:
@@ -212,6 +226,12 @@ class MotorSkills:
     def _new_path(self, p0, v0, p1, v1, duration, settle_s=0.0, coast_s=0.0) -> None:
         self.path = Path(p0.copy(), v0.copy(), p1, v1, max(duration, 0.06), settle_s, coast_s)
         self.path_t = 0.0
+
+
+def _contact_option(mallet: np.ndarray, direction: np.ndarray, speed: float) -> np.ndarray:
+    """The option of a contact skill: the puck's point, the direction's angle, η."""
+    point = mallet + CONTACT_DISTANCE * direction
+    return np.array([point[0], point[1], math.atan2(direction[1], direction[0]), speed / SPEED_MAX_M_S])
 
 
 def travel_time(p0: np.ndarray, p1: np.ndarray, speed: float) -> float:

@@ -99,8 +99,8 @@ class TrainConfig:
             raise ValueError(f"demonstrations are options for TSAC; algo {self.algo!r} takes none")
         if self.learner.bc_weight and not self.demos.steps:
             raise ValueError("a behaviour-cloning term (bc_weight) needs demonstrations (demo steps > 0)")
-        if self.demos.steps and self.learner.low_level is not LowLevel.ATACOM:
-            raise ValueError("demonstrations are (x, y) target options for ATACOM; the CNP-B low level takes none")
+        if self.demos.steps and self.learner.low_level is LowLevel.CNPB:
+            raise ValueError("demonstrations are options for the atacom or skills low level; the CNP-B low level takes none")
 
     def algorithm(self):
         return algorithm(self.algo)
@@ -160,7 +160,8 @@ class Trainer:
         if config.demos.steps:
             demo_env = AirHockeyTaskEnv(task, make_agent(config.opponent))
             self.learner.add_demos(collect_demos(config.demos, demo_env, self.learner.config.option_frame,
-                                                 seed=config.seed + DEMO_SEED_OFFSET), config.demos.fraction)
+                                                 seed=config.seed + DEMO_SEED_OFFSET,
+                                                 low_level=self.learner.config.low_level), config.demos.fraction)
         self.bc_loss: tuple[float, float] | None = None
         """(first, last) behaviour-cloning loss of a new run with `demos.bc_updates`."""
         if config.demos.bc_updates and not resume:  # a resumed run's actor is already past it
