@@ -71,7 +71,7 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
         overrides |= {"option_frame": frame, "low_level": low_level, "option_low": low, "option_high": high}
     if getattr(args, "opponent_ee", None):
         overrides["obs_dim"] = OBS_SIZE_WITH_OPPONENT_EE
-    if getattr(args, "bc_weight", 0.0):
+    if getattr(args, "bc_weight", None) is not None:
         overrides["bc_weight"] = args.bc_weight
     if args.hidden is not None:
         overrides["hidden"] = args.hidden
@@ -211,10 +211,19 @@ def _tournament(args: argparse.Namespace) -> int:
     return 0 if len(table) else 1
 
 
+def _demo_config(args: argparse.Namespace, base: dict | None = None):
+    """The `DemoConfig` the demonstration flags ask for over `base` (a recipe's, JSON values)."""
+    from agents.tsac.demos import DemoConfig
+    from checkpoints.config_json import from_json
+
+    flags = {"steps": args.demos, "fraction": args.demo_fraction, "lead_steps": args.demo_lead,
+             "bc_updates": args.bc_updates}
+    return replace(from_json(DemoConfig, base or {}), **{k: v for k, v in flags.items() if v is not None})
+
+
 def _train(args: argparse.Namespace) -> int:
     from checkpoints.files import CheckpointError
     from envs.tasks import Task
-    from agents.tsac.demos import DemoConfig
     from league.train import Trainer, TrainConfig, resume_config, summary_line
 
     try:
@@ -228,8 +237,7 @@ def _train(args: argparse.Namespace) -> int:
             config = TrainConfig(run_dir=run_dir, task=Task(args.task), opponent=args.opponent, algo=args.algo,
                                  steps=args.steps or 100_000, seed=args.seed, epoch_steps=args.epoch_steps,
                                  learner=learner, torch_threads=args.threads, device=args.device or "auto",
-                                 demos=DemoConfig(args.demos, args.demo_fraction, lead_steps=args.demo_lead,
-                                                  bc_updates=args.bc_updates),
+                                 demos=_demo_config(args),
                                  reward=_reward_config(args))
         trainer = Trainer(config, resume=args.resume is not None)
     except (ValueError, FileExistsError, CheckpointError) as error:
@@ -298,6 +306,7 @@ def _league_config(args: argparse.Namespace):
                           dashboard_host=args.dashboard_host, torch_threads=args.learner_threads,
                           device=args.device or "auto",
                           curriculum=CurriculumConfig(base_reward=_reward_config(args, recipe.get("reward"))),
+                          demos=_demo_config(args, recipe.get("demos")),
                           **({"eval_mode": ActingMode(args.eval_mode)} if args.eval_mode else {}))
     return config
 
@@ -329,6 +338,9 @@ def _start(args: argparse.Namespace) -> int:
         where = "in-process workers" if config.local else ("Ray at " + (config.address or "the local embedded Ray"))
         print(f"league {config.run_dir}: preset {config.preset}, {config.workers} workers ({where}), "
               f"pool size {config.pool_size}, epochs {league.epoch}/{config.epochs}")
+        if league.bc_loss is not None:
+            print(f"behaviour cloning: {config.demos.bc_updates} updates, option error {league.bc_loss[0]:.3f} -> "
+                  f"{league.bc_loss[1]:.3f}")
         if dashboard:
             print(f"dashboard {dashboard}  (token authentication: the browser asks for the token in ~/.ray/auth_token)")
         import time

@@ -189,6 +189,25 @@ def _add_learner_flags(group) -> None:
                        help="learner minibatch (default 256)")
 
 
+def _add_demo_flags(group) -> None:
+    """Demonstrations from the baseline's play, shared by `league train` and `league start`.
+    Their defaults are None: none (or a preset's)."""
+    group.add_argument("--demos", type=_non_negative_int, default=None, metavar="N",
+                       help="transitions of the baseline's play of the task turned into options (over "
+                            "--low-level skills: its own skill calls) and mixed into every minibatch (default 0: none)")
+    group.add_argument("--demo-fraction", type=float, default=None, metavar="F",
+                       help="share of each minibatch drawn from the demonstrations (default 0.5, RLPD)")
+    group.add_argument("--demo-lead", type=_positive_int, default=None, metavar="K",
+                       help="over atacom, a demonstration's option is the baseline's end-effector this many control steps "
+                            "ahead (default 1)")
+    group.add_argument("--bc-updates", type=_non_negative_int, default=None, metavar="K",
+                       help="behaviour-cloning updates of the actor on the demonstrations before training; the "
+                            "cloned actor then acts from the first step (default 0: none; needs --demos)")
+    group.add_argument("--bc-weight", type=float, default=None, metavar="W",
+                       help="keep a behaviour-cloning term on the demonstrations in the actor's loss, weighted "
+                            "as TD3+BC (0.4 is its alpha 2.5; default 0: none; needs --demos)")
+
+
 def _add_device_flag(group) -> None:
     group.add_argument("--device", default=None, metavar="auto|cpu|cuda[:N]",
                        help="the learner's device: auto (default: CUDA where torch sees a GPU, else the CPU), cpu, "
@@ -308,20 +327,7 @@ def build_parser() -> argparse.ArgumentParser:
     task.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the run")
     _add_learner_flags(train.add_argument_group("learner (TSAC; defaults: thesis Table 4.4)"))
     _add_reward_flags(train.add_argument_group("reward"))
-    demos = train.add_argument_group("demonstrations (TSAC)")
-    demos.add_argument("--demos", type=_non_negative_int, default=0, metavar="N",
-                       help="transitions of the baseline's play of the task turned into options (over "
-                            "--low-level skills: its own skill calls) and mixed into every minibatch (default 0: none)")
-    demos.add_argument("--demo-fraction", type=float, default=0.5, metavar="F",
-                       help="share of each minibatch drawn from the demonstrations")
-    demos.add_argument("--demo-lead", type=_positive_int, default=1, metavar="K",
-                       help="a demonstration's option is the baseline's end-effector this many control steps ahead")
-    demos.add_argument("--bc-updates", type=_non_negative_int, default=0, metavar="K",
-                       help="behaviour-cloning updates of the actor on the demonstrations before training; the "
-                            "cloned actor then acts from the first step (default 0: none; needs --demos)")
-    demos.add_argument("--bc-weight", type=float, default=0.0, metavar="W",
-                       help="keep a behaviour-cloning term on the demonstrations in the actor's loss, weighted "
-                            "as TD3+BC (0.4 is its alpha 2.5; default 0: none; needs --demos)")
+    _add_demo_flags(train.add_argument_group("demonstrations (TSAC)"))
     run = train.add_argument_group("run")
     run.add_argument("--run-dir", type=Path, default=None, metavar="DIR", help="output folder (default runs/ALGO-TASK-seedS)")
     run.add_argument("--resume", type=Path, default=None, metavar="RUN_DIR",
@@ -369,6 +375,7 @@ def build_parser() -> argparse.ArgumentParser:
                                 "(default 2; 0: the raw rate, where one won episode gives PFSP-hard weight 0)")
     _add_learner_flags(start.add_argument_group("learner (TSAC; defaults: thesis Table 4.4, or the preset's)"))
     _add_reward_flags(start.add_argument_group("reward"))
+    _add_demo_flags(start.add_argument_group("demonstrations (TSAC; default none, or the preset's)"))
     evaluation = start.add_argument_group("evaluation (end of each epoch, against the baseline)")
     evaluation.add_argument("--eval-episodes", type=_non_negative_int, default=4, metavar="N",
                             help="evaluation episodes per epoch")

@@ -39,6 +39,7 @@ from checkpoints.config_json import from_json, to_json
 from checkpoints.files import CheckpointError, atomic_write_json, read_json
 from agents.rl.runtime import resolve_device
 from agents.tsac import TerminalValue, TsacConfig
+from agents.tsac.demos import DEMO_SEED_OFFSET, DemoConfig, start_from_demos
 from agents.tsac.learner import LEGACY_FIELDS
 from agents.tsac.option_frame import OptionFrame
 from agents.tsac.policy import EVAL_MODE, ActingMode, save_policy
@@ -136,6 +137,11 @@ class LeagueConfig:
     """The learner's algorithm (`agents.algorithms`)."""
     learner: TsacConfig = field(default_factory=TsacConfig)
     """The learner settings; the algorithm makes its config from them."""
+    demos: DemoConfig = field(default_factory=DemoConfig)
+    """The baseline's play turned into options, mixed into every minibatch and, with
+    `bc_updates`, cloned into the actor before the first epoch (`agents.tsac.demos`; TSAC
+    over ATACOM or the skills). The driver collects them again on resume (the same seed gives
+    the same rows); the clone is not redone."""
     curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
     """Its `kind` is set by the preset."""
     seed: int = 0
@@ -168,6 +174,10 @@ class LeagueConfig:
             raise ValueError(f"win_rate_prior_games must be finite and >= 0, got {self.win_rate_prior_games}")
         algorithm(self.algo)  # an unknown algorithm is a ValueError here
         resolve_device(self.device)  # an unknown or absent device too
+        if self.demos.steps and (self.algo != "tsac" or self.learner.low_level.value == "cnpb"):
+            raise ValueError("demonstrations are options for TSAC over the atacom or skills low level")
+        if self.learner.bc_weight and not self.demos.steps:
+            raise ValueError("a behaviour-cloning term (bc_weight) needs demonstrations (demo steps > 0)")
         if BASELINE_ID not in self.fixed:
             raise ValueError(f"fixed opponents must include {BASELINE_ID!r}, got {list(self.fixed)}")
         from agents.registry import check_agent_name
@@ -232,6 +242,10 @@ class League:
             self.version = 0
             self.totals = EpochTotals()
         self.epoch_log = self.run_folder.log("epochs.csv", EPOCH_FIELDS, keep_rows=self.epoch if resume else None)
+        self.bc_loss: tuple[float, float] | None = None
+        """(first, last) behaviour-cloning loss of a new run with `demos.bc_updates`."""
+        if config.demos.steps:
+            self.bc_loss = self._start_from_demos(clone=not resume)
         self.executor = None
         self.metrics = self._make_metrics()
         self.worker_version: list[int] = []
@@ -313,6 +327,24 @@ class League:
         path = self.pool.agent_path(entry)
         return OpponentSpec(entry.id, None if path is None else str(path.resolve()))
 
+    def _start_from_demos(self, clone: bool) -> tuple[float, float] | None:
+        """The baseline plays the learner's side of the league's game against the baseline."""
+        from agents.registry import make_agent
+        from envs.parallel_env import EnvConfig
+        from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
+
+        env = EnvConfig(horizon=self.config.horizon, reward=self.config.curriculum.base_reward,
+                        opponent_ee_in_obs=self.learner.config.observes_opponent_ee)
+        task_env = AirHockeyTaskEnv(TaskConfig(task=Task.GAME, env=env), make_agent(BASELINE_ID))
+        self.log(f"demonstrations: {self.config.demos.steps} steps of the baseline's play")
+        return start_from_demos(self.learner, self.config.demos, task_env, self.config.seed + DEMO_SEED_OFFSET, clone)
+
+    @property
+    def random_option_steps(self) -> int:
+        """Steps acted with random options: none after a cloned start (they would throw the
+        cloned actor away)."""
+        return 0 if self.config.demos.bc_updates else self.learner.config.random_option_steps
+
     def _submit(self, worker: int, learn: bool = True) -> None:
         cfg = self.config
         if learn:
@@ -325,7 +357,7 @@ class League:
         stale = self.worker_version[worker] != self.version
         self.executor.submit(worker, plan=plan, reward=self.curriculum.reward_config(), version=self.version,
                              weights=self._weights_ref if stale else None,
-                             random_options=self.learner.steps_seen < self.learner.config.random_option_steps,
+                             random_options=self.learner.steps_seen < self.random_option_steps,
                              learn=learn, eval_mode=cfg.eval_mode.value)
 
     # ------------------------------------------------------------------ loop

@@ -31,6 +31,10 @@ from agents.tsac.option_frame import OptionFrame, option_for_target
 from envs.obs_layout import Q_PART
 
 
+DEMO_SEED_OFFSET = 1_000_000
+"""Demonstration episodes are seeded from the run's seed plus this (apart from training's)."""
+
+
 @dataclass(frozen=True)
 class DemoConfig:
     steps: int = 0
@@ -113,3 +117,13 @@ def collect_demos(config: DemoConfig, env, frame: OptionFrame, seed: int,
             option_prev = option
         episode += 1
     return rows_to_batch(rows)
+
+
+def start_from_demos(learner, config: DemoConfig, env, seed: int, clone: bool) -> tuple[float, float] | None:
+    """Collect `config`'s demonstrations on `env` into the learner's demo buffer (options in
+    its frame, for its low level) and, with `clone` (a new run, not a resumed one) and
+    `config.bc_updates`, behaviour-clone its actor on them: the (first, last) loss, else None."""
+    demos = collect_demos(config, env, learner.config.option_frame, seed=seed, low_level=learner.config.low_level)
+    learner.add_demos(demos, config.fraction)
+    return learner.behaviour_clone(config.bc_updates) if clone and config.bc_updates else None
+

@@ -42,7 +42,7 @@ from agents.rl.nstep import NStep
 from agents.rl.runtime import resolve_device
 from checkpoints.files import CheckpointError, atomic_write_json, read_json
 from agents.tsac import TsacConfig
-from agents.tsac.demos import DemoConfig, collect_demos
+from agents.tsac.demos import DEMO_SEED_OFFSET, DemoConfig, start_from_demos
 from agents.tsac.learner import LEGACY_FIELDS
 from envs.parallel_env import EnvConfig
 from envs.rewards import REWARD_TERMS, RewardConfig
@@ -119,9 +119,6 @@ class TrainConfig:
             raise CheckpointError(f"run.json holds an invalid training config ({exc})") from None
 
 
-DEMO_SEED_OFFSET = 1_000_000
-"""Demonstration episodes are seeded from the run's seed plus this (apart from training's)."""
-
 EPOCH_FIELDS = (
     "epoch", "env_steps", "episodes", "reward_mean", *(f"reward_{t}" for t in REWARD_TERMS), "success_rate",
     "goals", "concedes", "faults", "hits", "crossings", "violations", "terminations_per_episode", "beta_mean",
@@ -157,15 +154,11 @@ class Trainer:
         env = EnvConfig(reward=config.reward, opponent_ee_in_obs=self.learner.config.observes_opponent_ee)
         task = TaskConfig(task=config.task, env=env)
         self.env = AirHockeyTaskEnv(task, self.opponent)
-        if config.demos.steps:
-            demo_env = AirHockeyTaskEnv(task, make_agent(config.opponent))
-            self.learner.add_demos(collect_demos(config.demos, demo_env, self.learner.config.option_frame,
-                                                 seed=config.seed + DEMO_SEED_OFFSET,
-                                                 low_level=self.learner.config.low_level), config.demos.fraction)
         self.bc_loss: tuple[float, float] | None = None
         """(first, last) behaviour-cloning loss of a new run with `demos.bc_updates`."""
-        if config.demos.bc_updates and not resume:  # a resumed run's actor is already past it
-            self.bc_loss = self.learner.behaviour_clone(config.demos.bc_updates)
+        if config.demos.steps:  # a resumed run's actor is already past its cloning
+            self.bc_loss = start_from_demos(self.learner, config.demos, AirHockeyTaskEnv(task, make_agent(config.opponent)),
+                                            config.seed + DEMO_SEED_OFFSET, clone=not resume)
         self.agent = self._make_agent()
         self.recent_success: deque[bool] = deque(maxlen=config.success_window)
 
