@@ -174,8 +174,9 @@ def _add_learner_flags(group) -> None:
                        help="learning rate of the entropy temperature alpha (default 1e-5, thesis; SAC's is 3e-4)")
     group.add_argument("--option-frame", choices=tuple(f.value for f in OptionFrame), default=None,
                        help="what an option names: the target point (table: thesis, default), an offset from the puck "
-                            "(puck), or an offset from the puck or, while it comes at the player, from where it will "
-                            "cross the defend line (intercept)")
+                            "(puck), an offset from the puck or, while it comes at the player, from where it will "
+                            "cross the defend line (intercept), or, over --low-level skills, an offset from the "
+                            "scripted baseline's own skill call (baseline: the zero option plays as the baseline)")
     group.add_argument("--low-level", choices=tuple(k.value for k in LowLevel), default=None,
                        help="what the options drive: atacom (default, thesis; options [x, y]), cnpb (the shipped "
                             "CNP-B planner, options [x, y, rho, eta]; thesis Table 3.1) or skills (the baseline's "

@@ -41,7 +41,8 @@ from agents.rl.runtime import resolve_device
 from agents.tsac import TerminalValue, TsacConfig
 from agents.tsac.demos import DEMO_SEED_OFFSET, DemoConfig, start_from_demos
 from agents.tsac.learner import LEGACY_FIELDS
-from agents.tsac.option_frame import OptionFrame
+from agents.hierarchical.low_level import LowLevel
+from agents.tsac.option_frame import OptionFrame, option_box
 from agents.tsac.policy import EVAL_MODE, ActingMode, save_policy
 from league.curriculum import Curriculum, CurriculumConfig, CurriculumKind
 from league.episode import EpochTotals
@@ -60,6 +61,7 @@ PRESETS: dict[str, tuple[bool, CurriculumKind]] = {
     "cl-r": (False, CurriculumKind.REWARD),
     "sl-cl-r": (True, CurriculumKind.REWARD),
     "fast": (True, CurriculumKind.NONE),
+    "skills": (True, CurriculumKind.NONE),
 }
 
 #: Recipes beyond the thesis: the settings a preset changes besides its (self-learning,
@@ -77,6 +79,24 @@ RECIPES: dict[str, dict] = {
                     "option_frame": OptionFrame.PUCK.value, "option_low": list(OptionFrame.PUCK.option_box[0]),
                     "option_high": list(OptionFrame.PUCK.option_box[1]), "terminal_value": TerminalValue.PLAY_ON.value},
         "reward": {"fault": -66.7},
+    },
+    # Over the baseline's motor skills, starting from its play: options are offsets from the
+    # scripted baseline's own skill calls (the zero option is the baseline), its transitions
+    # are mixed into every minibatch, and the actor's mean is cloned onto them (zero) so the
+    # league starts at the baseline's level (docs/experiments/skills.md).
+    "skills": {
+        "epochs": 16,
+        "pretrain_epochs": 4,
+        "steps_per_epoch": 10_000,
+        "fixed": ["baseline", "baseline-weak", "hold"],
+        "sampling": "pfsp-hard",
+        "learner": {"fixed_beta": 0.5, "critic_warmup": 2_000, "actor_warmup": 2_000, "termination_warmup": 2_000,
+                    "option_frame": OptionFrame.BASELINE.value, "low_level": LowLevel.SKILLS.value,
+                    "option_low": list(option_box(OptionFrame.BASELINE, LowLevel.SKILLS.extra_box)[0]),
+                    "option_high": list(option_box(OptionFrame.BASELINE, LowLevel.SKILLS.extra_box)[1]),
+                    "terminal_value": TerminalValue.PLAY_ON.value},
+        "reward": {"fault": -66.7},
+        "demos": {"steps": 20_000, "bc_updates": 500},
     },
 }
 

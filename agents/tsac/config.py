@@ -232,6 +232,9 @@ class TsacConfig:
         if self.option_frame.is_offset and not all(l < 0 < h for l, h in zip(self.option_low[:2], self.option_high[:2])):
             raise ValueError(f"an option box of offsets ({self.option_frame.value} frame) must contain 0 in (x, y), got {self.option_low}, "
                              f"{self.option_high} (OptionFrame.PUCK.option_box is the default offset box)")
+        if self.option_frame is OptionFrame.BASELINE and self.low_level is not LowLevel.SKILLS:
+            raise ValueError("the baseline frame's options are offsets from the baseline's skill calls: it takes "
+                             f"the skills low level, not {self.low_level.value}")
         if self.option_dim != 2 + len(self.low_level.extra_box[0]):
             raise ValueError(f"the {self.low_level.value} low level takes {2 + len(self.low_level.extra_box[0])}-D options "
                              f"(the frame's (x, y), then its own entries: option_frame.option_box(frame, "

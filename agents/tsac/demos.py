@@ -65,7 +65,10 @@ class DemoConfig:
 
 def skill_demo_option(frame: OptionFrame, obs: np.ndarray, skill_option: np.ndarray) -> np.ndarray:
     """A skill call's option [x, y, ρ, η] (robot frame) as the learner's option in `frame`:
-    (x, y) through the frame, ρ wrapped into [-π, π), η into [0, 1]."""
+    (x, y) through the frame, ρ wrapped into [-π, π), η into [0, 1]; in the baseline frame
+    zero (the demonstrator's call is the anchor itself)."""
+    if frame is OptionFrame.BASELINE:
+        return np.zeros(4)
     xy = option_for_target(frame, obs, skill_option[:2])
     rho = (float(skill_option[2]) + math.pi) % math.tau - math.pi
     return np.array([*xy, rho, min(max(float(skill_option[3]), 0.0), 1.0)])

@@ -18,18 +18,31 @@ INTERCEPT                the same offsets, from the puck while it is not coming 
                          chasing a puck that is already past the target when the mallet
                          gets there: aimed at the defence the PUCK-frame recipe lacks (README).
 
-Options beyond (x, y) — CNP-B's hit direction ρ and speed scale η — are the same in every
-frame: the frame names only where the target is.
+BASELINE (skills only)   the option is an offset [dx, dy, dρ, dη] from the scripted
+                         baseline's own skill call at this step (`BaselineAnchor`: a shadow
+                         baseline plays the same observations): the zero option plays exactly
+                         as the baseline, a learned one moves where it strikes, meets or
+                         stands (dx, dy), the direction (dρ) and the speed (dη) of its contacts;
+                         which skill (a move, or a contact) stays the baseline's. A
+                         residual policy over a scripted prior (Silver et al. 2018, Johannink
+                         et al. 2019): the exact form of starting from the baseline's play,
+                         where a behaviour-cloned actor was not (docs/experiments/skills.md).
 
-Pure numpy: the acting policy, the demonstrations and the tests share these functions.
+Options beyond (x, y) — the hit direction ρ and speed scale η of CNP-B and the skills — are
+the same in every frame but BASELINE: the frame names only where the target is.
+
+Pure numpy (but `BaselineAnchor`, which holds the shadow baseline): the acting policy, the
+demonstrations and the tests share these functions.
 """
 
 from __future__ import annotations
 
 import enum
+import math
 
 import numpy as np
 
+from controllers.skills.controller import MOVE_BELOW
 from controllers.skills.tracker import TrackerConfig, predict_crossing
 from envs import constants as C
 from envs.obs_layout import PUCK_VEL_XY, PUCK_XY
@@ -41,10 +54,18 @@ PUCK_OFFSET_HIGH: tuple[float, float] = (0.3, 0.9)
 """Up to 0.3 m beyond the puck: a target behind the puck is a strike through it."""
 
 
+BASELINE_OFFSET_LOW: tuple[float, float] = (-0.15, -0.15)
+BASELINE_OFFSET_HIGH: tuple[float, float] = (0.15, 0.15)
+"""Offset box (m) of the baseline frame's (x, y): a correction of where it plays, not another plan."""
+BASELINE_EXTRA_BOX: tuple[tuple[float, float], tuple[float, float]] = ((-0.5, -0.5), (0.5, 0.5))
+"""(dρ rad, dη) box of the baseline frame, in place of the low level's own (ρ, η) box."""
+
+
 class OptionFrame(enum.Enum):
     TABLE = "table"
     PUCK = "puck"
     INTERCEPT = "intercept"
+    BASELINE = "baseline"
 
     @property
     def is_offset(self) -> bool:
@@ -54,6 +75,8 @@ class OptionFrame(enum.Enum):
     @property
     def option_box(self) -> tuple[tuple[float, float], tuple[float, float]]:
         """(low, high) of the actor's options in this frame."""
+        if self is OptionFrame.BASELINE:
+            return BASELINE_OFFSET_LOW, BASELINE_OFFSET_HIGH
         if self.is_offset:
             return PUCK_OFFSET_LOW, PUCK_OFFSET_HIGH
         return C.GEOMETRY.option_low, C.GEOMETRY.option_high
@@ -64,6 +87,11 @@ def option_box(frame: OptionFrame, extra: tuple[tuple[float, ...], tuple[float, 
     """(low, high) of options whose first two entries are the frame's (x, y) and whose rest
     have the bounds `extra` (a low level's own, e.g. CNP-B's (ρ, η))."""
     low, high = frame.option_box
+    if frame is OptionFrame.BASELINE:
+        if len(extra[0]) != 2:
+            raise ValueError("the baseline frame's options are offsets of a skill call [x, y, rho, eta]: "
+                             "it takes the skills low level")
+        extra = BASELINE_EXTRA_BOX
     return (*low, *extra[0]), (*high, *extra[1])
 
 
@@ -94,6 +122,9 @@ def incoming_crossing_y(obs: np.ndarray) -> float | None:
 def frame_anchor(frame: OptionFrame, obs: np.ndarray) -> np.ndarray:
     """The point (x, y, robot frame, m) an offset frame's options are offsets from, clipped
     into the option box."""
+    if frame is OptionFrame.BASELINE:
+        raise ValueError("the baseline frame's anchor is the shadow baseline's skill call (BaselineAnchor), "
+                         "not a function of the observation")
     obs = np.asarray(obs, dtype=float)
     anchor = obs[PUCK_XY]
     if frame is OptionFrame.INTERCEPT and (y := incoming_crossing_y(obs)) is not None:
@@ -119,3 +150,36 @@ def option_for_target(frame: OptionFrame, obs: np.ndarray, target: np.ndarray) -
     if frame is OptionFrame.TABLE:
         return target
     return np.clip(target - frame_anchor(frame, obs), low, high)
+
+
+def residual_target(scripted: np.ndarray, option: np.ndarray) -> np.ndarray:
+    """The skill option [x, y, ρ, η] that a baseline-frame `option` [dx, dy, dρ, dη] names
+    over the baseline's own call `scripted`: the point moved by (dx, dy); for a contact, ρ
+    turned by dρ (wrapped) and η moved by dη (kept a contact: within [MOVE_BELOW, 1]); a move
+    stays a move."""
+    scripted, option = np.asarray(scripted, dtype=float), np.asarray(option, dtype=float)
+    target = scripted.copy()
+    target[:2] += option[:2]
+    if scripted[3] >= MOVE_BELOW:
+        target[2] = (scripted[2] + option[2] + math.pi) % math.tau - math.pi
+        target[3] = min(max(scripted[3] + option[3], MOVE_BELOW), 1.0)
+    return target
+
+
+class BaselineAnchor:
+    """The baseline frame's anchor: a shadow scripted baseline that plays every observation
+    the agent sees (its commands are dropped) and names its skill call as an option. Call
+    `option` exactly once per control step."""
+
+    def __init__(self) -> None:
+        from agents.baseline import BaselineAgent
+
+        self.baseline = BaselineAgent()
+
+    def reset(self, seed: int | None = None) -> None:
+        self.baseline.reset(seed)
+
+    def option(self, obs: np.ndarray) -> np.ndarray:
+        self.baseline.act(obs)
+        return self.baseline.skills.last_option.copy()
+

@@ -18,7 +18,7 @@ import torch
 from agents.rl.networks import SquashedGaussianActor, TerminationNet
 from checkpoints.files import expect_tensors, read_json
 from agents.tsac.config import TsacConfig
-from agents.tsac.option_frame import option_target
+from agents.tsac.option_frame import BaselineAnchor, OptionFrame, option_target, residual_target
 
 
 class ActingMode(enum.Enum):
@@ -72,6 +72,8 @@ class TsacOptionPolicy:
         self._low = torch.tensor(config.option_low)
         self._high = torch.tensor(config.option_high)
         self._option: torch.Tensor | None = None
+        self.anchor = BaselineAnchor() if config.option_frame is OptionFrame.BASELINE else None
+        """The shadow baseline whose skill calls the baseline frame's options are offsets from."""
         self.switches = 0
         """Held options ended by the termination so far (an episode's first option not
         counted; never reset): the switching rate that evaluation is checked against."""
@@ -85,12 +87,17 @@ class TsacOptionPolicy:
         if seed is not None:
             self.generator.manual_seed(seed)
         self._option = None
+        if self.anchor is not None:
+            self.anchor.reset(seed)
 
     def option(self, obs: np.ndarray) -> np.ndarray:
         return self.choose(obs).option
 
     def target(self, obs: np.ndarray, option: np.ndarray) -> np.ndarray:
-        """The target point (robot frame, m) the low level is given for `option` at `obs`."""
+        """The target point (robot frame, m) the low level is given for `option` at `obs`
+        (in the baseline frame: the shadow baseline's call at `obs`, moved by `option`; once a step)."""
+        if self.anchor is not None:
+            return residual_target(self.anchor.option(obs), option)
         return option_target(self.config.option_frame, obs, option)
 
     def choose(self, obs: np.ndarray) -> OptionChoice:
