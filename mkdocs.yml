@@ -116,4 +116,5 @@ nav:
       - "Termination: a state value for V": experiments/termination-value.md
       - CNP-B against ATACOM: experiments/cnpb-vs-atacom.md
       - The baseline's attack: experiments/baseline-attack.md
+      - "One motor system: the skills": experiments/skills.md
   - Project history: history.md
