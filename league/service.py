@@ -85,12 +85,16 @@ RECIPES: dict[str, dict] = {
     # are mixed into every minibatch, and the actor's mean is cloned onto them (zero) so the
     # league starts at the baseline's level (docs/experiments/skills.md).
     "skills": {
-        "epochs": 16,
-        "pretrain_epochs": 4,
+        "epochs": 12,
+        "pretrain_epochs": 3,
         "steps_per_epoch": 10_000,
         "fixed": ["baseline", "baseline-weak", "hold"],
         "sampling": "pfsp-hard",
-        "learner": {"fixed_beta": 0.5, "critic_warmup": 2_000, "actor_warmup": 2_000, "termination_warmup": 2_000,
+        # The learned termination holds options (β starts at 0.047): re-drawn every other step
+        # (β 0.5) even small offsets keep a strike from lining up. A lower target entropy keeps
+        # the exploration at the actor's initial spread (~0.2 of the box) instead of raising it
+        # toward the whole box (measured: docs/experiments/skills.md).
+        "learner": {"target_entropy": -6.0, "critic_warmup": 2_000, "actor_warmup": 2_000, "termination_warmup": 2_000,
                     "option_frame": OptionFrame.BASELINE.value, "low_level": LowLevel.SKILLS.value,
                     "option_low": list(option_box(OptionFrame.BASELINE, LowLevel.SKILLS.extra_box)[0]),
                     "option_high": list(option_box(OptionFrame.BASELINE, LowLevel.SKILLS.extra_box)[1]),

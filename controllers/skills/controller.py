@@ -12,11 +12,13 @@ The option is [x, y, ρ, η] (robot frame; thesis Table 3.1's form):
                                         the speed capped by the hitting LP there (a strike
                                         toward the player's own end stops short).
 
-A new option (another skill, or the point, direction or speed moved by more than the
-`NEW_*` tolerances) drops the plan and re-plans at once from the commanded state; the same
-option is re-planned every `REPLAN_STEPS` (the baseline's receding horizon), so a strike's
-aim follows a drifting puck without starting over. A strike that has been followed through
-starts over (lines up again) if the option still asks for it.
+A changed option re-plans at once from the commanded state; the same option is re-planned
+every `REPLAN_STEPS` (the baseline's receding horizon). A change keeps the skill's progress
+(a line-up under way, a committed run-up re-aimed at the new point and direction at its
+committed speed and time, as the baseline re-aims at a drifting puck) unless it is a new
+decision: another skill (a move against a contact) or a contact point more than
+`NEW_POINT_M` away. A strike that has been followed through starts over (lines up again) if
+the option still asks for it.
 
 `MotorSkills.last_option` is the option that names each skill call, so the scripted baseline's
 own choices are options of this controller (its demonstrations).
@@ -48,8 +50,8 @@ INCOMING_HORIZON_S = 1.5
 FOLLOW_THROUGH_STEPS = 12
 """After a strike's contact time it follows through this long (0.25 s) before it may start over."""
 REPLAN_STEPS = 5
-NEW_POINT_M, NEW_ANGLE_RAD, NEW_SPEED = 0.15, 0.5, 0.25
-"""An option farther than these from the last one is a new decision (a re-aim is not)."""
+NEW_POINT_M = 0.3
+"""A contact point this far (m) from the last option's is a new decision (a re-aim is not)."""
 
 
 def skill_of(eta: float) -> str:
@@ -98,25 +100,21 @@ class SkillController:
         obs = np.asarray(obs, dtype=float)
         self.tracker.update(obs[PUCK_XY])
         q, skills = obs[Q_PART], self.skills
-        if self._is_new(option):
-            skills.abandon()
+        if self._is_new_decision(option) or (skills.lined_up and skills.step - skills.arrival_step > FOLLOW_THROUGH_STEPS):
+            skills.abandon()  # a new decision, or a strike followed through: start over
             self._plan(q, option)
-        elif skills.lined_up and skills.step - skills.arrival_step > FOLLOW_THROUGH_STEPS:
-            skills.abandon()  # followed through: start the strike over
-            self._plan(q, option)
-        elif self._steps_since_plan >= REPLAN_STEPS or skills.path is None:
+        elif (self._last is not None and not np.array_equal(option, self._last)) or self._steps_since_plan >= REPLAN_STEPS \
+                or skills.path is None:
             self._plan(q, option)
         self._steps_since_plan += 1
         self._last = option
         return skills.command(q, obs[Q_DOT_PART])
 
-    def _is_new(self, option: np.ndarray) -> bool:
+    def _is_new_decision(self, option: np.ndarray) -> bool:
         last = self._last
         if last is None or skill_of(last[3]) != skill_of(option[3]):
             return True
-        turn = abs(math.remainder(option[2] - last[2], math.tau))
-        return (float(np.linalg.norm(option[:2] - last[:2])) > NEW_POINT_M
-                or (skill_of(option[3]) == "contact" and (turn > NEW_ANGLE_RAD or abs(option[3] - last[3]) > NEW_SPEED)))
+        return skill_of(option[3]) == "contact" and float(np.linalg.norm(option[:2] - last[:2])) > NEW_POINT_M
 
     def _plan(self, q: np.ndarray, option: np.ndarray) -> None:
         skills, cfg = self.skills, self.skills.config
