@@ -16,6 +16,10 @@ Players (home), each in matches of --steps control steps per seed:
     atacom  + baseline path      the shadow baseline's own path one step ahead (what its joint
                                  QP tracks: the best a target-point option can ask for)
     baseline                     the scripted baseline itself (its own motor skills)
+  with --noise: skills + baseline options + offsets: the baseline frame's residual
+                                 (`residual_target`) drawn uniformly in a fraction of its
+                                 box and re-drawn every k steps, vs baseline-weak: what an
+                                 actor's exploration costs the play it starts from
 and per player: strikes, their puck speed out (median, p90) and the mallet's at contact,
 blocks and their return speed, constraint-violation steps, goals : concedes, and the low
 level's command time (mean, p99 ms; a new random option re-plans from the commanded state).
@@ -34,7 +38,7 @@ from agents import make_agent
 from agents.baseline import BaselineAgent
 from agents.hierarchical import HierarchicalAgent
 from agents.hierarchical.low_level import LowLevel
-from agents.tsac.option_frame import OptionFrame, option_box, option_target
+from agents.tsac.option_frame import OptionFrame, option_box, option_target, residual_target
 from envs import constants as C
 from league.match import MatchConfig, play_match
 
@@ -67,19 +71,31 @@ class RandomOptions:
 class BaselineOptions:
     """A shadow baseline plays each observation; its skill call (or path) is the option."""
 
-    def __init__(self, what: str) -> None:
+    def __init__(self, what: str, noise: tuple[float, int] | None = None) -> None:
         self.baseline = BaselineAgent()
         self.what = what  # "skill": [x, y, ρ, η]; "point": its (x, y); "path": its path a step on
+        self.noise = noise  # (fraction of the baseline frame's box, steps an offset is held)
+        low, high = option_box(OptionFrame.BASELINE, LowLevel.SKILLS.extra_box)
+        self.half_box = 0.5 * (np.array(high) - np.array(low))
 
     def reset(self, seed: int | None = None) -> None:
         self.baseline.reset(seed)
+        self.rng, self.step, self.offset = np.random.default_rng(seed), 0, np.zeros(4)
 
     def option(self, obs: np.ndarray) -> np.ndarray:
         self.baseline.act(obs)
         skills = self.baseline.skills
         if self.what == "path":
             return skills.path.at(skills.path_t + C.CONTROL_DT_S)[0]
-        return skills.last_option if self.what == "skill" else skills.last_option[:2]
+        if self.what == "point":
+            return skills.last_option[:2]
+        if self.noise is not None:
+            fraction, every = self.noise
+            if self.step % every == 0:
+                self.offset = self.rng.uniform(-1.0, 1.0, 4) * fraction * self.half_box
+            self.step += 1
+            return residual_target(skills.last_option, self.offset)
+        return skills.last_option
 
 
 class TimedController:
@@ -98,10 +114,15 @@ class TimedController:
         return command
 
 
-def players() -> list[tuple[str, callable, tuple[str, ...]]]:
+def players(noise: bool) -> list[tuple[str, callable, tuple[str, ...]]]:
     def hierarchical(policy, low_level):
         return lambda: HierarchicalAgent(policy(), TimedController(low_level.controller()), name="x")
 
+    if noise:
+        return [(f"skills + baseline options + offsets in {fraction:g} of the box held {every}",
+                 hierarchical(lambda f=fraction, e=every: BaselineOptions("skill", (f, e)), LowLevel.SKILLS),
+                 ("baseline-weak",))
+                for fraction in (0.0, 0.15, 0.5, 1.0) for every in (2, 10)]
     return [
         ("skills + random options", hierarchical(lambda: RandomOptions(LowLevel.SKILLS), LowLevel.SKILLS), ("hold",)),
         ("atacom + random options", hierarchical(lambda: RandomOptions(LowLevel.ATACOM), LowLevel.ATACOM), ("hold",)),
@@ -143,12 +164,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=6000)
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
+    parser.add_argument("--noise", action="store_true",
+                        help="instead: the baseline's calls with residual offsets of three sizes, re-drawn every 2 or 10 steps")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     if args.steps <= 0:
         parser.error("--steps must be positive")
     rows = []
-    for name, make, opponents in players():
+    for name, make, opponents in players(args.noise):
         for opponent in opponents:
             row = {"player": name, "opponent": opponent, **measure(make, opponent, args.steps, args.seeds)}
             rows.append(row)

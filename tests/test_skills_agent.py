@@ -117,3 +117,18 @@ def test_a_league_over_the_skills_starts_from_the_baseline_and_its_snapshots_pla
     assert snapshot.policy.config.low_level is LowLevel.SKILLS
     result = play_match(snapshot, make_agent("hold"), MatchConfig(steps=300, seed=0))
     assert result.players["home"].violation_steps == 0 and result.players["home"].hits > 0
+
+
+def test_league_start_takes_demonstrations_and_refuses_bad_ones(tmp_path, capsys):
+    from league.cli import main
+    from tests.test_league import _parsed_league_config
+
+    config = _parsed_league_config("--demos", "100", "--bc-updates", "5", "--demo-fraction", "0.25")
+    assert (config.demos.steps, config.demos.bc_updates, config.demos.fraction) == (100, 5, 0.25)
+    assert _parsed_league_config().demos.steps == 0  # the thesis presets take none
+    for bad, message in ((["--bc-updates", "5"], "needs demonstrations"),
+                         (["--demos", "10", "--low-level", "cnpb", "--option-frame", "table"], "atacom or skills")):
+        assert main(["start", "--local", "--run-dir", str(tmp_path / "x"), *bad]) == 2
+        err = capsys.readouterr().err
+        assert message in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "x").exists()
