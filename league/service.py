@@ -94,7 +94,12 @@ RECIPES: dict[str, dict] = {
         # (β 0.5) even small offsets keep a strike from lining up. A lower target entropy keeps
         # the exploration at the actor's initial spread (~0.2 of the box) instead of raising it
         # toward the whole box (measured: docs/experiments/skills.md).
-        "learner": {"target_entropy": -6.0, "critic_warmup": 2_000, "actor_warmup": 2_000, "termination_warmup": 2_000,
+        # The actor and the termination wait 20,000 steps (the critic learns the baseline's play
+        # first: moved at 2,000 by an untrained critic, the mean left the baseline's play within
+        # the first epoch, 1 : 10 in it), and a TD3+BC term keeps the actor's mean on the
+        # baseline's calls (zero) unless the critic finds better.
+        "learner": {"target_entropy": -6.0, "critic_warmup": 2_000, "actor_warmup": 20_000,
+                    "termination_warmup": 20_000, "bc_weight": 0.4,
                     "option_frame": OptionFrame.BASELINE.value, "low_level": LowLevel.SKILLS.value,
                     "option_low": list(option_box(OptionFrame.BASELINE, LowLevel.SKILLS.extra_box)[0]),
                     "option_high": list(option_box(OptionFrame.BASELINE, LowLevel.SKILLS.extra_box)[1]),
