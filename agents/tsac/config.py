@@ -235,7 +235,8 @@ class TsacConfig:
         if self.option_frame is OptionFrame.BASELINE and self.low_level is not LowLevel.SKILLS:
             raise ValueError("the baseline frame's options are offsets from the baseline's skill calls: it takes "
                              f"the skills low level, not {self.low_level.value}")
-        if self.option_dim != 2 + len(self.low_level.extra_box[0]):
+        # (ATACOM's box is (x, y), or flat SAC's joint-space actions, which reuse this config.)
+        if self.low_level is not LowLevel.ATACOM and self.option_dim != 2 + len(self.low_level.extra_box[0]):
             raise ValueError(f"the {self.low_level.value} low level takes {2 + len(self.low_level.extra_box[0])}-D options "
                              f"(the frame's (x, y), then its own entries: option_frame.option_box(frame, "
                              f"LowLevel.{self.low_level.name}.extra_box)), got {self.option_dim}-D")
