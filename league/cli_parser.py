@@ -341,15 +341,19 @@ def build_parser() -> argparse.ArgumentParser:
         commands, "start", "train by self-play against an evolving pool (the league service)",
         "The league service: a central TSAC learner in this process, match workers on Ray (an embedded local Ray "
         "unless --address names a cluster), an opponent pool on disk with the baseline kept forever and a "
-        "snapshot of the learner added each epoch. The thesis's six agents are --preset origin ... sl-cl-r; "
-        "--preset fast is the best recipe measured here. Ctrl-C saves a checkpoint; --resume continues.",
+        "snapshot of the learner added each epoch. The thesis's six agents are --preset origin ... sl-cl-r "
+        "(sl-origin, the default, is the thesis's settings); --preset fast is the best recipe over ATACOM "
+        "measured here, --preset skills the one over the baseline's motor skills, starting from its play. "
+        "Ctrl-C saves a checkpoint; --resume continues.",
         "league start --pool-size 4\n"
         "league start --preset fast --run-dir runs/fast\n"
         "league start --resume --run-dir runs/fast --epochs 45")
     recipe = start.add_argument_group("recipe")
     recipe.add_argument("--preset", choices=tuple(PRESETS), default="sl-origin",
                         help="thesis Table 4.1's agents (SL = self-learning, CL = curriculum line / reward; default "
-                             "sl-origin) or fast: the best recipe measured here; flags given still win")
+                             "sl-origin), fast (the best recipe over ATACOM measured here) or skills (over the "
+                             "baseline's motor skills, options as offsets from its calls, from its play); flags "
+                             "given still win")
     recipe.add_argument("--epochs", type=_positive_int, default=None, metavar="N",
                         help=f"epochs to train (default 10, --preset fast {fast['epochs']}; "
                              "with --resume: the run's own total unless given)")

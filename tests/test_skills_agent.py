@@ -96,7 +96,7 @@ def test_the_skills_preset_starts_from_the_baseline_over_the_skills():
     assert skills.learner.low_level is LowLevel.SKILLS and skills.learner.option_frame is OptionFrame.BASELINE
     assert (skills.learner.option_low, skills.learner.option_high) == (LOW, HIGH)
     assert skills.demos.steps > 0 and skills.demos.bc_updates > 0
-    assert _parsed_league_config("--preset", "skills", "--demos", "0", "--bc-updates", "0").demos.steps == 0
+    assert _parsed_league_config("--preset", "skills", "--demos", "0", "--bc-updates", "0", "--bc-weight", "0").demos.steps == 0
     with pytest.raises(ValueError, match="skills low level"):
         _parsed_league_config("--preset", "skills", "--low-level", "atacom")
 
