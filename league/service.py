@@ -85,8 +85,8 @@ RECIPES: dict[str, dict] = {
     # are mixed into every minibatch, and the actor's mean is cloned onto them (zero) so the
     # league starts at the baseline's level (docs/experiments/skills.md).
     "skills": {
-        "epochs": 12,
-        "pretrain_epochs": 3,
+        "epochs": 8,
+        "pretrain_epochs": 2,
         "steps_per_epoch": 10_000,
         "fixed": ["baseline", "baseline-weak", "hold"],
         "sampling": "pfsp-hard",
@@ -98,7 +98,10 @@ RECIPES: dict[str, dict] = {
         # first: moved at 2,000 by an untrained critic, the mean left the baseline's play within
         # the first epoch, 1 : 10 in it), and a TD3+BC term keeps the actor's mean on the
         # baseline's calls (zero) unless the critic finds better.
-        "learner": {"target_entropy": -6.0, "critic_warmup": 2_000, "actor_warmup": 20_000,
+        # The entropy's temperature starts at 0.05 and follows SAC's rate: at the thesis's 0.4
+        # and 1e-5 the spread doubled in two epochs and the faults with it (third run).
+        "learner": {"target_entropy": -6.0, "initial_alpha": 0.05, "alpha_lr": 3e-4,
+                    "critic_warmup": 2_000, "actor_warmup": 20_000,
                     "termination_warmup": 20_000, "bc_weight": 0.4,
                     "option_frame": OptionFrame.BASELINE.value, "low_level": LowLevel.SKILLS.value,
                     "option_low": list(option_box(OptionFrame.BASELINE, LowLevel.SKILLS.extra_box)[0]),
