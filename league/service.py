@@ -90,17 +90,18 @@ RECIPES: dict[str, dict] = {
         "steps_per_epoch": 10_000,
         "fixed": ["baseline", "baseline-weak", "hold"],
         "sampling": "pfsp-hard",
-        # The learned termination holds options (β starts at 0.047): re-drawn every other step
-        # (β 0.5) even small offsets keep a strike from lining up. A lower target entropy keeps
-        # the exploration at the actor's initial spread (~0.2 of the box) instead of raising it
-        # toward the whole box (measured: docs/experiments/skills.md).
+        # Options are held ~20 steps (β fixed at 0.05): re-drawn every other step (β 0.5, or the
+        # learned termination, which rose to 0.59 within an epoch of its start) even small
+        # offsets keep a strike from lining up. A lower target entropy keeps the exploration at
+        # the actor's initial spread (~0.2 of the box) instead of raising it toward the whole
+        # box (measured: docs/experiments/skills.md).
         # The actor and the termination wait 20,000 steps (the critic learns the baseline's play
         # first: moved at 2,000 by an untrained critic, the mean left the baseline's play within
         # the first epoch, 1 : 10 in it), and a TD3+BC term keeps the actor's mean on the
         # baseline's calls (zero) unless the critic finds better.
         # The entropy's temperature starts at 0.05 and follows SAC's rate: at the thesis's 0.4
         # and 1e-5 the spread doubled in two epochs and the faults with it (third run).
-        "learner": {"target_entropy": -6.0, "initial_alpha": 0.05, "alpha_lr": 3e-4,
+        "learner": {"fixed_beta": 0.05, "target_entropy": -6.0, "initial_alpha": 0.05, "alpha_lr": 3e-4,
                     "critic_warmup": 2_000, "actor_warmup": 20_000,
                     "termination_warmup": 20_000, "bc_weight": 0.4,
                     "option_frame": OptionFrame.BASELINE.value, "low_level": LowLevel.SKILLS.value,
