@@ -100,6 +100,9 @@ def perturbed(cls, base=None):
         changes["learner"] = dataclasses.replace(changes["learner"], bc_weight=0.0)
     if cls is LeagueConfig:  # the baseline stays among the fixed opponents
         changes["fixed"] = ("baseline", "hold")
+        # ... and, as for TrainConfig, the perturbed algo (flat SAC) takes no demonstrations
+        changes["demos"] = dataclasses.replace(changes["demos"], steps=0, bc_updates=0)
+        changes["learner"] = dataclasses.replace(changes["learner"], bc_weight=0.0)
     if cls is TsacConfig:  # offsets from the puck (the perturbed frame) need a box around zero
         # ... and ATACOM: CNP-B takes table-frame [x, y, rho, eta] (its config's round trip:
         # test_tsac_train's CNP-B run).

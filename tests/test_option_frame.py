@@ -72,7 +72,7 @@ def test_a_cnpb_option_in_the_puck_frame_moves_only_its_target():
 
 def test_option_for_target_inverts_option_target():
     rng = np.random.default_rng(1)
-    for frame in OptionFrame:
+    for frame in (f for f in OptionFrame if f is not OptionFrame.BASELINE):  # its anchor is a shadow player
         low, high = frame.option_box
         for _ in range(100):
             obs = _obs(rng.uniform([0.5, -0.5], [2.5, 0.5]))
@@ -91,7 +91,7 @@ def test_a_puck_frame_config_needs_an_offset_box_around_zero():
     # CNP-B's eta box [0, 1] need not contain 0 strictly: only the offsets must.
     low, high = option_box(OptionFrame.PUCK, LowLevel.CNPB.extra_box)
     assert TsacConfig(option_frame=OptionFrame.PUCK, low_level=LowLevel.CNPB, option_low=low, option_high=high).option_dim == 4
-    with pytest.raises(ValueError, match="CNP-B low level takes 4-D options"):
+    with pytest.raises(ValueError, match="cnpb low level takes 4-D options"):
         TsacConfig(option_frame=OptionFrame.PUCK, low_level=LowLevel.CNPB, option_low=(-0.7, -0.9), option_high=(0.3, 0.9))
 
 

@@ -311,5 +311,5 @@ def test_a_cnpb_low_level_run_trains_saves_and_plays_over_cnpb(tmp_path, capsys)
     # Demonstrations are ATACOM's (x, y) targets: refused for CNP-B, clearly.
     assert main(["train", "--low-level", "cnpb", "--demos", "100", "--run-dir", str(tmp_path / "d")]) == 2
     assert "CNP-B low level takes none" in capsys.readouterr().err
-    with pytest.raises(ValueError, match="CNP-B low level takes 4-D options"):
+    with pytest.raises(ValueError, match="cnpb low level takes 4-D options"):
         TsacConfig(low_level=LowLevel.CNPB)
