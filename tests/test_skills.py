@@ -162,6 +162,8 @@ def test_a_bad_option_is_a_value_error(option):
     obs[Q_PART] = C.Q_HOME
     with pytest.raises(ValueError, match="4 finite floats"):
         controller.command(obs, option)
+    with pytest.raises(ValueError, match="20-float observation"):
+        controller.command(obs[:12], np.array([0.8, 0.0, 0.0, 1.0]))
 
 
 def test_a_strike_lines_up_as_far_behind_as_the_workspace_allows():

@@ -34,7 +34,7 @@ from controllers.kinematics import ArmKinematics
 from controllers.skills.motor import CONTACT_DISTANCE, SPEED_MAX_M_S, MotorConfig, MotorSkills, travel_time
 from controllers.skills.path import clip_to_workspace
 from controllers.skills.tracker import PuckTracker, TrackerConfig
-from envs.obs_layout import PUCK_XY, Q_DOT_PART, Q_PART
+from envs.obs_layout import OBS_SIZE, PUCK_XY, Q_DOT_PART, Q_PART
 
 MOVE_BELOW = 0.05
 """Options with η below this are a move to (x, y) and a stop."""
@@ -98,6 +98,8 @@ class SkillController:
         if option.shape != (4,) or not np.isfinite(option).all():
             raise ValueError(f"a skill option is 4 finite floats [x, y, rho, eta], got {option}")
         obs = np.asarray(obs, dtype=float)
+        if obs.ndim != 1 or obs.shape[0] < OBS_SIZE or not np.isfinite(obs[:OBS_SIZE]).all():
+            raise ValueError(f"the skills need a finite {OBS_SIZE}-float observation, got shape {obs.shape}")
         self.tracker.update(obs[PUCK_XY])
         q, skills = obs[Q_PART], self.skills
         if self._is_new_decision(option) or (skills.lined_up and skills.step - skills.arrival_step > FOLLOW_THROUGH_STEPS):
