@@ -39,7 +39,7 @@ from checkpoints.config_json import from_json, to_json
 from checkpoints.files import CheckpointError, atomic_write_json, read_json
 from agents.rl.runtime import resolve_device
 from agents.tsac import TerminalValue, TsacConfig
-from agents.tsac.demos import DEMO_SEED_OFFSET, DemoConfig, start_from_demos
+from agents.tsac.demos import DEMO_SEED_OFFSET, DemoConfig, check_demos, random_option_steps, start_from_demos
 from agents.tsac.learner import LEGACY_FIELDS
 from agents.hierarchical.low_level import LowLevel
 from agents.tsac.option_frame import OptionFrame, option_box
@@ -207,10 +207,7 @@ class LeagueConfig:
             raise ValueError(f"win_rate_prior_games must be finite and >= 0, got {self.win_rate_prior_games}")
         algorithm(self.algo)  # an unknown algorithm is a ValueError here
         resolve_device(self.device)  # an unknown or absent device too
-        if self.demos.steps and (self.algo != "tsac" or self.learner.low_level.value == "cnpb"):
-            raise ValueError("demonstrations are options for TSAC over the atacom or skills low level")
-        if self.learner.bc_weight and not self.demos.steps:
-            raise ValueError("a behaviour-cloning term (bc_weight) needs demonstrations (demo steps > 0)")
+        check_demos(self.demos, self.algo, self.learner)
         if BASELINE_ID not in self.fixed:
             raise ValueError(f"fixed opponents must include {BASELINE_ID!r}, got {list(self.fixed)}")
         from agents.registry import check_agent_name
@@ -374,9 +371,7 @@ class League:
 
     @property
     def random_option_steps(self) -> int:
-        """Steps acted with random options: none after a cloned start (they would throw the
-        cloned actor away)."""
-        return 0 if self.config.demos.bc_updates else self.learner.config.random_option_steps
+        return random_option_steps(self.config.demos, self.learner.config.random_option_steps)
 
     def _submit(self, worker: int, learn: bool = True) -> None:
         cfg = self.config

@@ -63,6 +63,23 @@ class DemoConfig:
             raise ValueError("behaviour cloning needs demonstrations (demo steps > 0)")
 
 
+def check_demos(config: DemoConfig, algo: str, learner) -> None:
+    """The demonstration settings a run (`league train`, `league start`) may take with its
+    algorithm and learner config (a `TsacConfig`): a ValueError naming what is wrong."""
+    if config.steps and algo != "tsac":
+        raise ValueError(f"demonstrations are options for TSAC; algo {algo!r} takes none")
+    if learner.bc_weight and not config.steps:
+        raise ValueError("a behaviour-cloning term (bc_weight) needs demonstrations (demo steps > 0)")
+    if config.steps and learner.low_level is LowLevel.CNPB:
+        raise ValueError("demonstrations are options for the atacom or skills low level; the CNP-B low level takes none")
+
+
+def random_option_steps(config: DemoConfig, learner_steps: int) -> int:
+    """Steps acted with random options: the learner's `learner_steps`, none after a cloned
+    start (random options would throw the cloned actor away)."""
+    return 0 if config.bc_updates else learner_steps
+
+
 def skill_demo_option(frame: OptionFrame, obs: np.ndarray, skill_option: np.ndarray) -> np.ndarray:
     """A skill call's option [x, y, ρ, η] (robot frame) as the learner's option in `frame`:
     (x, y) through the frame, ρ wrapped into [-π, π), η into [0, 1]; in the baseline frame

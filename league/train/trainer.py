@@ -36,13 +36,12 @@ import numpy as np
 
 from agents.algorithms import algorithm
 from checkpoints.config_json import from_json, to_json
-from agents.hierarchical.low_level import LowLevel
 from agents.registry import make_agent
 from agents.rl.nstep import NStep
 from agents.rl.runtime import resolve_device
 from checkpoints.files import CheckpointError, atomic_write_json, read_json
 from agents.tsac import TsacConfig
-from agents.tsac.demos import DEMO_SEED_OFFSET, DemoConfig, start_from_demos
+from agents.tsac.demos import DEMO_SEED_OFFSET, DemoConfig, check_demos, random_option_steps, start_from_demos
 from agents.tsac.learner import LEGACY_FIELDS
 from envs.parallel_env import EnvConfig
 from envs.rewards import REWARD_TERMS, RewardConfig
@@ -95,12 +94,7 @@ class TrainConfig:
             raise ValueError(f"torch_threads must be > 0, got {self.torch_threads}")
         self.algorithm()  # an unknown algorithm is a ValueError here
         resolve_device(self.device)  # an unknown or absent device too
-        if self.demos.steps and self.algo != "tsac":
-            raise ValueError(f"demonstrations are options for TSAC; algo {self.algo!r} takes none")
-        if self.learner.bc_weight and not self.demos.steps:
-            raise ValueError("a behaviour-cloning term (bc_weight) needs demonstrations (demo steps > 0)")
-        if self.demos.steps and self.learner.low_level is LowLevel.CNPB:
-            raise ValueError("demonstrations are options for the atacom or skills low level; the CNP-B low level takes none")
+        check_demos(self.demos, self.algo, self.learner)
 
     def algorithm(self):
         return algorithm(self.algo)
@@ -174,9 +168,7 @@ class Trainer:
 
     @property
     def random_option_steps(self) -> int:
-        """Steps acted with random options: the learner's setting, none after a cloned start
-        (random options would throw the cloned actor away)."""
-        return 0 if self.config.demos.bc_updates else self.learner.config.random_option_steps
+        return random_option_steps(self.config.demos, self.learner.config.random_option_steps)
 
     def _restore(self, run_dir: Path) -> None:
         folder = self.run_folder.latest()
