@@ -10,8 +10,9 @@ from agents import HoldAgent
 from agents.baseline import BaselineAgent
 from agents.baseline.planner import OPPONENT_GOAL_X
 from controllers.kinematics import ArmKinematics
-from controllers.skills.controller import MOVE_BELOW, SkillController, line_up_point
+from controllers.skills.controller import MOVE_BELOW, SkillController
 from controllers.skills.motor import CONTACT_DISTANCE, SPEED_MAX_M_S, MotorConfig
+from controllers.skills.path import line_up_point
 from envs import constants as C
 from envs.obs_layout import PUCK_VEL_XY, PUCK_XY, Q_DOT_PART, Q_PART
 from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
@@ -169,8 +170,12 @@ def test_a_bad_option_is_a_value_error(option):
 def test_a_strike_lines_up_as_far_behind_as_the_workspace_allows():
     config = MotorConfig()
     direction = np.array([1.0, 0.0])
-    np.testing.assert_allclose(line_up_point(np.array([1.0, 0.0]), direction, config), [0.8, 0.0])
-    np.testing.assert_allclose(line_up_point(np.array([0.75, 0.0]), direction, config), [0.65, 0.0])
-    np.testing.assert_allclose(line_up_point(np.array([0.67, 0.0]), direction, config), [0.63, 0.0])
-    assert line_up_point(np.array([0.63, 0.0]), direction, config) is None
+
+    def pre(hit):
+        return line_up_point(hit, direction, config.workspace_x, config.workspace_y_abs)
+
+    np.testing.assert_allclose(pre(np.array([1.0, 0.0])), [0.8, 0.0])
+    np.testing.assert_allclose(pre(np.array([0.75, 0.0])), [0.65, 0.0])
+    np.testing.assert_allclose(pre(np.array([0.67, 0.0])), [0.63, 0.0])
+    assert pre(np.array([0.63, 0.0])) is None
     assert MOVE_BELOW > 0

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.skills.motor import CONTACT_DISTANCE
-from controllers.skills.path import clip_to_workspace
+from controllers.skills.path import clip_to_workspace, inside_workspace, line_up_point
 from controllers.skills.tracker import TrackerConfig, predict_crossing
 from envs import constants as C
 
@@ -152,10 +152,6 @@ def hitting_point(puck: np.ndarray, direction: np.ndarray) -> np.ndarray:
     return puck - direction * CONTACT_DISTANCE
 
 
-def _inside(p: np.ndarray, x_range: tuple[float, float], y_abs_max: float, tol: float = 1e-9) -> bool:
-    return x_range[0] - tol <= p[0] <= x_range[1] + tol and abs(p[1]) <= y_abs_max + tol
-
-
 @dataclass(frozen=True)
 class Strike:
     kind: str
@@ -197,13 +193,10 @@ def plan_strike(
             c, s_ = math.cos(turn), math.sin(turn)
             direction = np.array([c * direction[0] - s_ * direction[1], s_ * direction[0] + c * direction[1]])
         hit = hitting_point(puck, direction)
-        if not _inside(hit, x_range, y_abs_max):
+        if not inside_workspace(hit, x_range, y_abs_max):
             return None
-        for distance in (pre_hit_distance, 0.5 * pre_hit_distance, 0.04):
-            pre = hit - distance * direction
-            if _inside(pre, x_range, y_abs_max):
-                return Strike(kind, direction, hit, pre)
-        return None
+        pre = line_up_point(hit, direction, x_range, y_abs_max, pre_hit_distance)
+        return None if pre is None else Strike(kind, direction, hit, pre)
 
     if puck[0] < x_range[0] + CORNER_DEPTH and abs(puck[1]) > y_abs_max - CORNER_WIDTH:
         # In our own corner no smash is reachable (the mallet cannot get behind the puck): hit

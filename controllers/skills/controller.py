@@ -32,7 +32,7 @@ import numpy as np
 
 from controllers.kinematics import ArmKinematics
 from controllers.skills.motor import CONTACT_DISTANCE, SPEED_MAX_M_S, MotorConfig, MotorSkills, travel_time
-from controllers.skills.path import clip_to_workspace
+from controllers.skills.path import clip_to_workspace, line_up_point
 from controllers.skills.tracker import PuckTracker, TrackerConfig
 from envs.obs_layout import OBS_SIZE, PUCK_XY, Q_DOT_PART, Q_PART
 
@@ -42,9 +42,9 @@ MOVE_SPEED_M_S = 0.8
 """Mean speed scale (m/s) of a move (the baseline's return home)."""
 LINE_UP_SPEED_M_S = 1.2
 """Mean speed scale (m/s) of the way to a strike's line-up point (`BaselineConfig.travel_speed`)."""
-PRE_HIT_DISTANCES_M = (0.2, 0.1, 0.04)
-"""How far behind the hitting point a strike lines up: the first that is in the workspace
-(`agents.baseline.planner.plan_strike`'s rule)."""
+PRE_HIT_DISTANCE_M = 0.2
+"""How far behind the hitting point a strike lines up (`path.line_up_point`: else half, else
+4 cm, as the baseline's `pre_hit_distance`)."""
 INCOMING_MIN_SPEED_M_S = 0.2
 INCOMING_HORIZON_S = 1.5
 FOLLOW_THROUGH_STEPS = 12
@@ -56,20 +56,6 @@ NEW_POINT_M = 0.3
 
 def skill_of(eta: float) -> str:
     return "move" if eta < MOVE_BELOW else "contact"
-
-
-def line_up_point(hit: np.ndarray, direction: np.ndarray, config: MotorConfig) -> np.ndarray | None:
-    """Where a strike through `hit` along `direction` lines up, or None if nowhere inside."""
-    for distance in PRE_HIT_DISTANCES_M:
-        pre = hit - distance * direction
-        if _inside(pre, config):
-            return pre
-    return None
-
-
-def _inside(p: np.ndarray, config: MotorConfig, tol: float = 1e-9) -> bool:
-    x_low, x_high = config.workspace_x
-    return x_low - tol <= p[0] <= x_high + tol and abs(p[1]) <= config.workspace_y_abs + tol
 
 
 class SkillController:
@@ -137,7 +123,7 @@ class SkillController:
             skills.meet(ee_pos, ee_vel, mallet, direction * speed, max(0.06, arrival_s))
             return
         self.kind = "strike"
-        pre_hit = line_up_point(mallet, direction, cfg)
+        pre_hit = line_up_point(mallet, direction, cfg.workspace_x, cfg.workspace_y_abs, PRE_HIT_DISTANCE_M)
         if pre_hit is None:  # no room behind the point: stay where the arm is
             skills.move(ee_pos, ee_vel, ee_pos, 0.1)
             return

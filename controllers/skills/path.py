@@ -45,3 +45,19 @@ class Path:
 
 def clip_to_workspace(p: np.ndarray, x_range: tuple[float, float], y_abs_max: float) -> np.ndarray:
     return np.array([min(max(p[0], x_range[0]), x_range[1]), min(max(p[1], -y_abs_max), y_abs_max)])
+
+
+def inside_workspace(p: np.ndarray, x_range: tuple[float, float], y_abs_max: float, tol: float = 1e-9) -> bool:
+    return x_range[0] - tol <= p[0] <= x_range[1] + tol and abs(p[1]) <= y_abs_max + tol
+
+
+def line_up_point(hit: np.ndarray, direction: np.ndarray, x_range: tuple[float, float], y_abs_max: float,
+                  distance: float = 0.2) -> np.ndarray | None:
+    """Where a strike through `hit` along the unit `direction` lines up: `distance` (m)
+    behind it, else half that, else 4 cm, the first inside the workspace; None if none is."""
+    for behind in (distance, 0.5 * distance, 0.04):
+        pre = hit - behind * direction
+        if inside_workspace(pre, x_range, y_abs_max):
+            return pre
+    return None
+
