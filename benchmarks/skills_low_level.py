@@ -35,10 +35,9 @@ import envs  # noqa: F401  (MUJOCO_GL, BLAS threads before numpy)
 import numpy as np
 
 from agents import make_agent
-from agents.baseline import BaselineAgent
 from agents.hierarchical import HierarchicalAgent
 from agents.hierarchical.low_level import LowLevel
-from agents.tsac.option_frame import OptionFrame, option_box, option_target, residual_target
+from agents.tsac.option_frame import BaselineAnchor, OptionFrame, option_box, option_target, residual_target
 from envs import constants as C
 from league.match import MatchConfig, play_match
 
@@ -72,30 +71,30 @@ class BaselineOptions:
     """A shadow baseline plays each observation; its skill call (or path) is the option."""
 
     def __init__(self, what: str, noise: tuple[float, int] | None = None) -> None:
-        self.baseline = BaselineAgent()
+        self.anchor = BaselineAnchor()
         self.what = what  # "skill": [x, y, ρ, η]; "point": its (x, y); "path": its path a step on
         self.noise = noise  # (fraction of the baseline frame's box, steps an offset is held)
         low, high = option_box(OptionFrame.BASELINE, LowLevel.SKILLS.extra_box)
         self.half_box = 0.5 * (np.array(high) - np.array(low))
 
     def reset(self, seed: int | None = None) -> None:
-        self.baseline.reset(seed)
+        self.anchor.reset(seed)
         self.rng, self.step, self.offset = np.random.default_rng(seed), 0, np.zeros(4)
 
     def option(self, obs: np.ndarray) -> np.ndarray:
-        self.baseline.act(obs)
-        skills = self.baseline.skills
+        call = self.anchor.option(obs)
         if self.what == "path":
+            skills = self.anchor.baseline.skills
             return skills.path.at(skills.path_t + C.CONTROL_DT_S)[0]
         if self.what == "point":
-            return skills.last_option[:2]
+            return call[:2]
         if self.noise is not None:
             fraction, every = self.noise
             if self.step % every == 0:
                 self.offset = self.rng.uniform(-1.0, 1.0, 4) * fraction * self.half_box
             self.step += 1
-            return residual_target(skills.last_option, self.offset)
-        return skills.last_option
+            return residual_target(call, self.offset)
+        return call
 
 
 class TimedController:

@@ -20,14 +20,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import math
-
 import numpy as np
 
 from agents.hierarchical.low_level import LowLevel
 from agents.rl.nstep import rows_to_batch
 from agents.rl.replay import Batch
-from agents.tsac.option_frame import OptionFrame, option_for_target
+from agents.tsac.option_frame import OptionFrame, option_for_target, wrap_angle
 from envs.obs_layout import Q_PART
 
 
@@ -87,8 +85,7 @@ def skill_demo_option(frame: OptionFrame, obs: np.ndarray, skill_option: np.ndar
     if frame is OptionFrame.BASELINE:
         return np.zeros(4)
     xy = option_for_target(frame, obs, skill_option[:2])
-    rho = (float(skill_option[2]) + math.pi) % math.tau - math.pi
-    return np.array([*xy, rho, min(max(float(skill_option[3]), 0.0), 1.0)])
+    return np.array([*xy, wrap_angle(float(skill_option[2])), min(max(float(skill_option[3]), 0.0), 1.0)])
 
 
 def collect_demos(config: DemoConfig, env, frame: OptionFrame, seed: int,

@@ -152,6 +152,11 @@ def option_for_target(frame: OptionFrame, obs: np.ndarray, target: np.ndarray) -
     return np.clip(target - frame_anchor(frame, obs), low, high)
 
 
+def wrap_angle(angle: float) -> float:
+    """`angle` (rad) in [-π, π)."""
+    return (angle + math.pi) % math.tau - math.pi
+
+
 def residual_target(scripted: np.ndarray, option: np.ndarray) -> np.ndarray:
     """The skill option [x, y, ρ, η] that a baseline-frame `option` [dx, dy, dρ, dη] names
     over the baseline's own call `scripted`: the point moved by (dx, dy); for a contact, ρ
@@ -161,7 +166,7 @@ def residual_target(scripted: np.ndarray, option: np.ndarray) -> np.ndarray:
     target = scripted.copy()
     target[:2] += option[:2]
     if scripted[3] >= MOVE_BELOW:
-        target[2] = (scripted[2] + option[2] + math.pi) % math.tau - math.pi
+        target[2] = wrap_angle(scripted[2] + option[2])
         target[3] = min(max(scripted[3] + option[3], MOVE_BELOW), 1.0)
     return target
 

@@ -61,8 +61,6 @@ def skill_of(eta: float) -> str:
 class SkillController:
     """A `controllers.Controller` over `MotorSkills` with options [x, y, ρ, η] (see above)."""
 
-    option_dim = 4
-
     def __init__(self, config: MotorConfig | None = None, kinematics: ArmKinematics | None = None,
                  tracker: TrackerConfig | None = None) -> None:
         self.skills = MotorSkills(config, kinematics)
