@@ -221,6 +221,12 @@ def _demo_config(args: argparse.Namespace, base: dict | None = None):
     return replace(from_json(DemoConfig, base or {}), **{k: v for k, v in flags.items() if v is not None})
 
 
+def _print_bc_loss(demos, loss: tuple[float, float] | None) -> None:
+    """The behaviour-cloning line of a new run that cloned its actor (`start_from_demos`)."""
+    if loss is not None:
+        print(f"behaviour cloning: {demos.bc_updates} updates, option error {loss[0]:.3f} -> {loss[1]:.3f}")
+
+
 def _train(args: argparse.Namespace) -> int:
     from checkpoints.files import CheckpointError
     from envs.tasks import Task
@@ -245,9 +251,7 @@ def _train(args: argparse.Namespace) -> int:
         return 2
     print(f"run {config.run_dir}: {config.algo} on {config.task.value} vs {config.opponent}, "
           f"{config.steps} steps, seed {config.seed}" + (f", resumed at {trainer.env_steps}" if args.resume else ""))
-    if trainer.bc_loss is not None:
-        print(f"behaviour cloning: {config.demos.bc_updates} updates, option error {trainer.bc_loss[0]:.3f} -> "
-              f"{trainer.bc_loss[1]:.3f}")
+    _print_bc_loss(config.demos, trainer.bc_loss)
     _stop_cleanly_on_sigterm()
     try:
         row = trainer.run(progress=not args.no_progress)
@@ -338,9 +342,7 @@ def _start(args: argparse.Namespace) -> int:
         where = "in-process workers" if config.local else ("Ray at " + (config.address or "the local embedded Ray"))
         print(f"league {config.run_dir}: preset {config.preset}, {config.workers} workers ({where}), "
               f"pool size {config.pool_size}, epochs {league.epoch}/{config.epochs}")
-        if league.bc_loss is not None:
-            print(f"behaviour cloning: {config.demos.bc_updates} updates, option error {league.bc_loss[0]:.3f} -> "
-                  f"{league.bc_loss[1]:.3f}")
+        _print_bc_loss(config.demos, league.bc_loss)
         if dashboard:
             print(f"dashboard {dashboard}  (token authentication: the browser asks for the token in ~/.ray/auth_token)")
         import time
