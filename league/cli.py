@@ -4,6 +4,7 @@
     league train --task hit|defend|game ...           train on one task against a fixed opponent
     league play A B [--steps N] [--video out.mp4]     a match between two agents
     league tournament [--agents all|A,B,...]          round robin with ratings
+    league experiment list | run NAME [--budget N] | report DIR   the thesis's studies
     league status | pool list | zoo list | plot RUN_DIR | cnpb train|eval
 
 The flags live in `league.cli_parser` (and the documentation's CLI reference is rendered
@@ -508,12 +509,63 @@ def _cnpb(args: argparse.Namespace) -> int:
     return 0
 
 
+def _experiment(args: argparse.Namespace) -> int:
+    from league.experiments import EXPERIMENTS, ExperimentConfig, ExperimentError, ExperimentRun
+    from league.experiments.budget import PRESET_BUDGETS, scaled
+    from league.experiments.report import report
+
+    if args.experiment_command == "list":
+        for exp in EXPERIMENTS.values():
+            print(f"{exp.name:14s} {exp.thesis:27s} {exp.title}")
+            print(f"{'':14s} arms: {', '.join(a.label for a in exp.arms)}; figures: "
+                  f"{', '.join(f.id for f in exp.figures)}")
+        return 0
+    try:
+        if args.experiment_command == "report":
+            for folder in report(args.dir):
+                print(f"wrote {folder}/report.md, claims.csv, summary.csv, settings.csv and the figures")
+            return 0
+        given = {"seeds": args.seeds, "low_level": args.low_level, "match_steps": args.match_steps,
+                 "match_seeds": args.match_seeds, "workers": args.workers, "eval_episodes": args.eval_episodes,
+                 "horizon": args.horizon, "hidden": args.hidden}
+        config = None
+        if args.resume:
+            named = sorted(k for k, v in given.items() if v is not None)
+            if named or args.budget or args.preset_budget:
+                raise ExperimentError("--resume continues with the recorded settings; drop "
+                                      + ", ".join(f"--{k.replace('_', '-')}" for k in named or ["budget"]))
+        else:
+            budget = PRESET_BUDGETS[args.preset_budget] if args.preset_budget else scaled(args.budget or 100_000)
+            config = ExperimentConfig(args.name, out=args.out, budget=budget, local=args.local, address=args.address,
+                                      **{k: v for k, v in given.items() if v is not None})
+        run = ExperimentRun.open(args.name, args.out, args.resume, config, local=args.local, address=args.address,
+                                 log=lambda line: print(line, flush=True))
+    except (ValueError, ExperimentError) as error:
+        print(f"league experiment: error: {error}", file=sys.stderr)
+        return 2
+    print(f"experiment {args.name} in {run.config.folder}: {run.config.budget.describe()} an arm, "
+          f"{run.config.seeds} seed(s)")
+    _stop_cleanly_on_sigterm()
+    try:
+        folder = run.run()
+    except KeyboardInterrupt:
+        print(f"\nstopped: finished arms and games are kept; continue with league experiment run {args.name} "
+              f"--out {args.out} --resume", file=sys.stderr)
+        return 130
+    except ExperimentError as error:
+        print(f"league experiment: error: {error}", file=sys.stderr)
+        return 2
+    print(f"wrote {folder}/report.md with its figures (CSV + PNG), claims.csv, summary.csv, settings.csv")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     import envs  # noqa: F401  (sets the offscreen GL backend before mujoco loads)
 
     args = build_parser().parse_args(argv)
     commands = {"play": _play, "tournament": _tournament, "train": _train, "plot": _plot, "start": _start,
-                "status": _status, "pool": _pool, "zoo": _zoo, "cnpb": _cnpb}
+                "status": _status, "pool": _pool, "zoo": _zoo, "cnpb": _cnpb,
+                "experiment": _experiment}
     try:
         code = commands[args.command](args)
         sys.stdout.flush()  # inside the try: a reader gone by now breaks the pipe here

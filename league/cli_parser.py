@@ -456,6 +456,63 @@ def build_parser() -> argparse.ArgumentParser:
     cnpb_eval.add_argument("--seed", type=int, default=123, metavar="S", help="seed of the problems")
     cnpb_eval.add_argument("--json", action="store_true", help="print the result as JSON")
 
+    from agents.hierarchical.low_level import LowLevel
+    from league.experiments.budget import PRESET_BUDGETS
+    from league.experiments.catalog import EXPERIMENTS
+
+    exp = _command(commands, "experiment", "the thesis's experiments, one command each: list, run, report",
+                   "The thesis's studies (Figs. 4.3-4.13, Tables 4.1, 4.5) as one command each: train every arm, "
+                   "measure, and write one CSV and one PNG per figure with the thesis's claims checked on ours.",
+                   "league experiment run beta --budget 100000")
+    exp_commands = exp.add_subparsers(dest="experiment_command", required=True, metavar="COMMAND")
+    _command(exp_commands, "list", "print the experiments with their arms and figures",
+             "Each experiment: its name, the thesis's figures and tables it reproduces, its arms.",
+             "league experiment list")
+    exp_run = _command(
+        exp_commands, "run", "train an experiment's arms, measure them, write its figures",
+        "Train every arm of the experiment one after another (each a league start run in OUT/arms, shared with the "
+        "other experiments run into OUT, its workers on the Ray cluster given), then what it measures besides the "
+        "curves (the learned beta's histogram, the play-games tournament), then its report in OUT/NAME. A killed "
+        "run continues with --resume: finished arms and games are not redone.",
+        "league experiment run hrl-vs-flat --budget 100000 --out runs/experiments\n"
+        "league experiment run play-games --preset-budget thesis --seeds 3")
+    exp_run.add_argument("name", choices=tuple(EXPERIMENTS), metavar="NAME",
+                         help=f"the experiment: {', '.join(EXPERIMENTS)}")
+    budget = exp_run.add_mutually_exclusive_group()
+    budget.add_argument("--budget", type=_positive_int, default=None, metavar="ENV_STEPS",
+                        help="env steps an arm, as ten epochs (or 20,000-step epochs) with half of them "
+                             "pre-training and warm-ups of min(20,000, a fifth) (default 100000)")
+    budget.add_argument("--preset-budget", choices=tuple(PRESET_BUDGETS), default=None,
+                        help="thesis: 200 epochs x 20,000 env steps, pre-training 100, warm-ups 20,000")
+    exp_run.add_argument("--seeds", type=_positive_int, default=None, metavar="N",
+                         help="training seeds an arm (default 1)")
+    exp_run.add_argument("--low-level", choices=tuple(m.value for m in LowLevel), default=None,
+                         help="the low level of the TSAC arms (default atacom, thesis; low-levels compares them all)")
+    exp_run.add_argument("--match-steps", type=_positive_int, default=None, metavar="N",
+                         help="play-games: control steps a game (default 120000, a 40-minute match)")
+    exp_run.add_argument("--match-seeds", type=_positive_int, default=None, metavar="N",
+                         help="play-games: seeds a pairing, each played from both sides (default 3)")
+    exp_run.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+                         help="match workers an arm, and tournament workers (default 2)")
+    exp_run.add_argument("--eval-episodes", type=_int_at_least(0, "--eval-episodes"), default=None, metavar="N",
+                         help="episodes against the baseline at each epoch's end (default 4)")
+    exp_run.add_argument("--horizon", type=_positive_int, default=None, metavar="STEPS",
+                         help="steps an episode (default 600, thesis)")
+    exp_run.add_argument("--hidden", type=_widths, default=None, metavar="W,W,...",
+                         help="hidden layers of every network (default 256,256,256, thesis)")
+    exp_run.add_argument("--out", type=Path, default=Path("runs/experiments"), metavar="DIR",
+                         help="output folder: arms/ shared by the experiments, one folder per experiment")
+    exp_run.add_argument("--resume", action="store_true",
+                         help="continue OUT/NAME with its recorded settings (only --local and --address may change)")
+    exp_run.add_argument("--local", action="store_true", help="in-process workers and games instead of Ray")
+    exp_run.add_argument("--address", default=None, metavar="HOST:PORT",
+                         help="a Ray cluster to join (default: RAY_ADDRESS, else an embedded local Ray)")
+    exp_report = _command(exp_commands, "report", "rewrite an experiment's figures and tables from its files",
+                          "Rewrite the CSVs, PNGs, claims and report.md of the experiment at DIR (an OUT/NAME "
+                          "folder), or of every experiment below an OUT folder, from the arms' and games' files.",
+                          "league experiment report runs/experiments/beta")
+    exp_report.add_argument("dir", type=Path, metavar="DIR", help="an experiment folder or an --out folder")
+
     plot = _command(commands, "plot", "draw a training or league run's curves as PNG",
                     "Draw a run's curves into one PNG: a training run's (league train) or a league run's "
                     "(league start; a folder with league.json).", "league plot runs/league")

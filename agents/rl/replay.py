@@ -90,6 +90,12 @@ class ReplayBuffer:
         self.pos = (self.pos + n) % self.capacity
         self._set_size(min(self.size + n, self.capacity))
 
+    def newest(self, n: int) -> Batch:
+        """The newest min(n, len) rows, newest first (what the learner saw last)."""
+        n = min(n, self.size)
+        idx = (self.pos - 1 - torch.arange(n, device=self.device)) % self.capacity
+        return Batch(*(self._store[name].index_select(0, idx) for name in Batch._fields))
+
     def sample(self, batch_size: int, generator: torch.Generator | None, graphable: bool = False) -> Batch:
         """Uniform rows. `graphable` draws them from the device copy of the size (no host
         value baked in), so a CUDA graph that captured the draw keeps sampling the whole,

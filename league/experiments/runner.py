@@ -1,0 +1,286 @@
+"""Run an experiment: train its arms (each a `league start` run), then what it measures
+beyond the curves (the learned beta's histogram, the tournament), then its report.
+
+    run_experiment(ExperimentConfig("beta", out=Path("runs/experiments"), budget=scaled(100_000)))
+
+Output folder (`out`)
+    arms/<key>-s<seed>/   one league run per arm and training seed (`Arm.key`), shared by
+                          every experiment run into this folder
+    <name>/experiment.json   the `ExperimentConfig` that `--resume` continues
+    <name>/tournament/       play-games: the round robin's games.csv, ratings and table
+    <name>/*.csv, *.png, report.md   the report (`league.experiments.report`)
+
+Crash safety is the parts': a league run checkpoints atomically and resumes where it stopped,
+an arm whose epochs.csv holds all its epochs is not started again, the tournament appends one
+fsynced game at a time and skips the games already played, and the report is rewritten from
+those files (atomically) at every run's end and by `league experiment report`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from checkpoints.config_json import from_json, to_json
+from checkpoints.files import CheckpointError, atomic_write_json, read_json
+from league.experiments.budget import Budget, scaled
+from league.experiments.catalog import Arm, Experiment, experiment
+
+EXPERIMENT_FILE = "experiment.json"
+BETA_HISTOGRAM_FILE = "beta_histogram.json"
+BETA_STATES = 20_000
+"""The newest replay rows the learned beta is measured on (Fig. 4.7's histogram)."""
+BETA_BINS = 20
+RUN_ONLY = ("run_dir", "address", "local", "workers", "worker_cpus", "dashboard_host", "device", "torch_threads")
+"""LeagueConfig fields that say where and how fast an arm runs, not what it learns: an arm
+shared by two experiments may differ in them."""
+
+
+class ExperimentError(RuntimeError):
+    """An experiment cannot start, resume or report (the message says why)."""
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    name: str
+    out: Path = Path("runs/experiments")
+    budget: Budget = dataclasses.field(default_factory=lambda: scaled(100_000))
+    seeds: int = 1
+    """Training seeds per arm (0 .. seeds-1)."""
+    low_level: str = "atacom"
+    """The low level of every TSAC arm that does not name its own (low-levels names its own)."""
+    match_steps: int = 120_000
+    """play-games: control steps per game (thesis: 120,000, a 40-minute match)."""
+    match_seeds: int = 3
+    """play-games: seeds per pairing, each played from both sides (thesis: three matches)."""
+    workers: int = 2
+    eval_episodes: int = 4
+    horizon: int = 600
+    hidden: tuple[int, ...] = (256, 256, 256)
+    """Every network's hidden layers (thesis Table 4.4)."""
+    local: bool = False
+    """In-process workers and games instead of Ray."""
+    address: str | None = None
+    """A Ray cluster to join (host:port or 'auto'); None: RAY_ADDRESS, else an embedded local Ray."""
+
+    def __post_init__(self) -> None:
+        experiment(self.name)  # an unknown name is a ValueError naming the known ones
+        from agents.hierarchical.low_level import LowLevel
+
+        LowLevel(self.low_level)
+        for name in ("seeds", "match_steps", "match_seeds", "workers", "horizon"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name.replace('_', '-')} must be > 0, got {getattr(self, name)}")
+        if self.eval_episodes < 0:
+            raise ValueError(f"eval-episodes must be >= 0, got {self.eval_episodes}")
+
+    @property
+    def folder(self) -> Path:
+        return Path(self.out) / self.name
+
+    @property
+    def experiment(self) -> Experiment:
+        return experiment(self.name)
+
+    def to_json(self) -> dict:
+        return to_json(replace(self, local=False, address=None))
+
+    @classmethod
+    def from_json(cls, obj: dict) -> ExperimentConfig:
+        return from_json(cls, obj)
+
+
+def arm_dir(config: ExperimentConfig, arm: Arm, seed: int) -> Path:
+    return Path(config.out) / "arms" / f"{arm.key(config.low_level)}-s{seed}"
+
+
+def arm_league_config(config: ExperimentConfig, arm: Arm, seed: int):
+    """The `LeagueConfig` of one arm: its preset at the experiment's budget, the thesis's
+    learner (Table 4.4) with the budget's warm-ups, the arm's termination and low level."""
+    from agents.hierarchical.low_level import LowLevel
+    from agents.tsac import TsacConfig
+    from agents.tsac.option_frame import OptionFrame, option_box
+    from league.service import LeagueConfig
+
+    b = config.budget
+    low_level = LowLevel(arm.low_level or config.low_level) if arm.algo == "tsac" else LowLevel.ATACOM
+    low, high = option_box(OptionFrame.TABLE, low_level.extra_box)
+    learner = TsacConfig(fixed_beta=arm.beta, low_level=low_level, option_low=low, option_high=high,
+                         critic_warmup=b.warmup, actor_warmup=b.warmup, termination_warmup=b.warmup,
+                         hidden=config.hidden)
+    return LeagueConfig(run_dir=arm_dir(config, arm, seed), preset=arm.preset, epochs=b.epochs,
+                        steps_per_epoch=b.steps_per_epoch, pretrain_epochs=b.pretrain_epochs,
+                        workers=config.workers, eval_episodes=config.eval_episodes, horizon=config.horizon,
+                        algo=arm.algo, learner=learner, seed=seed, local=config.local, address=config.address)
+
+
+def _what_it_learns(league_json: dict) -> dict:
+    return {k: v for k, v in league_json.items() if k not in RUN_ONLY}
+
+
+def arm_state(league_config) -> str:
+    """'new', 'partial' or 'done'; a folder holding another recipe is an ExperimentError."""
+    from league.csv_log import CsvLog
+    from league.service import EPOCH_FIELDS
+
+    folder = Path(league_config.run_dir)
+    if not (folder / "league.json").is_file():
+        return "new"
+    try:
+        held = read_json(folder / "league.json")
+    except CheckpointError as exc:
+        raise ExperimentError(str(exc)) from None
+    wanted = league_config.to_json()
+    if _what_it_learns(held) != _what_it_learns(wanted):
+        differ = sorted(k for k in set(held) | set(wanted) - set(RUN_ONLY) if held.get(k) != wanted.get(k))
+        raise ExperimentError(f"{folder} holds a run with other settings ({', '.join(differ)}): it was started by "
+                              "an experiment at another budget or version; use another --out")
+    rows = CsvLog(folder / "epochs.csv", EPOCH_FIELDS).rows() if (folder / "epochs.csv").is_file() else []
+    return "done" if len(rows) >= league_config.epochs else "partial"
+
+
+def final_agent(run_dir: Path) -> Path:
+    """The newest snapshot in a finished arm's pool (its agent after the last epoch)."""
+    from league.pool import OpponentPool, PoolError
+
+    try:
+        pool = OpponentPool.load(Path(run_dir) / "pool")
+    except PoolError as exc:
+        raise ExperimentError(str(exc)) from None
+    snapshots = pool.snapshots()
+    if not snapshots:
+        raise ExperimentError(f"{run_dir} has no snapshot in its pool yet")
+    return pool.agent_path(max(snapshots, key=lambda e: e.epoch))
+
+
+class ExperimentRun:
+    """One `league experiment run`: `start()` (new) or `resume()`, then `run()`."""
+
+    def __init__(self, config: ExperimentConfig, log=print) -> None:
+        self.config = config
+        self.log = log
+
+    @classmethod
+    def open(cls, name: str, out: Path, resume: bool, config: ExperimentConfig | None, log=print,
+             local: bool | None = None, address: str | None = None) -> ExperimentRun:
+        """A new run with `config`, or (resume) the one recorded in out/name."""
+        path = Path(out) / name / EXPERIMENT_FILE
+        if resume:
+            if not path.is_file():
+                raise ExperimentError(f"{path.parent} holds no {name} experiment to resume (no {EXPERIMENT_FILE})")
+            try:
+                saved = ExperimentConfig.from_json(read_json(path))
+            except (CheckpointError, ValueError, TypeError) as exc:
+                raise ExperimentError(f"{path} holds no valid experiment config ({exc})") from None
+            return cls(replace(saved, out=Path(out), local=bool(local), address=address), log)
+        if path.exists():
+            raise ExperimentError(f"{path.parent} already holds a {name} experiment; add --resume or choose another --out")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_json(path, config.to_json())
+        return cls(config, log)
+
+    def run(self) -> Path:
+        """Train what is missing, measure, report; returns the report's folder."""
+        from league.experiments.report import write_report
+
+        cfg, exp = self.config, self.config.experiment
+        started_ray = self._start_ray()
+        try:
+            plan = [(arm, seed) for arm in exp.arms for seed in range(cfg.seeds)]
+            for i, (arm, seed) in enumerate(plan, 1):
+                self._train(arm, seed, f"[{i}/{len(plan)}]")
+                if exp.beta_histogram and arm.beta is None and arm.algo == "tsac":
+                    write_beta_histogram(arm_dir(cfg, arm, seed))
+            if exp.tournament:
+                self._tournament()
+        finally:
+            if started_ray:
+                import ray
+
+                ray.shutdown()
+        return write_report(cfg)
+
+    def _start_ray(self) -> bool:
+        if self.config.local:
+            return False
+        import ray
+
+        from league.ray_runtime import RayAddressError, init_ray
+
+        if ray.is_initialized():
+            return False
+        try:
+            dashboard = init_ray(self.config.address)
+        except RayAddressError as exc:
+            raise ExperimentError(str(exc)) from None
+        if dashboard:
+            self.log(f"dashboard {dashboard}")
+        return True
+
+    def _train(self, arm: Arm, seed: int, where: str) -> None:
+        from league.service import League
+
+        league_config = arm_league_config(self.config, arm, seed)
+        state = arm_state(league_config)
+        name = f"{where} {arm.label} (seed {seed}, {league_config.run_dir})"
+        if state == "done":
+            self.log(f"{name}: done before, not redone")
+            return
+        self.log(f"{name}: {'resumed' if state == 'partial' else 'started'}, {self.config.budget.describe()}")
+        League(league_config, resume=state == "partial", log=self.log).run()
+
+    def agents(self) -> dict[str, tuple[Arm, int]]:
+        """The tournament's agents: final snapshot path -> (arm, seed)."""
+        return {str(final_agent(arm_dir(self.config, arm, seed))): (arm, seed)
+                for arm in self.config.experiment.arms for seed in range(self.config.seeds)}
+
+    def _tournament(self) -> None:
+        from league.pool import BASELINE_ID
+        from league.tournament import TournamentConfig, run_tournament, schedule
+
+        cfg = self.config
+        tournament = TournamentConfig(agents=(BASELINE_ID, *self.agents()), steps=cfg.match_steps,
+                                      seeds=cfg.match_seeds, workers=cfg.workers, out=cfg.folder / "tournament",
+                                      executor="local" if cfg.local else "ray")
+        self.log(f"tournament: {len(tournament.agents)} agents, {len(schedule(tournament))} games of "
+                 f"{cfg.match_steps:,} steps in {tournament.out}")
+        try:
+            run_tournament(tournament)
+        except ValueError as exc:  # games of another acting mode or table already there
+            raise ExperimentError(str(exc)) from None
+
+
+def write_beta_histogram(run_dir: Path) -> dict:
+    """The learned termination's beta(s, w) on the newest `BETA_STATES` replay rows of the
+    arm's latest checkpoint (the states and held options it acted on), as a histogram; written
+    next to the run, recomputed only when the checkpoint is newer."""
+    import torch
+
+    from agents.algorithms import algorithm
+    from checkpoints.files import latest_checkpoint
+
+    run_dir = Path(run_dir)
+    folder = latest_checkpoint(run_dir / "checkpoints")
+    if folder is None:
+        raise ExperimentError(f"{run_dir} has no checkpoint to measure beta on")
+    path = run_dir / BETA_HISTOGRAM_FILE
+    if path.is_file():
+        held = read_json(path)
+        if held.get("checkpoint") == folder.name:
+            return held
+    learner = algorithm("tsac").load_learner(folder)
+    if len(learner.buffer) == 0:
+        raise ExperimentError(f"{folder} holds an empty replay buffer")
+    rows = learner.buffer.newest(BETA_STATES)
+    with torch.no_grad():
+        beta = learner.beta(rows.obs, rows.option_prev).cpu().numpy().astype(float)
+    n = beta.shape[0]
+    counts, edges = np.histogram(beta, bins=BETA_BINS, range=(0.0, 1.0))
+    result = {"checkpoint": folder.name, "states": int(n), "mean": float(beta.mean()), "median": float(np.median(beta)),
+              "share_below_0.1": float((beta < 0.1).mean()), "share_above_0.9": float((beta > 0.9).mean()),
+              "bin_edges": [float(e) for e in edges], "counts": [int(c) for c in counts]}
+    atomic_write_json(path, result)
+    return result
