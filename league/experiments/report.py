@@ -290,6 +290,11 @@ def _tournament_ratings(config: ExperimentConfig) -> None:
 def check_claim(claim: Claim, values: dict[str, dict[str, float]], head_to_head: pd.DataFrame | None = None
                 ) -> tuple[str, bool | None]:
     """(our numbers, whether the claim holds on them); None where they are missing."""
+    text, holds = _check(claim, values, head_to_head)
+    return text, None if holds is None else bool(holds)
+
+
+def _check(claim: Claim, values: dict[str, dict[str, float]], head_to_head: pd.DataFrame | None):
     def value(arm: str) -> float:
         return values.get(arm, {}).get(claim.metric, float("nan"))
 

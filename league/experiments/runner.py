@@ -135,7 +135,7 @@ def arm_state(league_config) -> str:
         raise ExperimentError(str(exc)) from None
     wanted = league_config.to_json()
     if _what_it_learns(held) != _what_it_learns(wanted):
-        differ = sorted(k for k in set(held) | set(wanted) - set(RUN_ONLY) if held.get(k) != wanted.get(k))
+        differ = sorted(k for k in (set(held) | set(wanted)) - set(RUN_ONLY) if held.get(k) != wanted.get(k))
         raise ExperimentError(f"{folder} holds a run with other settings ({', '.join(differ)}): it was started by "
                               "an experiment at another budget or version; use another --out")
     rows = CsvLog(folder / "epochs.csv", EPOCH_FIELDS).rows() if (folder / "epochs.csv").is_file() else []
