@@ -129,9 +129,11 @@ def arm_state(league_config) -> str:
     folder = Path(league_config.run_dir)
     if not (folder / "league.json").is_file():
         return "new"
-    try:
-        held = read_json(folder / "league.json")
-    except CheckpointError as exc:
+    from league.service import LeagueConfig, LeagueError
+
+    try:  # read back through the config, so that a field added since is its default, not a difference
+        held = LeagueConfig.from_json(read_json(folder / "league.json")).to_json()
+    except (CheckpointError, LeagueError) as exc:
         raise ExperimentError(str(exc)) from None
     wanted = league_config.to_json()
     if _what_it_learns(held) != _what_it_learns(wanted):
