@@ -537,9 +537,10 @@ def _experiment(args: argparse.Namespace) -> int:
         else:
             budget = PRESET_BUDGETS[args.preset_budget] if args.preset_budget else scaled(args.budget or 100_000)
             config = ExperimentConfig(args.name, out=args.out, budget=budget, local=args.local, address=args.address,
+                                      parallel_arms=args.parallel_arms,
                                       **{k: v for k, v in given.items() if v is not None})
         run = ExperimentRun.open(args.name, args.out, args.resume, config, local=args.local, address=args.address,
-                                 log=lambda line: print(line, flush=True))
+                                 parallel_arms=args.parallel_arms, log=lambda line: print(line, flush=True))
     except (ValueError, ExperimentError) as error:
         print(f"league experiment: error: {error}", file=sys.stderr)
         return 2

@@ -503,7 +503,11 @@ def build_parser() -> argparse.ArgumentParser:
     exp_run.add_argument("--out", type=Path, default=Path("runs/experiments"), metavar="DIR",
                          help="output folder: arms/ shared by the experiments, one folder per experiment")
     exp_run.add_argument("--resume", action="store_true",
-                         help="continue OUT/NAME with its recorded settings (only --local and --address may change)")
+                         help="continue OUT/NAME with its recorded settings (only --local, --address and "
+                              "--parallel-arms may change)")
+    exp_run.add_argument("--parallel-arms", type=_positive_int, default=1, metavar="N",
+                         help="arms trained at once, each a Ray task with its workers (for a cluster; the --out "
+                              "folder on storage every node sees; may change on --resume)")
     exp_run.add_argument("--local", action="store_true", help="in-process workers and games instead of Ray")
     exp_run.add_argument("--address", default=None, metavar="HOST:PORT",
                          help="a Ray cluster to join (default: RAY_ADDRESS, else an embedded local Ray)")

@@ -281,3 +281,25 @@ def test_the_cli_lists_and_runs_an_experiment(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "2 epochs x 150 env steps" in out and "wrote" in out
     assert pd.read_csv(Path(tmp_path) / "curriculum" / "fig4_9.csv")["arm"].nunique() == 3
+
+
+@pytest.mark.slow  # a Ray instance, two arm tasks and two worker actors: ~6 min on 2 busy cores
+def test_arms_train_side_by_side_as_ray_tasks(tmp_path):
+    """--parallel-arms: both arms of hrl-vs-flat at once, each a Ray task with its worker actor."""
+    import ray
+
+    from league.ray_runtime import init_ray
+
+    config = ExperimentConfig("hrl-vs-flat", out=tmp_path, parallel_arms=2, **(SHORT | {"local": False}))
+    init_ray(num_cpus=4, dashboard=False)  # two arm tasks and their two workers
+    try:
+        lines = []
+        ExperimentRun.open("hrl-vs-flat", tmp_path, resume=False, config=config, log=lines.append).run()
+    finally:
+        ray.shutdown()
+    assert sum("training as a Ray task (2 at once)" in line for line in lines) == 1
+    for arm in EXPERIMENTS["hrl-vs-flat"].arms:
+        assert list(pd.read_csv(arm_dir(config, arm, 0) / "epochs.csv")["epoch"]) == [1, 2]
+    assert (tmp_path / "hrl-vs-flat" / "fig4_6.png").is_file()
+    with pytest.raises(ValueError, match="parallel-arms"):
+        replace(config, local=True)

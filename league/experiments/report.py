@@ -366,7 +366,8 @@ def _summary(config: ExperimentConfig, table: pd.DataFrame, values: dict) -> pd.
         v = values.get(arm.label, {})
         rows.append({
             "arm": arm.label, "run": arm.key(config.low_level), "preset": arm.preset, "algo": arm.algo,
-            "termination": "learned" if arm.beta is None else f"beta {arm.beta:g}",
+            "termination": ("none (SAC: beta 1)" if arm.algo == "sac" else
+                            "learned" if arm.beta is None else f"beta {arm.beta:g}"),
             "low_level": "joint space" if arm.algo == "sac" else (arm.low_level or config.low_level),
             "seeds_done": int((done >= config.budget.epochs).sum()),
             "env_steps": int(runs.groupby("seed")["env_steps"].max().mean()) if not runs.empty else 0,

@@ -34,6 +34,8 @@ BETA_HISTOGRAM_FILE = "beta_histogram.json"
 BETA_STATES = 20_000
 """The newest replay rows the learned beta is measured on (Fig. 4.7's histogram)."""
 BETA_BINS = 20
+ARM_TASK_CPUS = 1.0
+"""The CPUs an arm's Ray task asks for (its learner; its workers ask for their own)."""
 RUN_ONLY = ("run_dir", "address", "local", "workers", "worker_cpus", "dashboard_host", "device", "torch_threads")
 """LeagueConfig fields that say where and how fast an arm runs, not what it learns: an arm
 shared by two experiments may differ in them."""
@@ -65,17 +67,22 @@ class ExperimentConfig:
     """In-process workers and games instead of Ray."""
     address: str | None = None
     """A Ray cluster to join (host:port or 'auto'); None: RAY_ADDRESS, else an embedded local Ray."""
+    parallel_arms: int = 1
+    """Arms trained at once, each a Ray task holding its learner (`ARM_TASK_CPUS`) with its
+    workers as actors: for a cluster (the output folder on storage every node sees)."""
 
     def __post_init__(self) -> None:
         experiment(self.name)  # an unknown name is a ValueError naming the known ones
         from agents.hierarchical.low_level import LowLevel
 
         LowLevel(self.low_level)
-        for name in ("seeds", "match_steps", "match_seeds", "workers", "horizon"):
+        for name in ("seeds", "match_steps", "match_seeds", "workers", "horizon", "parallel_arms"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name.replace('_', '-')} must be > 0, got {getattr(self, name)}")
         if self.eval_episodes < 0:
             raise ValueError(f"eval-episodes must be >= 0, got {self.eval_episodes}")
+        if self.parallel_arms > 1 and self.local:
+            raise ValueError("--parallel-arms runs arms as Ray tasks: it cannot be combined with --local")
 
     @property
     def folder(self) -> Path:
@@ -86,7 +93,7 @@ class ExperimentConfig:
         return experiment(self.name)
 
     def to_json(self) -> dict:
-        return to_json(replace(self, local=False, address=None))
+        return to_json(replace(self, local=False, address=None, parallel_arms=1))
 
     @classmethod
     def from_json(cls, obj: dict) -> ExperimentConfig:
@@ -167,7 +174,7 @@ class ExperimentRun:
 
     @classmethod
     def open(cls, name: str, out: Path, resume: bool, config: ExperimentConfig | None, log=print,
-             local: bool | None = None, address: str | None = None) -> ExperimentRun:
+             local: bool | None = None, address: str | None = None, parallel_arms: int = 1) -> ExperimentRun:
         """A new run with `config`, or (resume) the one recorded in out/name."""
         path = Path(out) / name / EXPERIMENT_FILE
         if resume:
@@ -177,7 +184,7 @@ class ExperimentRun:
                 saved = ExperimentConfig.from_json(read_json(path))
             except (CheckpointError, ValueError, TypeError) as exc:
                 raise ExperimentError(f"{path} holds no valid experiment config ({exc})") from None
-            return cls(replace(saved, out=Path(out), local=bool(local), address=address), log)
+            return cls(replace(saved, out=Path(out), local=bool(local), address=address, parallel_arms=parallel_arms), log)
         if path.exists():
             raise ExperimentError(f"{path.parent} already holds a {name} experiment; add --resume or choose another --out")
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -192,8 +199,12 @@ class ExperimentRun:
         started_ray = self._start_ray()
         try:
             plan = [(arm, seed) for arm in exp.arms for seed in range(cfg.seeds)]
-            for i, (arm, seed) in enumerate(plan, 1):
-                self._train(arm, seed, f"[{i}/{len(plan)}]")
+            if cfg.parallel_arms > 1:
+                self._train_in_parallel(plan)
+            else:
+                for i, (arm, seed) in enumerate(plan, 1):
+                    self._train(arm, seed, f"[{i}/{len(plan)}]")
+            for arm, seed in plan:
                 if exp.beta_histogram and arm.beta is None and arm.algo == "tsac":
                     write_beta_histogram(arm_dir(cfg, arm, seed))
             if exp.tournament:
@@ -234,6 +245,42 @@ class ExperimentRun:
         self.log(f"{name}: {'resumed' if state == 'partial' else 'started'}, {self.config.budget.describe()}")
         League(league_config, resume=state == "partial", log=self.log).run()
 
+    def _train_in_parallel(self, plan: list[tuple[Arm, int]]) -> None:
+        """Up to `parallel_arms` arms at once as Ray tasks. Ctrl-C cancels them, which each
+        arm's league answers as it does Ctrl-C: a checkpoint, then it stops."""
+        import ray
+
+        task = ray.remote(num_cpus=ARM_TASK_CPUS, max_retries=0)(train_arm)
+        todo = []
+        for arm, seed in plan:
+            league_config = arm_league_config(self.config, arm, seed)
+            state = arm_state(league_config)
+            if state == "done":
+                self.log(f"{arm.label} (seed {seed}, {league_config.run_dir}): done before, not redone")
+            else:
+                todo.append((arm, seed, league_config, state))
+        pending: dict = {}
+        try:
+            while todo or pending:
+                while todo and len(pending) < self.config.parallel_arms:
+                    arm, seed, league_config, state = todo.pop(0)
+                    config_json = league_config.to_json() | {"run_dir": str(Path(league_config.run_dir).resolve())}
+                    pending[task.remote(config_json, state == "partial")] = (arm, seed)
+                    self.log(f"{arm.label} (seed {seed}, {league_config.run_dir}): {state}, training as a Ray task "
+                             f"({len(pending)} at once)")
+                (ref,), _ = ray.wait(list(pending), num_returns=1)
+                arm, seed = pending.pop(ref)
+                try:
+                    epochs = ray.get(ref)
+                except ray.exceptions.RayError as exc:
+                    raise ExperimentError(f"arm {arm.label} (seed {seed}) failed: {exc}") from None
+                self.log(f"{arm.label} (seed {seed}): {epochs} epochs done")
+        except KeyboardInterrupt:
+            for ref in pending:
+                ray.cancel(ref)
+            ray.wait(list(pending), num_returns=len(pending), timeout=120)
+            raise
+
     def agents(self) -> dict[str, tuple[Arm, int]]:
         """The tournament's agents: final snapshot path -> (arm, seed)."""
         return {str(final_agent(arm_dir(self.config, arm, seed))): (arm, seed)
@@ -253,6 +300,18 @@ class ExperimentRun:
             run_tournament(tournament)
         except ValueError as exc:  # games of another acting mode or table already there
             raise ExperimentError(str(exc)) from None
+
+
+def train_arm(league_config_json: dict, resume: bool) -> int:
+    """Train one arm to its last epoch (the body of an arm's Ray task); returns its epochs."""
+    from league.service import League, LeagueConfig
+
+    league = League(LeagueConfig.from_json(league_config_json), resume=resume, log=lambda line: None)
+    try:
+        league.run()
+    except KeyboardInterrupt:  # ray.cancel: League.run saved a checkpoint
+        return league.epoch
+    return league.epoch
 
 
 def write_beta_histogram(run_dir: Path) -> dict:
