@@ -170,6 +170,8 @@ def test_every_experiment_writes_its_figures_tables_and_claims(every_experiment)
                 assert set(figure.metrics) <= set(table.columns)
                 assert sorted(table["arm"].unique()) == sorted(a.label for a in exp.arms)
                 assert (table.groupby("arm")["epoch"].max() == 2).all()  # every epoch of every arm
+        if exp.table:  # the thesis's table with ours beside it
+            assert len(pd.read_csv(folder / f"{exp.table}.csv")) == len(exp.arms)
         claims = pd.read_csv(folder / "claims.csv")
         assert list(claims["thesis"]) == [c.text for c in exp.claims]
         assert set(claims["holds"]) <= {"yes", "no", "n/a"}

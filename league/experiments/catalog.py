@@ -75,10 +75,23 @@ class Experiment:
     """Play the arms' final agents and the baseline round robin (play-games)."""
     beta_histogram: bool = False
     """Measure the learned termination's beta over the final replay (beta)."""
+    table: str = ""
+    """The thesis's table it fills beside ours (table4_1, table4_5), if any."""
 
     def arm(self, label: str) -> Arm:
         return next(a for a in self.arms if a.label == label)
 
+
+THESIS_TABLE_4_1: dict[str, dict[str, object]] = {
+    # Table 4.1: curriculum, self-learning, opponents, epochs, pre-training (the first 100
+    # epochs as the origin agent).
+    name: {"curriculum": "cl" in name, "self_learning": name.startswith("sl-"),
+           "opponents": "updating" if name.startswith("sl-") else "fixed two", "epochs": 200,
+           "pretrain": "cl" in name}
+    for name in THESIS_AGENTS
+}
+"""The thesis's "fixed two" are the baseline and a TSAC-trained agent; ours is the baseline
+alone (`league start --fixed` adds others)."""
 
 _TRAINING = ("reward", "goals_cum", "concedes_cum")
 _SIX = tuple(Arm(name, preset=name) for name in THESIS_AGENTS)
@@ -108,7 +121,7 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (
             Claim("the entropy of all four approaches the target -2 (between -2 and -1)", "entropy", "between",
                   low=-2.0, high=-1.0),
         ),
-        beta_histogram=True),
+        beta_histogram=True, table="table4_5"),
     Experiment(
         "curriculum", "Curriculum learning: origin against the line and reward curricula", "Fig. 4.9",
         arms=tuple(a for a in _SIX if a.label in ("origin", "cl-line", "cl-r")),
@@ -149,7 +162,7 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (
             Claim("sl-cl-line and sl-cl-r the lowest", "fault_rate", "group-lower",
                   ("sl-cl-line", "sl-cl-r", "origin", "sl-origin", "cl-line", "cl-r"), split=2),
         ),
-        tournament=True),
+        tournament=True, table="table4_1"),
     Experiment(
         "low-levels", "ATACOM against CNP-B and the baseline's motor skills as the low level", "Figs. 4.3-4.4",
         arms=(Arm("ATACOM", low_level="atacom"), Arm("CNP-B", low_level="cnpb"), Arm("skills", low_level="skills")),

@@ -19,7 +19,7 @@ import pandas as pd
 
 from checkpoints.files import atomic_write_bytes, read_json
 from league.experiments.budget import THESIS_BUDGET
-from league.experiments.catalog import Claim, Experiment, Figure
+from league.experiments.catalog import THESIS_TABLE_4_1, Claim, Experiment, Figure
 from league.experiments.runner import (BETA_HISTOGRAM_FILE, EXPERIMENT_FILE, ExperimentConfig, ExperimentError,
                                        ExperimentRun, arm_dir, arm_league_config)
 
@@ -380,6 +380,37 @@ def _summary(config: ExperimentConfig, table: pd.DataFrame, values: dict) -> pd.
     return pd.DataFrame(rows)
 
 
+def thesis_table(config: ExperimentConfig, summary: pd.DataFrame) -> pd.DataFrame | None:
+    """The thesis's table of the experiment (Table 4.1, 4.5), its entries beside ours."""
+    ours = summary.set_index("arm")
+    if config.experiment.table == "table4_5":
+        return pd.DataFrame([{
+            "exp": i + 1, "thesis_beta": "updating beta" if arm.beta is None else arm.beta,
+            "ours": ours.loc[arm.label, "termination"],
+            **{k: ours.loc[arm.label, k] for k in ("reward", "goals_cum", "concedes_cum", "entropy", "beta")},
+        } for i, arm in enumerate(config.experiment.arms)])
+    if config.experiment.table == "table4_1":
+        rows = []
+        for arm in config.experiment.arms:
+            league = arm_league_config(config, arm, 0)
+            thesis = THESIS_TABLE_4_1[arm.preset]
+            rows.append({
+                "agent": arm.label, **{f"thesis_{k}": v for k, v in thesis.items()},
+                "ours_curriculum": league.curriculum_config().kind.value != "none",
+                "ours_self_learning": league.self_learning,
+                "ours_opponents": ("updating" if league.self_learning else "fixed") + f" ({', '.join(league.fixed)})",
+                # Ours pre-trains the SL agents (the pool joins after these epochs); the curriculum
+                # runs from the first epoch, where the thesis's CL agents pre-train as origin.
+                "ours_epochs": league.epochs,
+                "ours_pool_joins_after_epoch": league.pretrain_epochs if league.self_learning else "",
+                "ours_curriculum_from_epoch": 1 if league.curriculum_config().kind.value != "none" else "",
+                **{k: ours.loc[arm.label].get(k, float("nan"))
+                   for k in ("goals_vs_baseline", "concedes_vs_baseline", "fault_rate")},
+            })
+        return pd.DataFrame(rows)
+    return None
+
+
 def write_report(config: ExperimentConfig) -> Path:
     """Write every figure, table and the claims of `config`'s experiment into its folder."""
     exp: Experiment = config.experiment
@@ -420,12 +451,16 @@ def write_report(config: ExperimentConfig) -> Path:
     _write_csv(folder / "settings.csv", settings)
     summary = _summary(config, table, values)
     _write_csv(folder / "summary.csv", summary)
-    atomic_write_bytes(folder / "report.md", _markdown(config, summary, claims, settings, written, histogram).encode())
+    thesis = thesis_table(config, summary)
+    if thesis is not None:
+        _write_csv(folder / f"{exp.table}.csv", thesis)
+    atomic_write_bytes(folder / "report.md",
+                       _markdown(config, summary, claims, settings, written, histogram, thesis).encode())
     return folder
 
 
 def _markdown(config: ExperimentConfig, summary: pd.DataFrame, claims: pd.DataFrame, settings: pd.DataFrame,
-              figures: list[Figure], histogram: dict | None) -> str:
+              figures: list[Figure], histogram: dict | None, thesis: pd.DataFrame | None) -> str:
     exp = config.experiment
     lines = [f"# {exp.name}: {exp.title}", "",
              f"Thesis: {exp.thesis}. Budget an arm: {config.budget.describe()}; training seeds {config.seeds}; "
@@ -433,6 +468,9 @@ def _markdown(config: ExperimentConfig, summary: pd.DataFrame, claims: pd.DataFr
              + (f" Tournament: {config.match_seeds} seeds x both sides, {config.match_steps:,} steps a game." if exp.tournament else ""),
              "", "## Arms", "", markdown_table(summary), "",
              "## The thesis's claims on our numbers", "", markdown_table(claims), ""]
+    if thesis is not None:
+        lines += [f"## {exp.table.replace('table', 'Table ').replace('_', '.')}: the thesis's and ours", "",
+                  markdown_table(thesis), ""]
     for figure in figures:
         lines += [f"## {figure.id}: {figure.title}", "", f"![{figure.id}]({figure.id}.png)", "",
                   f"Data: [{figure.id}.csv]({figure.id}.csv)", ""]

@@ -131,13 +131,11 @@ def _what_it_learns(league_json: dict) -> dict:
 def arm_state(league_config) -> str:
     """'new', 'partial' or 'done'; a folder holding another recipe is an ExperimentError."""
     from league.csv_log import CsvLog
-    from league.service import EPOCH_FIELDS
+    from league.service import EPOCH_FIELDS, LeagueConfig, LeagueError
 
     folder = Path(league_config.run_dir)
     if not (folder / "league.json").is_file():
         return "new"
-    from league.service import LeagueConfig, LeagueError
-
     try:  # read back through the config, so that a field added since is its default, not a difference
         held = LeagueConfig.from_json(read_json(folder / "league.json")).to_json()
     except (CheckpointError, LeagueError) as exc:
@@ -166,7 +164,7 @@ def final_agent(run_dir: Path) -> Path:
 
 
 class ExperimentRun:
-    """One `league experiment run`: `start()` (new) or `resume()`, then `run()`."""
+    """One `league experiment run`: `ExperimentRun.open(...)` (new, or resumed), then `run()`."""
 
     def __init__(self, config: ExperimentConfig, log=print) -> None:
         self.config = config
