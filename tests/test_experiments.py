@@ -2,6 +2,7 @@
 experiment run short (a few hundred env steps an arm) end to end with the files it must write,
 its arms shared, a kill resumed and bad input refused."""
 
+import json
 from dataclasses import replace
 from pathlib import Path
 
@@ -197,8 +198,10 @@ def test_the_learned_beta_is_measured_on_the_replay(every_experiment):
     histogram = pd.read_csv(out / "beta" / "fig4_7_histogram.csv")
     assert len(histogram) == 20 and histogram["share"].sum() == pytest.approx(1.0)
     run = out / "arms" / "tsac-sl-origin-atacom-learned-s0"
-    assert histogram["states"].sum() == pd.read_csv(run / "epochs.csv")["env_steps"].iloc[-1]  # every replay row
-    assert (run / "beta_histogram.json").is_file()
+    seen = pd.read_csv(run / "epochs.csv")["env_steps"]
+    assert histogram["states"].sum() == seen.iloc[-1] - seen.iloc[-2]  # the last epoch's rows
+    whole = json.loads((run / "beta_histogram.json").read_text())
+    assert whole["states_whole_replay"] == seen.iloc[-1] and 0.0 <= whole["mean_whole_replay"] <= 1.0
 
 
 def test_the_tournament_plays_every_pairing_both_sides(every_experiment):

@@ -182,9 +182,9 @@ def _beta_histogram(config: ExperimentConfig, folder: Path) -> dict | None:
     fig, ax = plt.subplots(figsize=(5, 3.4))
     ax.bar(edges[:-1], counts / counts.sum(), width=np.diff(edges), align="edge", edgecolor="k")
     ax.axvline(histogram["mean"], color="C3", label=f"mean {histogram['mean']:.2f} (thesis: ~0.4)")
-    ax.set_xlabel("beta(s, w) on the last replay rows")
+    ax.set_xlabel("beta(s, w_prev) on the last epoch's replay rows")
     ax.set_ylabel("share of states")
-    ax.set_title(f"Learned beta at the end ({histogram['states']:,} states)")
+    ax.set_title(f"Learned beta at the end ({histogram['states']:,} states of the last epoch)", fontsize=10)
     ax.legend(fontsize=8)
     _save(fig, folder / "fig4_7_histogram.png")
     return histogram
@@ -477,7 +477,9 @@ def _markdown(config: ExperimentConfig, summary: pd.DataFrame, claims: pd.DataFr
     if histogram is not None:
         lines += ["## The learned beta at the end", "", "![beta histogram](fig4_7_histogram.png)", "",
                   f"{histogram['states']:,} states: mean {histogram['mean']:.3f}, median {histogram['median']:.3f}, "
-                  f"{histogram['share_below_0.1']:.0%} below 0.1, {histogram['share_above_0.9']:.0%} above 0.9.", ""]
+                  f"{histogram['share_below_0.1']:.0%} below 0.1, {histogram['share_above_0.9']:.0%} above 0.9 (the "
+                  f"last epoch's rows); over the whole replay ({histogram['states_whole_replay']:,} rows, the warm-up's "
+                  f"random options among them) the mean is {histogram['mean_whole_replay']:.3f}.", ""]
     lines += ["## Settings: the thesis (Table 4.4, 4.1) and ours", "", markdown_table(settings), ""]
     return "\n".join(lines)
 

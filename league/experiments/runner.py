@@ -32,7 +32,7 @@ from league.experiments.catalog import Arm, Experiment, experiment
 EXPERIMENT_FILE = "experiment.json"
 BETA_HISTOGRAM_FILE = "beta_histogram.json"
 BETA_STATES = 20_000
-"""The newest replay rows the learned beta is measured on (Fig. 4.7's histogram)."""
+"""At most this many of the last epoch's replay rows for the learned beta's histogram (Fig. 4.7)."""
 BETA_BINS = 20
 ARM_TASK_CPUS = 1.0
 """The CPUs an arm's Ray task asks for (its learner; its workers ask for their own)."""
@@ -313,9 +313,12 @@ def train_arm(league_config_json: dict, resume: bool) -> int:
 
 
 def write_beta_histogram(run_dir: Path) -> dict:
-    """The learned termination's beta(s, w) on the newest `BETA_STATES` replay rows of the
-    arm's latest checkpoint (the states and held options it acted on), as a histogram; written
-    next to the run, recomputed only when the checkpoint is newer."""
+    """The learned termination's beta(s, w) at the arm's latest checkpoint on the replay rows
+    of its last epoch (the states and held options its own play visited last; at most
+    `BETA_STATES`), as a histogram, with the mean over the whole replay beside it (early rows
+    hold the warm-up's random options). Written next to the run; recomputed only when the
+    checkpoint is newer."""
+    import pandas as pd
     import torch
 
     from agents.algorithms import algorithm
@@ -328,18 +331,22 @@ def write_beta_histogram(run_dir: Path) -> dict:
     path = run_dir / BETA_HISTOGRAM_FILE
     if path.is_file():
         held = read_json(path)
-        if held.get("checkpoint") == folder.name:
+        if held.get("checkpoint") == folder.name and held.get("rows") == "last epoch":
             return held
     learner = algorithm("tsac").load_learner(folder)
     if len(learner.buffer) == 0:
         raise ExperimentError(f"{folder} holds an empty replay buffer")
-    rows = learner.buffer.newest(BETA_STATES)
+    seen = pd.read_csv(run_dir / "epochs.csv")["env_steps"].tolist()
+    last_epoch = seen[-1] - (seen[-2] if len(seen) > 1 else 0)
     with torch.no_grad():
-        beta = learner.beta(rows.obs, rows.option_prev).cpu().numpy().astype(float)
-    n = beta.shape[0]
+        rows = learner.buffer.newest(len(learner.buffer))
+        beta_all = learner.beta(rows.obs, rows.option_prev).cpu().numpy().astype(float)
+    beta = beta_all[:min(last_epoch, BETA_STATES)]  # newest first
     counts, edges = np.histogram(beta, bins=BETA_BINS, range=(0.0, 1.0))
-    result = {"checkpoint": folder.name, "states": int(n), "mean": float(beta.mean()), "median": float(np.median(beta)),
+    result = {"checkpoint": folder.name, "rows": "last epoch", "states": int(beta.shape[0]),
+              "mean": float(beta.mean()), "median": float(np.median(beta)),
               "share_below_0.1": float((beta < 0.1).mean()), "share_above_0.9": float((beta > 0.9).mean()),
+              "mean_whole_replay": float(beta_all.mean()), "states_whole_replay": int(beta_all.shape[0]),
               "bin_edges": [float(e) for e in edges], "counts": [int(c) for c in counts]}
     atomic_write_json(path, result)
     return result
