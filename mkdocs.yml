@@ -92,6 +92,7 @@ nav:
       - Watch a run: how-to/dashboard.md
       - Play and record matches: how-to/play.md
       - Run a tournament: how-to/tournament.md
+      - Reproduce the thesis's experiments: how-to/experiments.md
       - Run on a Ray cluster: how-to/cluster.md
       - Train on one task: how-to/train-single.md
       - Train the CNP-B planner: how-to/cnpb.md
@@ -117,4 +118,8 @@ nav:
       - CNP-B against ATACOM: experiments/cnpb-vs-atacom.md
       - The baseline's attack: experiments/baseline-attack.md
       - "One motor system: the skills": experiments/skills.md
+      - The thesis's experiments:
+          - experiments/thesis/index.md
+          - HRL against flat SAC: experiments/thesis/hrl-vs-flat.md
+          - Fixed and learned beta: experiments/thesis/beta.md
   - Project history: history.md
