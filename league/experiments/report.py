@@ -83,9 +83,18 @@ def _write_csv(path: Path, frame: pd.DataFrame) -> None:
     atomic_write_bytes(path, frame.to_csv(index=False, float_format="%.6g").encode())
 
 
-def _save(fig, path: Path) -> None:
+def _pyplot():
+    """matplotlib's pyplot on the file-only Agg backend (no display on a training machine)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    return plt
+
+
+def _save(fig, path: Path) -> None:
+    plt = _pyplot()
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
     plt.close(fig)
@@ -142,10 +151,7 @@ def final_values(table: pd.DataFrame) -> dict[str, dict[str, float]]:
 
 
 def _plot_curves(table: pd.DataFrame, figure: Figure, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     panels = figure.metrics
     fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.4), squeeze=False)
@@ -165,17 +171,17 @@ def _plot_curves(table: pd.DataFrame, figure: Figure, path: Path) -> None:
 
 
 def _beta_histogram(config: ExperimentConfig, folder: Path) -> dict | None:
-    """The learned arm's (seed 0) beta histogram: CSV + PNG; None before it is measured."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """The learned arm's (seed 0) beta histogram: CSV + PNG; None before it is measured
+    (`runner.write_beta_histogram`)."""
+    plt = _pyplot()
 
     arm = next(a for a in config.experiment.arms if a.beta is None)
     path = arm_dir(config, arm, 0) / BETA_HISTOGRAM_FILE
     if not path.is_file():
         return None
     histogram = read_json(path)
+    if histogram.get("rows") != "last epoch":  # written by an older version: measured again by the next run
+        return None
     edges, counts = np.array(histogram["bin_edges"]), np.array(histogram["counts"])
     _write_csv(folder / "fig4_7_histogram.csv", pd.DataFrame({"beta_low": edges[:-1], "beta_high": edges[1:],
                                                               "states": counts, "share": counts / counts.sum()}))
@@ -234,10 +240,7 @@ def tournament_values(config: ExperimentConfig) -> tuple[dict[str, dict[str, flo
 
 
 def _tournament_figures(config: ExperimentConfig, folder: Path, values: dict, per_match: pd.DataFrame) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     arms = list(values)
     vs = pd.DataFrame({"agent": arms, "goals_vs_baseline": [values[a]["goals_vs_baseline"] for a in arms],
