@@ -122,4 +122,5 @@ nav:
           - experiments/thesis/index.md
           - HRL against flat SAC: experiments/thesis/hrl-vs-flat.md
           - Fixed and learned beta: experiments/thesis/beta.md
+          - Curriculum learning: experiments/thesis/curriculum.md
   - Project history: history.md
