@@ -123,4 +123,5 @@ nav:
           - HRL against flat SAC: experiments/thesis/hrl-vs-flat.md
           - Fixed and learned beta: experiments/thesis/beta.md
           - Curriculum learning: experiments/thesis/curriculum.md
+          - Self-learning: experiments/thesis/self-learning.md
   - Project history: history.md
