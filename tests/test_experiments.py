@@ -116,6 +116,8 @@ VALUES = {"a": {"m": 3.0, "x": 1.0}, "b": {"m": 1.0, "x": 5.0}, "c": {"m": 2.0}}
     (Claim("", "m", "lowest", ("b",)), True),
     (Claim("", "m", "group-higher", ("a", "c", "b"), split=2), True),  # 2.5 > 1
     (Claim("", "m", "group-lower", ("a", "b", "c"), split=1), False),  # 3 > 1.5
+    (Claim("", "m", "each-lower", ("b", "c", "a"), split=2), True),  # 1, 2 < 3
+    (Claim("", "m", "each-lower", ("b", "a", "c"), split=2), False),  # 3 > 2
     (Claim("", "m", "between", low=1.0, high=3.0), True),
     (Claim("", "m", "between", ("a",), low=1.0, high=2.5), False),
     (Claim("", "x", "higher", ("a", "c")), None),  # c has no x: not measured

@@ -50,7 +50,7 @@ class Claim:
 
     kind: "higher" (arms[0] above arms[1]), "lower", "highest" / "lowest" (arms[0] among all
     arms of the experiment), "group-higher" / "group-lower" (the mean of arms[:split] against
-    arms[split:]), "between" (every arm's value in [low, high]), "beats" (arms[0] outscores each
+    arms[split:]), "each-lower" (every one of arms[:split] below every one of arms[split:]), "between" (every arm's value in [low, high]), "beats" (arms[0] outscores each
     of arms[1:] head to head), "group-beats" (each of arms[:split] outscores each of arms[split:])."""
 
     text: str
@@ -159,7 +159,7 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (
                   ("sl-cl-line",) + tuple(a for a in THESIS_AGENTS if a != "sl-cl-line")),
             Claim("agents with SL beat those without", "goals_head_to_head", "group-beats", _SL + _NON_SL, split=3),
             Claim("cl-line has the highest fault rate", "fault_rate", "highest", ("cl-line",)),
-            Claim("sl-cl-line and sl-cl-r the lowest", "fault_rate", "group-lower",
+            Claim("sl-cl-line and sl-cl-r the lowest", "fault_rate", "each-lower",
                   ("sl-cl-line", "sl-cl-r", "origin", "sl-origin", "cl-line", "cl-r"), split=2),
         ),
         tournament=True, table="table4_1"),

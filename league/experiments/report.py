@@ -343,6 +343,12 @@ def _check(claim: Claim, values: dict[str, dict[str, float]], head_to_head: pd.D
             return "not every arm measured", None
         return (f"mean of {', '.join(first)} {a:.3g}, of {', '.join(second)} {b:.3g}",
                 a > b if kind == "group-higher" else a < b)
+    if kind == "each-lower":
+        first, second = claim.arms[:claim.split], claim.arms[claim.split:]
+        numbers = [value(x) for x in claim.arms]
+        if any(np.isnan(numbers)):
+            return "not every arm measured", None
+        return fmt(claim.arms), max(value(x) for x in first) < min(value(x) for x in second)
     raise ValueError(f"unknown claim kind {kind!r}")
 
 
