@@ -124,4 +124,5 @@ nav:
           - Fixed and learned beta: experiments/thesis/beta.md
           - Curriculum learning: experiments/thesis/curriculum.md
           - Self-learning: experiments/thesis/self-learning.md
+          - Play games: experiments/thesis/play-games.md
   - Project history: history.md
