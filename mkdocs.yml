@@ -125,4 +125,5 @@ nav:
           - Curriculum learning: experiments/thesis/curriculum.md
           - Self-learning: experiments/thesis/self-learning.md
           - Play games: experiments/thesis/play-games.md
+          - The low levels: experiments/thesis/low-levels.md
   - Project history: history.md
