@@ -290,7 +290,6 @@ def test_the_cli_lists_and_runs_an_experiment(tmp_path, capsys):
     assert pd.read_csv(Path(tmp_path) / "curriculum" / "fig4_9.csv")["arm"].nunique() == 3
 
 
-@pytest.mark.slow  # a Ray instance, two arm tasks and two worker actors: ~6 min on 2 busy cores
 def test_arms_train_side_by_side_as_ray_tasks(tmp_path):
     """--parallel-arms: both arms of hrl-vs-flat at once, each a Ray task with its worker actor."""
     import ray
