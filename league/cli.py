@@ -531,9 +531,10 @@ def _experiment(args: argparse.Namespace) -> int:
         config = None
         if args.resume:
             named = sorted(k for k, v in given.items() if v is not None)
-            if named or args.budget or args.preset_budget:
+            named += ["budget"] * (args.budget is not None) + ["preset_budget"] * (args.preset_budget is not None)
+            if named:
                 raise ExperimentError("--resume continues with the recorded settings; drop "
-                                      + ", ".join(f"--{k.replace('_', '-')}" for k in named or ["budget"]))
+                                      + ", ".join(f"--{k.replace('_', '-')}" for k in named))
         else:
             budget = PRESET_BUDGETS[args.preset_budget] if args.preset_budget else scaled(args.budget or 100_000)
             config = ExperimentConfig(args.name, out=args.out, budget=budget, local=args.local, address=args.address,

@@ -228,18 +228,19 @@ def test_a_report_is_rewritten_from_the_files_alone(every_experiment, capsys):
     assert capsys.readouterr().out.count("wrote") == len(EXPERIMENTS)
 
 
+def ctrl_c_at_first_epoch():
+    """A log that raises KeyboardInterrupt (Ctrl-C) at the end of the first arm's first epoch."""
+    def log(line: str) -> None:
+        if line.startswith("epoch 1:"):
+            raise KeyboardInterrupt
+    return log
+
+
 def test_a_killed_experiment_resumes_where_it_stopped(tmp_path):
     """A kill (Ctrl-C) at the first arm's first epoch's end, then --resume: every epoch once."""
     config = ExperimentConfig("hrl-vs-flat", out=tmp_path, **SHORT)
-    seen = []
-
-    def kill_after_first_epoch(line: str) -> None:
-        seen.append(line)
-        if line.startswith("epoch 1:") and sum(s.startswith("epoch") for s in seen) == 1:
-            raise KeyboardInterrupt
-
     with pytest.raises(KeyboardInterrupt):
-        ExperimentRun.open("hrl-vs-flat", tmp_path, resume=False, config=config, log=kill_after_first_epoch).run()
+        ExperimentRun.open("hrl-vs-flat", tmp_path, resume=False, config=config, log=ctrl_c_at_first_epoch()).run()
     first = arm_league_config(config, EXPERIMENTS["hrl-vs-flat"].arms[0], 0)
     assert arm_state(first) == "partial"
     lines = []
@@ -249,6 +250,16 @@ def test_a_killed_experiment_resumes_where_it_stopped(tmp_path):
         epochs = pd.read_csv(arm_dir(config, arm, 0) / "epochs.csv")
         assert list(epochs["epoch"]) == [1, 2]
     assert (tmp_path / "hrl-vs-flat" / "fig4_6.png").is_file()
+
+
+def test_a_damaged_arm_checkpoint_is_a_clear_error(tmp_path):
+    config = ExperimentConfig("hrl-vs-flat", out=tmp_path, **SHORT)
+    with pytest.raises(KeyboardInterrupt):
+        ExperimentRun.open("hrl-vs-flat", tmp_path, resume=False, config=config, log=ctrl_c_at_first_epoch()).run()
+    run = arm_dir(config, EXPERIMENTS["hrl-vs-flat"].arms[0], 0)
+    (run / "checkpoints" / "latest").write_text("ckpt-e9999\n")
+    with pytest.raises(ExperimentError, match="arm TSAC \\(OCAD\\) \\(seed 0\\)"):
+        ExperimentRun.open("hrl-vs-flat", tmp_path, resume=True, config=None, log=lambda line: None, local=True).run()
 
 
 def test_an_arm_of_another_budget_is_refused(tmp_path):
@@ -271,8 +282,8 @@ def test_the_cli_refuses_bad_runs(tmp_path, capsys):
     assert "beta" in capsys.readouterr().err
     assert main(["experiment", "run", "beta", "--out", out, *SHORT_FLAGS]) == 2
     assert "already holds a beta experiment" in capsys.readouterr().err
-    assert main(["experiment", "run", "beta", "--resume", "--budget", "500", "--out", out]) == 2
-    assert "recorded settings" in capsys.readouterr().err
+    assert main(["experiment", "run", "beta", "--resume", "--budget", "500", "--seeds", "2", "--out", out]) == 2
+    assert "recorded settings; drop --seeds, --budget" in capsys.readouterr().err
     for argv in (["experiment", "run", "betas"], ["experiment", "run", "beta", "--budget", "0"],
                  ["experiment", "run", "beta", "--budget", "100", "--preset-budget", "thesis"]):
         with pytest.raises(SystemExit) as stop:

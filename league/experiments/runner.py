@@ -232,7 +232,8 @@ class ExperimentRun:
         return True
 
     def _train(self, arm: Arm, seed: int, where: str) -> None:
-        from league.service import League
+        from league.pool import PoolError
+        from league.service import League, LeagueError
 
         league_config = arm_league_config(self.config, arm, seed)
         state = arm_state(league_config)
@@ -241,7 +242,11 @@ class ExperimentRun:
             self.log(f"{name}: done before, not redone")
             return
         self.log(f"{name}: {'resumed' if state == 'partial' else 'started'}, {self.config.budget.describe()}")
-        League(league_config, resume=state == "partial", log=self.log).run()
+        try:
+            league = League(league_config, resume=state == "partial", log=self.log)
+        except (LeagueError, PoolError, ValueError) as exc:  # e.g. a damaged checkpoint of a partial arm
+            raise ExperimentError(f"arm {arm.label} (seed {seed}): {exc}") from None
+        league.run()
 
     def _train_in_parallel(self, plan: list[tuple[Arm, int]]) -> None:
         """Up to `parallel_arms` arms at once as Ray tasks. Ctrl-C cancels them, which each
