@@ -27,6 +27,11 @@ class Arm:
     low_level: str | None = None
     """None: the experiment's `--low-level` (ATACOM by default)."""
 
+    @property
+    def learns_termination(self) -> bool:
+        """TSAC with the learned termination (the arm whose beta the beta experiment measures)."""
+        return self.algo == "tsac" and self.beta is None
+
     def key(self, low_level: str) -> str:
         """The run's folder name: what makes two arms one run."""
         if self.algo == "sac":  # joint space: no option, termination or low level
@@ -77,6 +82,11 @@ class Experiment:
     """Measure the learned termination's beta over the final replay (beta)."""
     table: str = ""
     """The thesis's table it fills beside ours (table4_1, table4_5), if any."""
+
+    @property
+    def learned_beta_arm(self) -> Arm | None:
+        """The first arm that learns its termination (None: every arm's beta is fixed)."""
+        return next((a for a in self.arms if a.learns_termination), None)
 
     def arm(self, label: str) -> Arm:
         return next(a for a in self.arms if a.label == label)

@@ -175,8 +175,7 @@ def _beta_histogram(config: ExperimentConfig, folder: Path) -> dict | None:
     (`runner.write_beta_histogram`)."""
     plt = _pyplot()
 
-    arm = next(a for a in config.experiment.arms if a.beta is None)
-    path = arm_dir(config, arm, 0) / BETA_HISTOGRAM_FILE
+    path = arm_dir(config, config.experiment.learned_beta_arm, 0) / BETA_HISTOGRAM_FILE
     if not path.is_file():
         return None
     histogram = read_json(path)
@@ -436,7 +435,7 @@ def write_report(config: ExperimentConfig) -> Path:
             written.append(figure)
     histogram = _beta_histogram(config, folder) if exp.beta_histogram else None
     if histogram is not None:
-        arm = next(a for a in exp.arms if a.beta is None).label
+        arm = exp.learned_beta_arm.label
         # Polarised: both ends hold states, so the smaller of the two tails is the measure.
         values.setdefault(arm, {}).update({"beta_final_mean": histogram["mean"],
                                            "beta_polarised": min(histogram["share_below_0.1"], histogram["share_above_0.9"])})

@@ -18,6 +18,7 @@ those files (atomically) at every run's end and by `league experiment report`.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -197,13 +198,14 @@ class ExperimentRun:
         started_ray = self._start_ray()
         try:
             plan = [(arm, seed) for arm in exp.arms for seed in range(cfg.seeds)]
+            todo = self._to_train(plan)
             if cfg.parallel_arms > 1:
-                self._train_in_parallel(plan)
+                self._train_in_parallel(todo)
             else:
-                for i, (arm, seed) in enumerate(plan, 1):
-                    self._train(arm, seed, f"[{i}/{len(plan)}]")
+                for arm_to_train in todo:
+                    self._train(*arm_to_train)
             for arm, seed in plan:
-                if exp.beta_histogram and arm.beta is None and arm.algo == "tsac":
+                if exp.beta_histogram and arm.learns_termination:
                     write_beta_histogram(arm_dir(cfg, arm, seed))
             if exp.tournament:
                 self._tournament()
@@ -231,16 +233,24 @@ class ExperimentRun:
             self.log(f"dashboard {dashboard}")
         return True
 
-    def _train(self, arm: Arm, seed: int, where: str) -> None:
+    def _to_train(self, plan: list[tuple[Arm, int]]) -> list[tuple[str, Arm, int, object, str]]:
+        """(name, arm, seed, LeagueConfig, 'new' | 'partial') of every arm of `plan` not done
+        yet; each finished one is logged as not redone."""
+        todo = []
+        for i, (arm, seed) in enumerate(plan, 1):
+            league_config = arm_league_config(self.config, arm, seed)
+            state = arm_state(league_config)
+            name = f"[{i}/{len(plan)}] {arm.label} (seed {seed}, {league_config.run_dir})"
+            if state == "done":
+                self.log(f"{name}: done before, not redone")
+            else:
+                todo.append((name, arm, seed, league_config, state))
+        return todo
+
+    def _train(self, name: str, arm: Arm, seed: int, league_config, state: str) -> None:
         from league.pool import PoolError
         from league.service import League, LeagueError
 
-        league_config = arm_league_config(self.config, arm, seed)
-        state = arm_state(league_config)
-        name = f"{where} {arm.label} (seed {seed}, {league_config.run_dir})"
-        if state == "done":
-            self.log(f"{name}: done before, not redone")
-            return
         self.log(f"{name}: {'resumed' if state == 'partial' else 'started'}, {self.config.budget.describe()}")
         try:
             league = League(league_config, resume=state == "partial", log=self.log)
@@ -248,29 +258,21 @@ class ExperimentRun:
             raise ExperimentError(f"arm {arm.label} (seed {seed}): {exc}") from None
         league.run()
 
-    def _train_in_parallel(self, plan: list[tuple[Arm, int]]) -> None:
-        """Up to `parallel_arms` arms at once as Ray tasks. Ctrl-C cancels them, which each
-        arm's league answers as it does Ctrl-C: a checkpoint, then it stops."""
+    def _train_in_parallel(self, todo: list) -> None:
+        """Up to `parallel_arms` of `_to_train`'s arms at once as Ray tasks. Ctrl-C cancels
+        them, which each arm's league answers as it does Ctrl-C: a checkpoint, then it stops."""
         import ray
 
         task = ray.remote(num_cpus=ARM_TASK_CPUS, max_retries=0)(train_arm)
-        todo = []
-        for arm, seed in plan:
-            league_config = arm_league_config(self.config, arm, seed)
-            state = arm_state(league_config)
-            if state == "done":
-                self.log(f"{arm.label} (seed {seed}, {league_config.run_dir}): done before, not redone")
-            else:
-                todo.append((arm, seed, league_config, state))
+        todo = list(todo)
         pending: dict = {}
         try:
             while todo or pending:
                 while todo and len(pending) < self.config.parallel_arms:
-                    arm, seed, league_config, state = todo.pop(0)
+                    name, arm, seed, league_config, state = todo.pop(0)
                     config_json = league_config.to_json() | {"run_dir": str(Path(league_config.run_dir).resolve())}
                     pending[task.remote(config_json, state == "partial")] = (arm, seed)
-                    self.log(f"{arm.label} (seed {seed}, {league_config.run_dir}): {state}, training as a Ray task "
-                             f"({len(pending)} at once)")
+                    self.log(f"{name}: {state}, training as a Ray task ({len(pending)} at once)")
                 (ref,), _ = ray.wait(list(pending), num_returns=1)
                 arm, seed = pending.pop(ref)
                 try:
@@ -310,10 +312,8 @@ def train_arm(league_config_json: dict, resume: bool) -> int:
     from league.service import League, LeagueConfig
 
     league = League(LeagueConfig.from_json(league_config_json), resume=resume, log=lambda line: None)
-    try:
+    with contextlib.suppress(KeyboardInterrupt):  # ray.cancel: League.run saved a checkpoint first
         league.run()
-    except KeyboardInterrupt:  # ray.cancel: League.run saved a checkpoint
-        return league.epoch
     return league.epoch
 
 
