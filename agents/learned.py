@@ -15,11 +15,16 @@ from checkpoints.files import LATEST, CheckpointError, latest_checkpoint, sha256
 
 
 def resolve_checkpoint(path: Path) -> Path:
-    """The checkpoint folder for `path`: a folder with `learner.json`, or a run directory
-    (its latest checkpoint)."""
+    """The checkpoint folder for `path`: a folder with `learner.json`, a folder of checkpoints
+    with `latest` (a league's `best`), or a run directory (its latest checkpoint)."""
     path = Path(path)
     if (path / "learner.json").is_file() or (path / "policy.json").is_file():
         return path
+    if (path / LATEST).is_file():
+        folder = latest_checkpoint(path)
+        if (folder / "learner.json").is_file() or (folder / "policy.json").is_file():
+            return folder
+        raise CheckpointError(f"{path / LATEST} points to {folder}, which holds no policy")
     folder = latest_checkpoint(path / "checkpoints")
     if folder is not None:
         if (folder / "learner.json").is_file():

@@ -40,7 +40,7 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
     else the thesis defaults, where a flag is absent."""
     from checkpoints.config_json import from_json
     from agents.hierarchical.low_level import LowLevel
-    from agents.tsac import TerminalValue, TerminationValue, TsacConfig, TsacForm
+    from agents.tsac import PolicyPrior, TerminalValue, TerminationValue, TsacConfig, TsacForm
     from agents.tsac.option_frame import OptionFrame, option_box
     from envs.obs_layout import OBS_SIZE_WITH_OPPONENT_EE
 
@@ -63,6 +63,12 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
         overrides["alpha_lr"] = args.alpha_lr
     if args.form is not None:
         overrides["form"] = TsacForm(args.form)
+    if args.prior is not None:
+        overrides["prior"] = PolicyPrior(args.prior)
+    if args.prior_std is not None:
+        overrides["prior_std"] = args.prior_std
+    if args.prior_kl_target is not None:
+        overrides["prior_kl_target"] = args.prior_kl_target
     if args.option_frame is not None or getattr(args, "low_level", None) is not None:
         # The box follows both: the frame's (x, y), then the low level's own entries (CNP-B's ρ, η).
         recipe = base or {}
@@ -307,13 +313,26 @@ def _league_config(args: argparse.Namespace):
                           win_by=WinBy(args.win_by or recipe.get("win_by", "result")),
                           win_rate_prior_games=args.win_rate_prior,
                           learner=learner, fixed=tuple(n.strip() for n in fixed if n.strip()),
-                          eval_episodes=args.eval_episodes, seed=args.seed, pretrain_epochs=pretrain,
+                          eval_episodes=(args.eval_episodes if args.eval_episodes is not None
+                                         else recipe.get("eval_episodes", 4)),
+                          guard=_guard_config(args, recipe.get("guard")), seed=args.seed, pretrain_epochs=pretrain,
                           dashboard_host=args.dashboard_host, torch_threads=args.learner_threads,
                           device=args.device or "auto",
                           curriculum=CurriculumConfig(base_reward=_reward_config(args, recipe.get("reward"))),
                           demos=_demo_config(args, recipe.get("demos")),
                           **({"eval_mode": ActingMode(args.eval_mode)} if args.eval_mode else {}))
     return config
+
+
+def _guard_config(args: argparse.Namespace, base: dict | None = None):
+    """The `GuardConfig` of a new run: `base` (a recipe's), else off, with the flags on top."""
+    from checkpoints.config_json import from_json
+    from league.guard import GuardConfig
+
+    guard = from_json(GuardConfig, base or {})
+    overrides = {name: value for name, value in (("enabled", args.guard), ("confidence", args.guard_confidence),
+                                                 ("rollback", args.rollback)) if value is not None}
+    return replace(guard, **overrides)
 
 
 def _start(args: argparse.Namespace) -> int:

@@ -142,7 +142,7 @@ def _add_learner_flags(group) -> None:
     """The TSAC learner's settings, shared by `league train` and `league start`. Their
     defaults are None: the thesis's (or a preset's), which the help names."""
     from agents.hierarchical.low_level import LowLevel
-    from agents.tsac import TerminalValue, TerminationValue, TsacForm
+    from agents.tsac import PolicyPrior, TerminalValue, TerminationValue, TsacForm
     from agents.tsac.option_frame import OptionFrame
 
     group.add_argument("--beta", type=_beta, default=argparse.SUPPRESS, metavar="learned|fixed:B",
@@ -172,6 +172,13 @@ def _add_learner_flags(group) -> None:
                             "--preset fast's)")
     group.add_argument("--alpha-lr", type=_learning_rate, default=None, metavar="L",
                        help="learning rate of the entropy temperature alpha (default 1e-5, thesis; SAC's is 3e-4)")
+    group.add_argument("--prior", choices=tuple(p.value for p in PolicyPrior), default=None,
+                       help="the actor's regulariser: none (default, thesis: SAC's entropy bonus) or zero-offset (a KL "
+                            "to a Gaussian prior on the baseline's own call, option frame baseline; --preset skills')")
+    group.add_argument("--prior-std", type=_float_in(lambda v: v > 0, "> 0"), default=None, metavar="S",
+                       help="the zero-offset prior's standard deviation before squashing (default 0.2)")
+    group.add_argument("--prior-kl-target", type=_float_in(lambda v: v > 0, "> 0"), default=None, metavar="NATS",
+                       help="KL to the prior per state that the temperature holds (default 0.5)")
     group.add_argument("--option-frame", choices=tuple(f.value for f in OptionFrame), default=None,
                        help="what an option names: the target point (table: thesis, default), an offset from the puck "
                             "(puck), an offset from the puck or, while it comes at the player, from where it will "
@@ -233,7 +240,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     acting_choices = tuple(m.value for m in ActingMode)
     physics_choices = tuple(p.value for p in PhysicsProfile)
-    fast = RECIPES["fast"]
+    fast, skills = RECIPES["fast"], RECIPES["skills"]
 
     parser = argparse.ArgumentParser(
         prog="league", formatter_class=HelpFormatter,
@@ -382,8 +389,17 @@ def build_parser() -> argparse.ArgumentParser:
     _add_reward_flags(start.add_argument_group("reward"))
     _add_demo_flags(start.add_argument_group("demonstrations (TSAC; default none, or the preset's)"))
     evaluation = start.add_argument_group("evaluation (end of each epoch, against the baseline)")
-    evaluation.add_argument("--eval-episodes", type=_non_negative_int, default=4, metavar="N",
-                            help="evaluation episodes per epoch")
+    evaluation.add_argument("--eval-episodes", type=_non_negative_int, default=None, metavar="N",
+                            help="evaluation episodes per epoch, the same seeds every epoch (default 4; --preset "
+                                 f"skills: {skills['eval_episodes']})")
+    evaluation.add_argument("--guard", action=argparse.BooleanOptionalAction, default=None,
+                            help="guarded progress: evaluate the start too, keep the best evaluated policy (the run's "
+                                 "agent: RUN_DIR/best) and roll back to it when an epoch is worse with --guard-confidence "
+                                 "(default off, thesis; --preset skills: on)")
+    evaluation.add_argument("--guard-confidence", type=_float_in(lambda v: 0 < v < 1, "in (0, 1)"), default=None,
+                            metavar="P", help="two-sided confidence of the guard's paired intervals (default 0.9)")
+    evaluation.add_argument("--rollback", action=argparse.BooleanOptionalAction, default=None,
+                            help="with --guard: go back to the best policy after a regression (default on)")
     evaluation.add_argument("--eval-mode", choices=acting_choices, default=None,
                             help="how the learner acts in the evaluation (default mean; see league play --help)")
     compute = start.add_argument_group("compute and run folder")

@@ -190,7 +190,7 @@ EPISODE_FIELDS = (
 learner's; option_*: mean of the option held at each step (robot frame, m; first two
 dimensions) and `option_spread`, the rms distance of those options from their mean (m)."""
 UPDATE_FIELDS = ("critic_loss", "actor_loss", "alpha_loss", "termination_loss", "alpha", "entropy", "q_mean",
-                 "advantage_mean", "value_loss")
+                 "advantage_mean", "value_loss", "prior_kl")
 """The learner's update metrics averaged per epoch (`TsacMetrics` fields)."""
 _EPISODE_SUMS = ("success", "goals", "concedes", "faults", "hits", "crossings", "violations", "terminations")
 _STEP_MEANS = ("option_x_mean", "option_y_mean", "option_spread")

@@ -46,6 +46,7 @@ from agents.tsac.option_frame import OptionFrame, option_box
 from agents.tsac.policy import EVAL_MODE, ActingMode, save_policy
 from league.curriculum import Curriculum, CurriculumConfig, CurriculumKind
 from league.episode import EpochTotals
+from league.guard import Action, Evaluation, Guard, GuardConfig, Verdict
 from league.metrics import LeagueMetrics
 from league.pool import BASELINE_ID, OpponentPool, PoolError, PoolState, Sampling, WinBy
 from league.ray_runtime import RayAddressError, init_ray
@@ -101,15 +102,22 @@ RECIPES: dict[str, dict] = {
         # baseline's calls (zero) unless the critic finds better.
         # The entropy's temperature starts at 0.05 and follows SAC's rate: at the thesis's 0.4
         # and 1e-5 the spread doubled in two epochs and the faults with it (third run).
-        "learner": {"fixed_beta": 0.05, "target_entropy": -6.0, "initial_alpha": 0.05, "alpha_lr": 3e-4,
+        # The actor is held near the baseline's calls by a KL to a prior on the zero offset in
+        # place of the entropy bonus (on every row, where TD3+BC held only the demonstration
+        # rows: the mean left the prior within 2,000 actor updates, 2 : 0 -> 0 : 14 against
+        # `baseline`, issue 48), and the guard keeps the best evaluated policy.
+        "learner": {"fixed_beta": 0.05, "prior": "zero-offset", "prior_std": 0.2, "prior_kl_target": 0.5,
+                    "initial_alpha": 0.05, "alpha_lr": 3e-4,
                     "critic_warmup": 2_000, "actor_warmup": 20_000,
-                    "termination_warmup": 20_000, "bc_weight": 0.4,
+                    "termination_warmup": 20_000, "bc_weight": 0.0,
                     "option_frame": OptionFrame.BASELINE.value, "low_level": LowLevel.SKILLS.value,
                     "option_low": list(option_box(OptionFrame.BASELINE, LowLevel.SKILLS.extra_box)[0]),
                     "option_high": list(option_box(OptionFrame.BASELINE, LowLevel.SKILLS.extra_box)[1]),
                     "terminal_value": TerminalValue.PLAY_ON.value},
         "reward": {"fault": -66.7},
         "demos": {"steps": 20_000, "bc_updates": 500},
+        "eval_episodes": 24,
+        "guard": {"enabled": True},
     },
 }
 
@@ -119,11 +127,19 @@ EPOCH_FIELDS = (
     "lost_calls", "opponents", "curriculum", "critic_loss", "alpha", "entropy", "beta_mean", "wall_s",
     "crossings", "terminations_per_episode", "reward_mean", "option_x_mean", "option_y_mean", "option_spread",
     "q_mean", "advantage_mean", "termination_loss", "actor_loss", "per_opponent",
+    "eval_diff", "eval_diff_low", "eval_diff_high", "vs_start", "vs_start_low", "vs_start_high", "guard", "best_epoch",
+    "prior_kl",
 )
 """Per epoch: the learner's episodes (sums; beta_mean is the beta it acted with, per step),
 the end-of-epoch evaluation, the pool, the update metrics (means per update) and, per
-opponent, `id episodes goals:concedes faults` separated by semicolons. The
+opponent, `id episodes goals:concedes faults` separated by semicolons; with the guard
+(`league.guard`), the evaluation's goal difference per episode against the baseline and
+against the start (paired, with their intervals), what the guard did and the best epoch. The
 columns after wall_s came later: an older run's epochs.csv gains them, empty, on resume."""
+
+
+GUARD_POLICY = "guard-best"
+"""The best evaluated policy inside a checkpoint folder (`league.guard`)."""
 
 
 class LeagueError(RuntimeError):
@@ -165,6 +181,9 @@ class LeagueConfig:
     """Evaluation episodes against the baseline at each epoch's end (0: none)."""
     eval_mode: ActingMode = EVAL_MODE
     """How the learner acts in those (`ActingMode`; default: termination sampled, mean option)."""
+    guard: GuardConfig = field(default_factory=GuardConfig)
+    """Guarded progress (`league.guard`): the evaluation's seeds judged against the start and
+    the best epoch, the best policy kept (`run_dir/best`), a regression rolled back."""
     horizon: int = 600
     algo: str = "tsac"
     """The learner's algorithm (`agents.algorithms`)."""
@@ -201,6 +220,8 @@ class LeagueConfig:
                 raise ValueError(f"{name.replace('_', '-')} must be > 0, got {getattr(self, name)}")
         if self.pretrain_epochs < 0 or self.eval_episodes < 0:
             raise ValueError("pretrain-epochs and eval-episodes must be >= 0")
+        if self.guard.enabled and self.eval_episodes < 2:
+            raise ValueError(f"the guard judges epochs by a paired interval: it needs eval-episodes >= 2, got {self.eval_episodes}")
         if not 0.0 < self.win_rate_decay <= 1.0:
             raise ValueError(f"win_rate_decay must be in (0, 1], got {self.win_rate_decay}")
         if not 0.0 <= self.win_rate_prior_games < float("inf"):
@@ -271,6 +292,8 @@ class League:
             self.epoch_steps = 0
             self.version = 0
             self.totals = EpochTotals()
+            self.guard: Guard | None = None
+            """Set by the start's evaluation (`run`) when the guard is on."""
         self.epoch_log = self.run_folder.log("epochs.csv", EPOCH_FIELDS, keep_rows=self.epoch if resume else None)
         self.bc_loss: tuple[float, float] | None = None
         """(first, last) behaviour-cloning loss of a new run with `demos.bc_updates`."""
@@ -304,6 +327,7 @@ class League:
             self.epoch, self.epoch_steps = int(state["epoch"]), int(state["epoch_steps"])
             self.version = int(state["version"])
             self.totals = EpochTotals(state["totals"])
+            self.guard = self._restore_guard(folder, state.get("guard"))
         except (CheckpointError, KeyError, TypeError, ValueError) as exc:
             raise LeagueError(f"cannot resume from {folder}: {exc}") from None
         # The pool as the checkpoint recorded it (a later, unrecorded snapshot is dropped).
@@ -314,22 +338,49 @@ class League:
             raise LeagueError(f"cannot resume: {exc}") from None
         self.pool.commit(pool_state)
 
+    def _restore_guard(self, folder: Path, state: dict | None) -> Guard | None:
+        if state is None:  # the guard off, or killed before the start's evaluation
+            return None
+        from checkpoints.files import load_tensors
+
+        meta = read_json(folder / GUARD_POLICY / "policy.json")
+        tensors = load_tensors(folder / GUARD_POLICY / meta["policy"]["file"], meta["policy"]["sha256"])
+        return Guard.from_state(self.config.guard, state, tensors)
+
     def save_checkpoint(self, pool_state: PoolState | None = None) -> Path:
         """Checkpoint (which points `latest` at it), then write the pool manifest."""
         pool_state = pool_state or self.pool.state
         mid = f"-s{self.epoch_steps:08d}" if self.epoch_steps else ""
 
+        guard = self.guard
+
         def fill(folder: Path) -> None:
             self.learner.save(folder)
+            if guard is not None:  # the best policy travels with the checkpoint that names it
+                save_policy(folder / GUARD_POLICY, self.learner.config, guard.best_policy, self.learner.kind)
             atomic_write_json(folder / "league.json", {
                 "epoch": self.epoch, "epoch_steps": self.epoch_steps, "version": self.version,
                 "rng": self.rng.bit_generator.state, "curriculum": self.curriculum.state(),
                 "pool": pool_state.to_json(), "totals": self.totals.s,
+                **({"guard": guard.state()} if guard is not None else {}),
             })
 
         final = self.run_folder.checkpoint(f"ckpt-e{self.epoch:04d}{mid}", fill)
         self.pool.commit(pool_state)
+        if guard is not None:
+            self._export_best(final)
         return final
+
+    def _export_best(self, checkpoint: Path) -> None:
+        """`run_dir/best`: the best evaluated policy as an agent (`league play runs/X/best`),
+        copied from the checkpoint that records it (so a kill between the two is repaired by
+        the next checkpoint or the resume)."""
+        import shutil
+
+        from checkpoints.files import commit_checkpoint
+
+        commit_checkpoint(self.run_dir / "best", f"ckpt-e{self.guard.best_epoch:04d}",
+                          lambda folder: shutil.copytree(checkpoint / GUARD_POLICY, folder, dirs_exist_ok=True), keep=1)
 
     # ------------------------------------------------------------------ workers
     def _start_workers(self) -> None:
@@ -373,7 +424,7 @@ class League:
     def random_option_steps(self) -> int:
         return random_option_steps(self.config.demos, self.learner.config.random_option_steps)
 
-    def _submit(self, worker: int, learn: bool = True) -> None:
+    def _submit(self, worker: int, learn: bool = True, eval_indices: range | None = None) -> None:
         cfg = self.config
         if learn:
             candidates = self._candidates()
@@ -381,7 +432,7 @@ class League:
                      int(self.rng.integers(2**31)))
                     for _ in range(cfg.episodes_per_call)]
         else:
-            plan = [(OpponentSpec(BASELINE_ID), 10_000 + i) for i in range(cfg.eval_episodes)]
+            plan = [(OpponentSpec(BASELINE_ID), 10_000 + i) for i in eval_indices]
         stale = self.worker_version[worker] != self.version
         self.executor.submit(worker, plan=plan, reward=self.curriculum.reward_config(), version=self.version,
                              weights=self._weights_ref if stale else None,
@@ -394,6 +445,8 @@ class League:
         cfg = self.config
         self._start_workers()
         try:
+            if cfg.guard.enabled and self.guard is None:
+                self._evaluate_start()
             while self.epoch < cfg.epochs:
                 self._play_epoch(progress)
                 self._end_epoch()
@@ -462,14 +515,45 @@ class League:
                 self.metrics.episode(ep.opponent, ep.row)
 
     def _evaluate(self) -> list[EpisodeStats]:
-        if self.config.eval_episodes == 0:
+        """The evaluation episodes against the baseline, the same seeds every epoch (in seed
+        order), shared out among the workers; a call lost with its worker is played again."""
+        n, workers = self.config.eval_episodes, self.config.workers
+        if n == 0:
             return []
-        while True:
-            self._submit(0, learn=False)
-            _, result = self.executor.wait_one()
-            if result is not None:
-                return result.episodes
-            self.worker_version[0] = -1
+        shares = {w: range(n)[w::workers] for w in range(min(workers, n))}
+        done: dict[int, list[EpisodeStats]] = {}
+        for w, share in shares.items():
+            self._submit(w, learn=False, eval_indices=share)
+        while self.executor.in_flight():
+            worker, result = self.executor.wait_one()
+            if result is None:
+                self.worker_version[worker] = -1
+                self._submit(worker, learn=False, eval_indices=shares[worker])
+            else:
+                self.worker_version[worker] = result.version
+                done[worker] = result.episodes
+        by_index = {i: ep for w, share in shares.items() for i, ep in zip(share, done[w])}
+        return [by_index[i] for i in range(n)]
+
+    def _evaluate_start(self) -> None:
+        """The guard's reference: the policy the league starts from (the clone of the
+        demonstrations, or the initial actor), on the evaluation's seeds; checkpointed."""
+        start = Evaluation.of(self._evaluate())
+        self.guard = Guard(self.config.guard, start, best_policy=self.learner.policy_tensors())
+        self.save_checkpoint()
+        self.log(f"guard: the start against {BASELINE_ID}, {len(start.diffs)} episodes, goal difference "
+                 f"{sum(start.diffs):+.0f}, faults {sum(start.faults):.0f}")
+
+    def _guard(self, evaluation: list[EpisodeStats]) -> Verdict | None:
+        """Judge the epoch; after a regression put the best policy back into the learner."""
+        if self.guard is None:
+            return None
+        verdict = self.guard.judge(self.epoch, Evaluation.of(evaluation), self.learner.policy_tensors())
+        if verdict.action is Action.ROLLBACK:
+            self.learner.restore_policy(self.guard.best_policy)
+            self.version += 1
+            self._publish()
+        return verdict
 
     def _end_epoch(self) -> None:
         evaluation = self._evaluate()
@@ -477,9 +561,11 @@ class League:
         learner = self.learner
         new_pool, evicted = self.pool.with_snapshot(
             self.epoch, lambda folder: save_policy(folder, learner.config, learner.policy_tensors(), learner.kind))
+        verdict = self._guard(evaluation)
         row = epoch_row(self.totals, self.epoch, learner, self.version, evaluation,
                         opponents=";".join(e.id for e in new_pool.entries), curriculum=self.curriculum.describe(),
-                        eval_mode=self.config.eval_mode.value)
+                        eval_mode=self.config.eval_mode.value, verdict=verdict,
+                        best_epoch=None if self.guard is None else self.guard.best_epoch)
         self.epoch_log.append(row)
         self.epoch_steps = 0
         self.totals = EpochTotals()
@@ -490,14 +576,26 @@ class League:
                  f"vs baseline (eval, {row['eval_mode']}) {row['eval_goals']}:{row['eval_concedes']}, "
                  f"{row['steps_per_s']:.1f} steps/s, {row['updates_per_s']:.1f} updates/s, β {row['beta_mean']:.3g}, "
                  f"pool {row['opponents']}"
-                 + (f", evicted {', '.join(e.id for e in evicted)}" if evicted else ""))
+                 + (f", evicted {', '.join(e.id for e in evicted)}" if evicted else "")
+                 + (f"; guard {verdict.action.value} (vs best {verdict.vs_best}, vs start {verdict.vs_start} goals/episode; "
+                    f"best epoch {self.guard.best_epoch})" if verdict is not None else ""))
 
 
 def epoch_row(totals: EpochTotals, epoch: int, learner, version: int, evaluation: list[EpisodeStats],
-              opponents: str, curriculum: str, eval_mode: str) -> dict:
-    """The league's `EPOCH_FIELDS` row: the epoch's totals, its evaluation and the pool."""
+              opponents: str, curriculum: str, eval_mode: str, verdict: Verdict | None = None,
+              best_epoch: int | None = None) -> dict:
+    """The league's `EPOCH_FIELDS` row: the epoch's totals, its evaluation, the guard's verdict
+    (blank without the guard) and the pool."""
     summary = totals.summary()
+    guard = dict.fromkeys(("eval_diff", "eval_diff_low", "eval_diff_high", "vs_start", "vs_start_low", "vs_start_high",
+                           "guard", "best_epoch"), "")
+    if verdict is not None:
+        guard = {"eval_diff": verdict.vs_teacher.mean, "eval_diff_low": verdict.vs_teacher.low,
+                 "eval_diff_high": verdict.vs_teacher.high, "vs_start": verdict.vs_start.mean,
+                 "vs_start_low": verdict.vs_start.low, "vs_start_high": verdict.vs_start.high,
+                 "guard": verdict.action.value, "best_epoch": best_epoch}
     return {
+        **guard,
         **{k: summary[k] for k in EPOCH_FIELDS if k in summary}, "epoch": epoch, "env_steps": learner.steps_seen,
         "eval_goals": sum(e.goals for e in evaluation), "eval_concedes": sum(e.concedes for e in evaluation),
         "eval_faults": sum(e.faults for e in evaluation), "eval_episodes": len(evaluation), "eval_mode": eval_mode,

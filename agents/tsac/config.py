@@ -111,6 +111,27 @@ class TerminalValue(enum.Enum):
     PLAY_ON = "play-on"
 
 
+class PolicyPrior(enum.Enum):
+    """What the actor is regularised toward.
+
+    NONE         (default, thesis) SAC's entropy bonus -alpha log pi, its temperature tuned to
+                 hold `target_entropy`.
+    ZERO_OFFSET  a KL to a prior p = N(0, prior_std^2) on the pre-squash option, centred on the
+                 box's centre — in the baseline frame the zero offset, the baseline's own call
+                 (behaviour-prior RL; AlphaStar kept such a KL to its supervised policy). It
+                 replaces the entropy term everywhere: the actor minimises alpha KL - Q, the soft
+                 value of every critic target is U - alpha KL(s'), and the temperature is the
+                 Lagrange multiplier that holds E[KL] at `prior_kl_target` nats. Where SAC's bonus
+                 rewards spread in any box (its temperature climbing while the actor sharpens,
+                 docs/experiments/skills.md), this one is zero at the prior and grows with the
+                 distance from it, mean and spread alike: the actor leaves the baseline's play
+                 only as far as the critic's advantage pays for.
+    """
+
+    NONE = "none"
+    ZERO_OFFSET = "zero-offset"
+
+
 def default_precision() -> Precision:
     """bfloat16 where the CPU has AMX tiles (oneDNN's fast bfloat16 path), else float32:
     without AMX, bfloat16 matmuls run emulated (measured 0.88 x float32's update rate on an
@@ -205,6 +226,18 @@ class TsacConfig:
     making the weight independent of the reward's; TD3+BC's alpha 2.5 is bc_weight 0.4.
     0 (thesis): none. Acts only where the learner has demonstrations."""
 
+    prior: PolicyPrior = PolicyPrior.NONE
+    """The actor's regulariser (`PolicyPrior`): SAC's entropy bonus (thesis), or a KL to a prior
+    on the zero offset (baseline frame)."""
+    prior_std: float = 0.2
+    """Standard deviation of the prior before squashing (`PolicyPrior.ZERO_OFFSET`): 0.2 spreads
+    offsets over ~0.2 of the box's half range, the spread that costs the baseline's skills
+    nothing when held (measured: `benchmarks/skills_low_level.py --noise`)."""
+    prior_kl_target: float = 0.5
+    """E[KL(pi || prior)] in nats per state that the temperature holds (`PolicyPrior.ZERO_OFFSET`):
+    0.5 lets the mean of one option dimension move sqrt(2 x 0.5) = 1 prior standard deviation
+    at the prior's spread."""
+
     def __post_init__(self) -> None:
         if len(self.option_low) != len(self.option_high) or any(h <= l for l, h in zip(self.option_low, self.option_high)):
             raise ValueError(f"option box needs low < high, got {self.option_low}, {self.option_high}")
@@ -248,6 +281,15 @@ class TsacConfig:
             raise ValueError(f"value_lr must be > 0, got {self.value_lr}")
         if not self.bc_weight >= 0:  # also NaN
             raise ValueError(f"bc_weight must be >= 0, got {self.bc_weight}")
+        if self.prior is PolicyPrior.ZERO_OFFSET:
+            if self.option_frame is not OptionFrame.BASELINE:
+                raise ValueError("the zero-offset prior is the baseline's own call: it takes option_frame 'baseline', "
+                                 f"not {self.option_frame.value!r}")
+            if self.form is not TsacForm.CODE:
+                raise ValueError("the zero-offset prior replaces the code form's entropy term (TsacForm.CODE); the "
+                                 "literal form's Monte Carlo V keeps SAC's entropy bonus")
+        if not self.prior_std > 0 or not self.prior_kl_target > 0:  # also NaN
+            raise ValueError(f"prior_std and prior_kl_target must be > 0, got {self.prior_std}, {self.prior_kl_target}")
         if self.initial_alpha <= 0:
             raise ValueError(f"initial_alpha must be > 0, got {self.initial_alpha}")
         for name in ("hidden", "value_hidden"):

@@ -43,7 +43,7 @@ from checkpoints.optimizer_state import load_optimizer_state, optimizer_state
 from agents.rl.replay import Batch, ReplayBuffer
 from checkpoints.files import CheckpointError, atomic_write_json, expect_tensors, load_tensors, read_json, save_tensors
 from agents.tsac import losses
-from agents.tsac.config import EntropyBonus, Precision, TerminalValue, TerminationValue, TsacConfig, TsacForm
+from agents.tsac.config import EntropyBonus, PolicyPrior, Precision, TerminalValue, TerminationValue, TsacConfig, TsacForm
 
 
 class TsacMetrics(NamedTuple):
@@ -60,6 +60,8 @@ class TsacMetrics(NamedTuple):
     advantage_mean: float
     value_loss: float
     """The state value's regression loss (`TerminationValue.NETWORK`; NaN otherwise)."""
+    prior_kl: float
+    """Mean KL(pi(.|s) || prior) on the batch (`PolicyPrior.ZERO_OFFSET`; NaN otherwise)."""
 
 
 class Targets(NamedTuple):
@@ -335,19 +337,29 @@ class TsacLearner:
         # keep their learning rates; a parameter without a gradient is left alone).
         policy_loss = torch.zeros((), device=self.device)
         actor_loss = alpha_loss = termination_loss = policy_loss
-        entropy = nan
+        entropy = prior_kl = nan
         if not learn_termination and self._termination_live():
             termination_loss = nan  # a delayed step: the epoch's mean is over the steps that learn it
         if learn_actor:
-            option_new, log_prob = self.actor.sample(batch.obs, self.generator)
             frozen = [p.detach() for p in self.critic.params()]
-            q_new = self.critic(batch.obs, option_new, params=frozen).min(dim=0).values
-            actor_loss = losses.actor_loss(self.log_alpha.exp().detach(), log_prob, q_new)
+            if cfg.prior is PolicyPrior.NONE:
+                option_new, log_prob = self.actor.sample(batch.obs, self.generator)
+                q_new = self.critic(batch.obs, option_new, params=frozen).min(dim=0).values
+                actor_loss = losses.actor_loss(self.log_alpha.exp().detach(), log_prob, q_new)
+                alpha_loss = losses.alpha_loss(self.log_alpha, log_prob, cfg.target_entropy)
+            else:
+                mean, log_std = self.actor.distribution(batch.obs)
+                noise = torch.randn(mean.shape, generator=self.generator, device=self.device)
+                option_new, log_prob = self.actor.squash(mean, log_std, noise)
+                q_new = self.critic(batch.obs, option_new, params=frozen).min(dim=0).values
+                kl = losses.prior_kl(mean, log_std, cfg.prior_std)
+                actor_loss = losses.prior_actor_loss(self.log_alpha.exp().detach(), kl, q_new)
+                alpha_loss = losses.prior_alpha_loss(self.log_alpha, kl, cfg.prior_kl_target)
+                prior_kl = kl.detach().mean()
             if cfg.bc_weight and self.demos is not None:  # the demo rows close the minibatch
                 demo = slice(cfg.batch_size - self._demo_rows(), None)
                 bc = losses.bc_loss(self.actor.mode(batch.obs[demo]), batch.option[demo], self.actor.half_range)
                 actor_loss = actor_loss + cfg.bc_weight * q_new.detach().abs().mean() * bc
-            alpha_loss = losses.alpha_loss(self.log_alpha, log_prob, cfg.target_entropy)
             policy_loss = actor_loss + alpha_loss
             entropy = -log_prob.detach().mean()
         if learn_termination:
@@ -363,7 +375,7 @@ class TsacLearner:
         return torch.stack([  # TsacMetrics' order
             critic_loss.detach(), actor_loss.detach(), alpha_loss.detach(), termination_loss.detach(),
             self.log_alpha.detach().exp(), entropy, targets.beta_next.mean(), q_pred.detach().mean(),
-            targets.advantage.mean() if targets.advantage is not None else nan, value_loss.detach(),
+            targets.advantage.mean() if targets.advantage is not None else nan, value_loss.detach(), prior_kl,
         ]).float()
 
     @torch.no_grad()
@@ -397,9 +409,11 @@ class TsacLearner:
         return None
 
     def _entropy_current(self, batch: Batch, alpha: torch.Tensor) -> torch.Tensor | None:
-        if self.config.entropy_bonus is EntropyBonus.CURRENT:
-            return alpha * self.actor.log_prob(batch.obs, batch.option)
-        return None
+        if self.config.entropy_bonus is not EntropyBonus.CURRENT:
+            return None
+        if self.config.prior is PolicyPrior.ZERO_OFFSET:
+            return alpha * losses.prior_kl(*self.actor.distribution(batch.obs), self.config.prior_std)
+        return alpha * self.actor.log_prob(batch.obs, batch.option)
 
     def _code_targets(self, batch: Batch, beta_next: torch.Tensor, with_advantage: bool,
                       noise: torch.Tensor | None, keep: torch.Tensor | None, v_next: torch.Tensor | None) -> Targets:
@@ -428,9 +442,14 @@ class TsacLearner:
             x.append(torch.cat([s2, self.actor.squash(mean2, log_std2, -noise[:n])[0]], dim=1))
         q = twin_forward(torch.cat(x), self.critic_target.params(), 2).min(dim=0).values
         q_kept, q_new = q[:n], q[n : 2 * n]
-        entropy_new = alpha * log_prob_fresh if cfg.entropy_bonus is EntropyBonus.NEXT else torch.zeros(n, device=self.device)
-        # (1 - beta') Q'(s', w) + beta' Q'(s', w') - alpha log pi(w'|s'): the entropy term is
-        # not weighted by beta' (thesis code).
+        if cfg.entropy_bonus is not EntropyBonus.NEXT:
+            entropy_new = torch.zeros(n, device=self.device)
+        elif cfg.prior is PolicyPrior.ZERO_OFFSET:  # the soft value's KL, exact at s' (no sample's noise)
+            entropy_new = alpha * losses.prior_kl(mean2, log_std2, cfg.prior_std)
+        else:
+            entropy_new = alpha * log_prob_fresh
+        # (1 - beta') Q'(s', w) + beta' Q'(s', w') - alpha log pi(w'|s') (or alpha KL(s')): the
+        # entropy term is not weighted by beta' (thesis code).
         u_next = losses.value_on_arrival(beta_next, q_kept, q_new) - entropy_new
         y = losses.critic_target(batch.reward, batch.done, self._discount(batch), u_next,
                                   self._entropy_current(batch, alpha), self._terminal_value(u_next, batch.done))
@@ -498,6 +517,18 @@ class TsacLearner:
         out = {f"actor.{k}": v.cpu() for k, v in self.actor.state_dict().items()}
         out.update({f"termination.{k}": v.cpu() for k, v in self.termination.state_dict().items()})
         return out
+
+    def restore_policy(self, tensors: dict[str, torch.Tensor]) -> None:
+        """Put a policy back (`policy_tensors()` of an earlier step: the actor and the
+        termination) and reset their Adam moments, which point the way the policy left; the
+        critics, their optimiser, the temperature and the replay buffer keep what they
+        learned since (`league.guard`'s rollback)."""
+        from agents.tsac.policy import load_policy_tensors
+
+        load_policy_tensors(Path("restored policy"), tensors, self.actor, self.termination)
+        for param in (*self.actor.parameters(), *self.termination.parameters()):
+            self.policy_opt.state.pop(param, None)
+        self._graphs, self._graph_warmups = {}, {}  # captured steps hold the old moments
 
     def save(self, folder: Path, with_buffer: bool = True) -> dict:
         """Write everything needed to resume exactly into `folder` (files written atomically;

@@ -78,6 +78,29 @@ def alpha_loss(log_alpha: torch.Tensor, log_prob: torch.Tensor, target_entropy: 
     return -(log_alpha.exp() * (log_prob.detach() + target_entropy)).mean()
 
 
+def prior_kl(mean: torch.Tensor, log_std: torch.Tensor, prior_std: float) -> torch.Tensor:
+    """KL(pi(.|s) || p) of the actor's Gaussian N(mean, exp(log_std)^2) before squashing to
+    the prior p = N(0, prior_std^2) per dimension, summed over dimensions (B,):
+    sum_d [log(prior_std / sigma_d) + (sigma_d^2 + mean_d^2) / (2 prior_std^2) - 1/2].
+    Both distributions go through the same squash (tanh, then the box's affine map), and a
+    KL is unchanged by a bijection applied to both: this is also the KL of the options."""
+    var_ratio = torch.exp(2.0 * log_std) / prior_std**2
+    return 0.5 * (var_ratio + mean.pow(2) / prior_std**2 - 1.0 - torch.log(var_ratio)).sum(-1)
+
+
+def prior_actor_loss(alpha: float | torch.Tensor, kl: torch.Tensor, q_min: torch.Tensor) -> torch.Tensor:
+    """J_pi = E[alpha KL(pi(.|s) || p) - min_j Q_j(s, w~)]: the KL-regularised actor of
+    behaviour-prior RL (Tirumala et al. 2022), in place of SAC's entropy bonus."""
+    return (alpha * kl - q_min).mean()
+
+
+def prior_alpha_loss(log_alpha: torch.Tensor, kl: torch.Tensor, kl_target: float) -> torch.Tensor:
+    """J(alpha) = E[-alpha (KL - KL~)]: the temperature rises while the policy is farther than
+    KL~ nats from its prior and falls while it is nearer (a trust region around the prior, held
+    by its Lagrange multiplier, as SAC's temperature holds its target entropy)."""
+    return -(log_alpha.exp() * (kl.detach() - kl_target)).mean()
+
+
 def advantage(q_kept: torch.Tensor, v_next: torch.Tensor, adv_bonus: float) -> torch.Tensor:
     """A(s', w) = Q(s', w) - V(s') + v  (Eq. 3.20)."""
     return q_kept - v_next + adv_bonus
