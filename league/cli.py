@@ -40,7 +40,7 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
     else the thesis defaults, where a flag is absent."""
     from checkpoints.config_json import from_json
     from agents.hierarchical.low_level import LowLevel
-    from agents.tsac import PolicyPrior, TerminalValue, TerminationValue, TsacConfig, TsacForm
+    from agents.tsac import EntropyBonus, PolicyPrior, TerminalValue, TerminationValue, TsacConfig, TsacForm
     from agents.tsac.option_frame import OptionFrame, option_box
     from envs.obs_layout import OBS_SIZE_WITH_OPPONENT_EE
 
@@ -63,6 +63,12 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
         overrides["alpha_lr"] = args.alpha_lr
     if args.form is not None:
         overrides["form"] = TsacForm(args.form)
+    if args.initial_alpha is not None:
+        overrides["initial_alpha"] = args.initial_alpha
+    if args.target_entropy is not None:
+        overrides["target_entropy"] = args.target_entropy
+    if args.entropy_bonus is not None:
+        overrides["entropy_bonus"] = EntropyBonus(args.entropy_bonus)
     if args.prior is not None:
         overrides["prior"] = PolicyPrior(args.prior)
     if args.prior_std is not None:

@@ -8,6 +8,7 @@ parser (`league.cli_reference`), so the flags are written down once, here.
 from __future__ import annotations
 
 import argparse
+import math
 import textwrap
 from pathlib import Path
 
@@ -142,7 +143,7 @@ def _add_learner_flags(group) -> None:
     """The TSAC learner's settings, shared by `league train` and `league start`. Their
     defaults are None: the thesis's (or a preset's), which the help names."""
     from agents.hierarchical.low_level import LowLevel
-    from agents.tsac import PolicyPrior, TerminalValue, TerminationValue, TsacForm
+    from agents.tsac import EntropyBonus, PolicyPrior, TerminalValue, TerminationValue, TsacForm
     from agents.tsac.option_frame import OptionFrame
 
     group.add_argument("--beta", type=_beta, default=argparse.SUPPRESS, metavar="learned|fixed:B",
@@ -172,6 +173,14 @@ def _add_learner_flags(group) -> None:
                             "--preset fast's)")
     group.add_argument("--alpha-lr", type=_learning_rate, default=None, metavar="L",
                        help="learning rate of the entropy temperature alpha (default 1e-5, thesis; SAC's is 3e-4)")
+    group.add_argument("--initial-alpha", type=_float_in(lambda v: 0 < v < 1e6, "> 0"), default=None, metavar="A",
+                       help="initial temperature of the entropy bonus or of the prior's KL (default 0.4, thesis code)")
+    group.add_argument("--target-entropy", type=_float_in(math.isfinite, "a finite number"), default=None, metavar="H",
+                       help="the entropy SAC's temperature holds (default -2, thesis)")
+    group.add_argument("--entropy-bonus", choices=tuple(e.value for e in EntropyBonus), default=None,
+                       help="where the soft term enters the critic target: next (default: the next state's value, "
+                            "SAC), current (thesis Eq. 3.4 literally) or none (the actor's regulariser only; "
+                            "--preset skills')")
     group.add_argument("--prior", choices=tuple(p.value for p in PolicyPrior), default=None,
                        help="the actor's regulariser: none (default, thesis: SAC's entropy bonus) or zero-offset (a KL "
                             "to a Gaussian prior on the baseline's own call, option frame baseline; --preset skills')")

@@ -54,8 +54,8 @@ def _argument(action: argparse.Action) -> str:
     if not action.option_strings:
         return _code_cell(action.metavar or action.dest)
     names = ", ".join(action.option_strings)
-    if action.nargs == 0:
-        return _code_cell(names)
+    if action.nargs == 0:  # a switch, or an on/off pair (--guard, --no-guard): each name its own code
+        return ", ".join(_code_cell(name) for name in action.option_strings)
     if action.metavar is not None:
         value = action.metavar
     elif action.choices is not None:

@@ -98,16 +98,16 @@ RECIPES: dict[str, dict] = {
         # box (measured: docs/experiments/skills.md).
         # The actor and the termination wait 20,000 steps (the critic learns the baseline's play
         # first: moved at 2,000 by an untrained critic, the mean left the baseline's play within
-        # the first epoch, 1 : 10 in it), and a TD3+BC term keeps the actor's mean on the
-        # baseline's calls (zero) unless the critic finds better.
-        # The entropy's temperature starts at 0.05 and follows SAC's rate: at the thesis's 0.4
-        # and 1e-5 the spread doubled in two epochs and the faults with it (third run).
+        # the first epoch, 1 : 10 in it).
         # The actor is held near the baseline's calls by a KL to a prior on the zero offset in
-        # place of the entropy bonus (on every row, where TD3+BC held only the demonstration
-        # rows: the mean left the prior within 2,000 actor updates, 2 : 0 -> 0 : 14 against
-        # `baseline`, issue 48), and the guard keeps the best evaluated policy.
+        # place of the entropy bonus, on every row (TD3+BC held only the demonstration rows: the
+        # mean left the prior within 2,000 actor updates, 2 : 0 -> 0 : 14 against `baseline`,
+        # issue 48). Its temperature is the multiplier that holds the KL at 0.5 nats; it starts
+        # at 2, above what the critic's slopes at the zero offset need (0.6 median, 2 at p90:
+        # from 0.05 the KL reached 12 nats in 1,500 updates), and stays out of the critic target
+        # (values of the plain return). The guard keeps the best evaluated policy.
         "learner": {"fixed_beta": 0.05, "prior": "zero-offset", "prior_std": 0.2, "prior_kl_target": 0.5,
-                    "initial_alpha": 0.05, "alpha_lr": 3e-4,
+                    "entropy_bonus": "none", "initial_alpha": 2.0, "alpha_lr": 3e-4,
                     "critic_warmup": 2_000, "actor_warmup": 20_000,
                     "termination_warmup": 20_000, "bc_weight": 0.0,
                     "option_frame": OptionFrame.BASELINE.value, "low_level": LowLevel.SKILLS.value,

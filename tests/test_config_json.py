@@ -18,7 +18,8 @@ from controllers.skills.tracker import TrackerConfig
 from checkpoints.config_json import from_json, to_json
 from agents.simple import RandomWalkConfig
 from agents.hierarchical.low_level import LowLevel
-from agents.tsac import TerminationValue, TsacConfig, TsacForm
+from league.guard import GuardConfig
+from agents.tsac import PolicyPrior, TerminationValue, TsacConfig, TsacForm
 from agents.tsac.demos import DemoConfig
 from agents.tsac.learner import config_from_json
 from controllers.atacom import AtacomConfig
@@ -40,7 +41,8 @@ from league.train import TrainConfig
 
 CONFIGS = [TsacConfig, TrainConfig, LeagueConfig, CurriculumConfig, RewardConfig, RulesConfig, ServeConfig, SimConfig,
            EnvConfig, TaskConfig, AtacomConfig, IKConfig, BaselineConfig, BaselineSkill, TrackerConfig, JointQPConfig,
-           RandomWalkConfig, MatchConfig, RatingsConfig, TournamentConfig, RandomizeConfig, PuckNoise, DemoConfig]
+           RandomWalkConfig, MatchConfig, RatingsConfig, TournamentConfig, RandomizeConfig, PuckNoise, DemoConfig,
+           GuardConfig]
 
 #: Strings that must stay valid names: another valid value for each.
 OTHER_STRING = {"home": "away", "away": "home", "sl-origin": "cl-line", "ray": "local", "mean": "sample",
@@ -107,6 +109,9 @@ def perturbed(cls, base=None):
         # ... and ATACOM: CNP-B takes table-frame [x, y, rho, eta] (its config's round trip:
         # test_tsac_train's CNP-B run).
         changes["low_level"] = LowLevel.ATACOM
+        # ... and SAC's entropy bonus: the zero-offset prior takes the baseline frame and the
+        # code form (its round trip: test_guard_prior's resumed league).
+        changes["prior"] = PolicyPrior.NONE
         # ... and the literal form's V stays a Monte Carlo mean (the other estimators' round
         # trips: test_tsac_train).
         if changes["form"] is TsacForm.LITERAL:
@@ -124,9 +129,9 @@ def test_every_config_round_trips_with_non_default_values_everywhere(cls):
     assert from_json(cls, json.loads(text)) == config
 
 
-ONE_OR_THE_OTHER = {TsacConfig: {"low_level"}}
+ONE_OR_THE_OTHER = {TsacConfig: {"low_level", "prior"}}
 """Fields that cannot leave their defaults together with the rest (CNP-B's options are
-table-frame, the perturbed frame is the puck's)."""
+table-frame, the perturbed frame is the puck's, the prior is the baseline frame's)."""
 
 
 def test_non_default_values_really_differ_from_the_defaults():

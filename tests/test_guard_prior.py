@@ -15,7 +15,7 @@ from safetensors.torch import load_file
 
 from agents.hierarchical.low_level import LowLevel
 from agents.rl.replay import Batch
-from agents.tsac import PolicyPrior, TerminationValue, TsacConfig, TsacForm, TsacLearner
+from agents.tsac import EntropyBonus, PolicyPrior, TerminationValue, TsacConfig, TsacForm, TsacLearner
 from agents.tsac import losses
 from agents.tsac.config import Precision
 from agents.tsac.option_frame import OptionFrame, option_box
@@ -73,6 +73,13 @@ def test_the_critic_target_carries_the_kl_of_the_next_state():
     targets = learner.targets(batch, noise=torch.zeros(2, 4))
     kl = kl_by_hand(0.3, -1.5)
     assert targets.y.tolist() == pytest.approx([1.0 + 0.9 * (3.0 - 0.4 * kl), -1.0], abs=1e-5)
+
+
+def test_without_a_soft_term_the_critic_target_is_the_plain_return():
+    learner = prior_learner(entropy_bonus=EntropyBonus.NONE)
+    batch = Batch.one_step(torch.tensor([[0.2]]), torch.zeros(1, 4), torch.zeros(1, 4), torch.tensor([1.0]),
+                           torch.tensor([[0.3]]), torch.tensor([0.0]))
+    assert learner.targets(batch, noise=torch.zeros(1, 4)).y.tolist() == pytest.approx([1.0 + 0.9 * 3.0])
 
 
 def _fill(learner: TsacLearner, rows: int = 64) -> None:

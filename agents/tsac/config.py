@@ -21,10 +21,15 @@ class EntropyBonus(enum.Enum):
              Eq. 3.9); with beta = 1 the target is exactly SAC's.
     CURRENT  literally thesis Eq. 3.4: -alpha log pi(w_t|s_t) of the stored option at s_t,
              and V(s') of Eq. 3.21 without entropy.
+    NONE     nowhere: the critics learn the plain return and the regulariser acts on the actor
+             alone (BRAC's policy regularisation, Wu et al. 2019, against its value penalty):
+             with `PolicyPrior.ZERO_OFFSET` a temperature large enough to hold the actor near
+             the prior would otherwise take ~alpha x KL / (1 - gamma) off every value.
     """
 
     NEXT = "next"
     CURRENT = "current"
+    NONE = "none"
 
 
 class Precision(enum.Enum):
