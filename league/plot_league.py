@@ -1,7 +1,8 @@
 """Training curves of a league run as one PNG (`league plot RUN_DIR` on a league run).
 
 From `epochs.csv` (`league.service.EPOCH_FIELDS`): goals and concedes per 10,000 env steps
-against each opponent (the `per_opponent` column), the end-of-epoch evaluation, faults and
+against each opponent (the `per_opponent` column), the end-of-epoch evaluation (with the
+guard: the goal difference against the baseline and the start, with intervals), faults and
 hits, the termination and the options, and the learner's critic loss and Q scale.
 """
 
@@ -26,6 +27,31 @@ def per_opponent(cell) -> dict[str, dict[str, int]]:
             raise ValueError(f"epochs.csv: per_opponent entry {part!r} is not 'id episodes goals:concedes faultsf'")
         out[match["who"]] = {k: int(v) for k, v in match.groupdict().items() if k != "who"}
     return out
+
+
+def _evaluation_panel(ax, epochs: pd.DataFrame, steps: pd.Series) -> None:
+    """The end-of-epoch evaluation: goals and concedes, or, with the guard (`league.guard`),
+    the goal difference per episode against the baseline and against the start, each with its
+    interval, the rollbacks marked."""
+    episodes = int(epochs["eval_episodes"].iloc[-1])
+    guarded = "eval_diff" in epochs and epochs["eval_diff"].notna().any()
+    if not guarded:
+        ax.plot(steps, epochs["eval_goals"], "o-", label="goals")
+        ax.plot(steps, epochs["eval_concedes"], "s-", label="concedes")
+        ax.set_title(f"evaluation vs baseline ({episodes} episodes per epoch)")
+        ax.legend()
+        return
+    for key, label, marker in (("eval_diff", "vs the baseline", "o"), ("vs_start", "vs the start (paired)", "s")):
+        mean = epochs[key].astype(float)
+        err = [mean - epochs[f"{key}_low"].astype(float), epochs[f"{key}_high"].astype(float) - mean]
+        ax.errorbar(steps, mean, yerr=err, fmt=f"{marker}-", ms=4, capsize=3, label=label)
+    rollback = epochs["guard"] == "rollback"
+    if rollback.any():
+        ax.plot(steps[rollback], epochs["eval_diff"][rollback].astype(float), "x", color="red", ms=10, mew=2,
+                label="rolled back")
+    ax.axhline(0.0, color="grey", lw=0.8)
+    ax.set_title(f"evaluation: goal difference per episode ({episodes}, same seeds)")
+    ax.legend(fontsize=8)
 
 
 def plot_league(run_dir: Path, out: Path | None = None) -> Path:
@@ -58,11 +84,7 @@ def plot_league(run_dir: Path, out: Path | None = None) -> Path:
         ax.set_title(title)
         ax.set_xlabel("env steps")
         ax.legend(fontsize=8)
-    ax = axes[0, 2]
-    ax.plot(steps, epochs["eval_goals"], "o-", label="goals")
-    ax.plot(steps, epochs["eval_concedes"], "s-", label="concedes")
-    ax.set_title(f"evaluation vs baseline ({int(epochs['eval_episodes'].iloc[-1])} episodes per epoch)")
-    ax.legend()
+    _evaluation_panel(axes[0, 2], epochs, steps)
     ax = axes[1, 0]
     ax.plot(steps, 1e4 * epochs["faults"] / epoch_steps, "o-", label="faults")
     ax.plot(steps, 1e4 * epochs["hits"] / epoch_steps, "s-", label="hits")

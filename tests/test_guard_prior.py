@@ -231,6 +231,9 @@ def test_a_regression_rolls_back_to_the_best_and_the_best_is_shipped(tmp_path, m
     weights = load_file(str(shipped / "ckpt-e0001" / "policy.safetensors"))
     for name, tensor in weights.items():
         assert torch.equal(tensor, policies[1][name]), name
+    from league.plot_league import plot_league  # the curves against the teacher and the start draw from these rows
+
+    assert plot_league(tmp_path / "run").stat().st_size > 10_000
 
 
 def _copy(tensors: dict) -> dict:
