@@ -179,3 +179,54 @@ def test_a_strike_lines_up_as_far_behind_as_the_workspace_allows():
     np.testing.assert_allclose(pre(np.array([0.67, 0.0])), [0.63, 0.0])
     assert pre(np.array([0.63, 0.0])) is None
     assert MOVE_BELOW > 0
+
+
+def test_a_reset_qp_commands_exactly_as_a_fresh_one():
+    """osqp keeps state across solves that a warm start does not clear: the QP's reset makes a
+    new workspace, so a seeded episode plays the same first or after other episodes."""
+    from controllers.skills.joint_qp import JointVelocityQP
+
+    rng = np.random.default_rng(0)
+    kinematics = ArmKinematics()
+
+    def drive(qp, steps, seed):
+        g = np.random.default_rng(seed)
+        q, out = C.Q_HOME.copy(), []
+        for _ in range(steps):
+            target = np.array([0.9, 0.0]) + g.uniform(-0.3, 0.3, 2)
+            cmd = qp.command(q, np.zeros(C.N_JOINTS), target, g.uniform(-1.0, 1.0, 2), C.Q_HOME)
+            q = cmd[0]
+            out.append(cmd)
+        return np.array(out)
+
+    used = JointVelocityQP(kinematics)
+    drive(used, 200, int(rng.integers(1 << 30)))
+    used.reset()
+    np.testing.assert_array_equal(drive(used, 100, 7), drive(JointVelocityQP(kinematics), 100, 7))
+
+
+def test_a_seeded_episode_plays_the_same_after_other_episodes():
+    """The league's evaluation pairs epochs by seed: a worker's episode against the baseline
+    must not depend on the episodes it played before (it did, through the QP's workspace)."""
+    from agents.tsac import TsacConfig, TsacLearner
+    from agents.tsac.learner import config_to_json
+    from checkpoints.config_json import from_json
+    from envs.rewards import RewardConfig
+    from league.service import RECIPES
+    from league.workers import MatchWorker, OpponentSpec
+
+    config = from_json(TsacConfig, RECIPES["skills"]["learner"])
+    learner = TsacLearner(config)
+
+    def worker():
+        w = MatchWorker(0, config_to_json(config), 600)
+        w.set_weights(0, learner.policy_tensors())
+        return w
+
+    def lengths(w, seeds):
+        result = w.play([(OpponentSpec("baseline"), s) for s in seeds], RewardConfig(), 0, learn=False)
+        return [(e.row["length"], e.row["hits"], e.row["goals"], e.row["concedes"]) for e in result.episodes]
+
+    alone = lengths(worker(), [10_004])
+    after = lengths(worker(), [10_000, 10_002, 10_004])[-1:]  # the case found: 534 steps here, 600 alone
+    assert after == alone

@@ -74,11 +74,7 @@ class JointVelocityQP:
         self._p_pattern = sparse.triu(np.ones((_N, _N)), format="csc")
         self._a_dense = np.vstack([np.eye(_N), np.ones((k, _N))])
         self._a_pattern = sparse.csc_matrix(self._a_dense)
-        self._solver = osqp.OSQP()
-        self._solver.setup(
-            self._p_pattern, np.zeros(_N), self._a_pattern, -np.ones(_N + k), np.ones(_N + k),
-            verbose=False, warm_starting=True, polishing=False, eps_abs=1e-5, eps_rel=1e-5, max_iter=200,
-        )
+        self._solver = self._new_solver()
         # Where the numbers of a dense matrix go in the csc data arrays (column-major).
         self._p_index = np.triu_indices(_N)
         order = np.lexsort((self._p_index[0], self._p_index[1]))
@@ -93,7 +89,22 @@ class JointVelocityQP:
         """Forget the reference (and osqp's warm start): the next command starts from `q`
         or, without it, from the measurement."""
         self._reference.reset(q)
-        self._solver.warm_start(x=np.zeros(_N), y=np.zeros(self._a_dense.shape[0]))
+        # A new workspace, not a warm start from zero: osqp keeps state across solves (its
+        # adapted step size among it) that a warm start does not clear, so a seeded episode
+        # played differently after other episodes than first (and the league's paired
+        # evaluations did not pair). A setup of this 7-variable QP costs ~0.1 ms.
+        self._solver = self._new_solver()
+
+    def _new_solver(self) -> osqp.OSQP:
+        k = len(_CARTESIAN_ROWS)
+        solver = osqp.OSQP()
+        # Copies: osqp's updates write into the matrices' buffers, and a setup on the last
+        # step's numbers would scale (equilibrate) the problem differently from a fresh one.
+        solver.setup(
+            self._p_pattern.copy(), np.zeros(_N), self._a_pattern.copy(), -np.ones(_N + k), np.ones(_N + k),
+            verbose=False, warm_starting=True, polishing=False, eps_abs=1e-5, eps_rel=1e-5, max_iter=200,
+        )
+        return solver
 
     @property
     def reference(self) -> tuple[np.ndarray | None, np.ndarray]:
