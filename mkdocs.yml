@@ -118,6 +118,7 @@ nav:
       - CNP-B against ATACOM: experiments/cnpb-vs-atacom.md
       - The baseline's attack: experiments/baseline-attack.md
       - "One motor system: the skills": experiments/skills.md
+      - "Improving on the start: prior and guard": experiments/beat-the-teacher.md
       - The thesis's experiments:
           - experiments/thesis/index.md
           - HRL against flat SAC: experiments/thesis/hrl-vs-flat.md

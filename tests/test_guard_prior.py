@@ -267,3 +267,45 @@ def test_a_guarded_league_evaluates_its_start_and_ships_a_playable_best(tmp_path
     agent = make_agent(str(run / "best"))
     result = play_match(agent, make_agent("baseline"), MatchConfig(steps=100, seed=0))
     assert result.players["home"].violation_steps == 0
+
+
+# ---------------------------------------------------------------------- the CLI
+def test_the_skills_preset_takes_the_prior_and_the_guard_and_flags_win():
+    from tests.test_league import _parsed_league_config
+
+    skills = _parsed_league_config("--preset", "skills")
+    assert skills.learner.prior is PolicyPrior.ZERO_OFFSET and skills.learner.entropy_bonus is EntropyBonus.NONE
+    assert skills.learner.initial_alpha == 2.0 and skills.learner.bc_weight == 0.0
+    assert skills.guard == GuardConfig(enabled=True) and skills.eval_episodes == 24
+    # issue 41's recipe, one set of flags away
+    before = _parsed_league_config("--preset", "skills", "--prior", "none", "--entropy-bonus", "next", "--initial-alpha",
+                                   "0.05", "--bc-weight", "0.4", "--no-guard", "--eval-episodes", "4")
+    assert before.learner.prior is PolicyPrior.NONE and before.learner.entropy_bonus is EntropyBonus.NEXT
+    assert (before.learner.initial_alpha, before.learner.bc_weight, before.guard.enabled) == (0.05, 0.4, False)
+    tuned = _parsed_league_config("--preset", "skills", "--prior-kl-target", "1.5", "--prior-std", "0.1",
+                                  "--guard-confidence", "0.8", "--no-rollback")
+    assert (tuned.learner.prior_kl_target, tuned.learner.prior_std) == (1.5, 0.1)
+    assert tuned.guard == GuardConfig(enabled=True, confidence=0.8, rollback=False)
+    thesis = _parsed_league_config("--preset", "sl-origin")
+    assert thesis.guard == GuardConfig() and thesis.eval_episodes == 4 and thesis.learner.prior is PolicyPrior.NONE
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--prior-kl-target", "0"], "> 0"),
+    (["--prior-std", "nan"], "> 0"),
+    (["--guard-confidence", "1"], "in (0, 1)"),
+    (["--initial-alpha", "-1"], "> 0"),
+    (["--prior", "baseline"], "invalid choice"),
+    (["--prior", "zero-offset"], "option_frame 'baseline'"),  # the thesis preset's table frame
+    (["--preset", "skills", "--eval-episodes", "1"], "eval-episodes >= 2"),
+])
+def test_bad_prior_and_guard_flags_are_one_line_errors(args, message, tmp_path, capsys):
+    from league.cli import main
+
+    try:  # the parser's own checks exit, the configs' return 2
+        code = main(["start", "--run-dir", str(tmp_path / "x"), *args])
+    except SystemExit as exc:
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code == 2 and message in err.strip().splitlines()[-1] and "Traceback" not in err
+    assert not (tmp_path / "x").exists()
