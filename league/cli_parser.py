@@ -367,9 +367,10 @@ def build_parser() -> argparse.ArgumentParser:
     recipe = start.add_argument_group("recipe")
     recipe.add_argument("--preset", choices=tuple(PRESETS), default="sl-origin",
                         help="thesis Table 4.1's agents (SL = self-learning, CL = curriculum line / reward; default "
-                             "sl-origin), fast (the best recipe over ATACOM measured here) or skills (over the "
-                             "baseline's motor skills, options as offsets from its calls, from its play); flags "
-                             "given still win")
+                             "sl-origin, the thesis's settings), fast (the best recipe over ATACOM measured here) or "
+                             "skills (over the baseline's motor skills, options as offsets from its calls, from its "
+                             "play, held near it by a KL to the zero offset, progress guarded: the best evaluated "
+                             "policy ships as RUN_DIR/best); flags given still win")
     recipe.add_argument("--epochs", type=_positive_int, default=None, metavar="N",
                         help=f"epochs to train (default 10, --preset fast {fast['epochs']}; "
                              "with --resume: the run's own total unless given)")

@@ -71,9 +71,10 @@ def paired_interval(a: Sequence[float], b: Sequence[float], confidence: float) -
 
 class Action(enum.Enum):
     BEST = "best"
-    """The epoch's evaluation is the best so far: its policy is kept and shipped."""
+    """Measurably better than the best so far (its interval above zero): its policy is kept
+    and shipped."""
     KEPT = "kept"
-    """Not better than the best, not measurably worse: training goes on from it."""
+    """Not measurably better than the best, not measurably worse: training goes on from it."""
     ROLLBACK = "rollback"
     """Measurably worse than the best: the learner goes back to the best policy."""
 
@@ -109,20 +110,16 @@ class Verdict:
     """This epoch's own goal difference per episode against the teacher."""
 
 
-def better(a: Evaluation, b: Evaluation) -> bool:
-    """a beats b: a higher mean goal difference, or the same with fewer faults."""
-    da, db = float(np.mean(a.diffs)), float(np.mean(b.diffs))
-    if not math.isclose(da, db, abs_tol=1e-12):
-        return da > db
-    return float(np.mean(a.faults)) < float(np.mean(b.faults))
-
-
 def judge(now: Evaluation, start: Evaluation, best: Evaluation, config: GuardConfig) -> Verdict:
-    """What the guard does after an epoch evaluated as `now`."""
+    """What the guard does after an epoch evaluated as `now`: the best changes only on evidence
+    (the paired interval against it above zero), so the shipped policy is never one that a
+    higher mean on a few goals picked. (The first rule, the highest mean, shipped an epoch that
+    24 episodes put at +0.08 goals an episode over the start and three 40-minute matches at
+    12 : 16 against the start's 4 : 2: docs/experiments/beat-the-teacher.md.)"""
     vs_best = paired_interval(now.diffs, best.diffs, config.confidence)
     if config.rollback and vs_best.high < 0:
         action = Action.ROLLBACK
-    elif better(now, best):
+    elif vs_best.low > 0:
         action = Action.BEST
     else:
         action = Action.KEPT

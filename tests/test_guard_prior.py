@@ -161,7 +161,9 @@ def _ev(diffs, faults=None) -> Evaluation:
 def test_the_guards_verdicts():
     cfg = GuardConfig(enabled=True)
     start = _ev([0, 0, 0, 0, 1, 0])
-    assert judge(_ev([0, 1, 0, 1, 1, 0]), start, start, cfg).action is Action.BEST
+    assert judge(_ev([1, 1, 1, 1, 1, 1]), start, start, cfg).action is Action.BEST  # +0.83, interval above 0
+    # a higher mean that the interval does not confirm (+0.33 [-0.09, +0.76]) is not a new best
+    assert judge(_ev([0, 1, 0, 1, 1, 0]), start, start, cfg).action is Action.KEPT
     worse = _ev([-1, -1, -2, -1, 0, -1])
     verdict = judge(worse, start, start, cfg)
     assert verdict.action is Action.ROLLBACK and verdict.vs_best.high < 0
@@ -169,8 +171,6 @@ def test_the_guards_verdicts():
     assert judge(worse, start, start, replace(cfg, rollback=False)).action is Action.KEPT
     # one concede in six is not a measured regression: kept, not rolled back
     assert judge(_ev([0, 0, -1, 0, 1, 0]), start, start, cfg).action is Action.KEPT
-    # the same goals with fewer faults is better
-    assert judge(_ev([0, 0, 0, 0, 1, 0], [0] * 6), start, _ev([0, 0, 0, 0, 1, 0], [1] * 6), cfg).action is Action.BEST
     with pytest.raises(ValueError, match="confidence"):
         GuardConfig(confidence=1.0)
 
