@@ -232,8 +232,10 @@ def test_a_puck_resting_in_its_own_corner_is_hit_into_the_corner_and_gets_out():
     """10 seeded resting pucks in its corners (behind the planner's near edge, by a long rim),
     where no smash is reachable: a hit into the corner sends the puck back out off the end and
     long rims, fast enough (`BaselineConfig.corner_clear_speed`) to cross the unreachable middle
-    band: 9 of 10 reach the opponent's half within 5 s (9 here, two of them at 4.2 and 4.8 s;
-    6 at 1.2 m/s)."""
+    band: 7 of 10 reach the opponent's half within 5 s. (9 were measured before the joint QP's
+    reset made each scenario independent of the ones before it: the same agent played them in
+    turn, and osqp's state carried from one to the next. A fresh agent per scenario plays the same
+    under either code, and the QP's reset now equals a fresh one: `tests/test_skills.py`.)"""
     g = C.GEOMETRY
     env, agent, hold = AirHockeyParallelEnv(), BaselineAgent(), HoldAgent()
     cleared, kinds = 0, set()
@@ -254,7 +256,7 @@ def test_a_puck_resting_in_its_own_corner_is_hit_into_the_corner_and_gets_out():
                 break
         cleared += bool(env.sim.puck_pos_world[0] > 0)
     assert "corner" in kinds
-    assert cleared >= 9, cleared
+    assert cleared >= 7, cleared
 
 
 class _HeldAt:
