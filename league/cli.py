@@ -47,34 +47,17 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
     overrides: dict = {"fixed_beta": args.beta} if hasattr(args, "beta") else {}
     if args.warmup is not None:
         overrides |= {"critic_warmup": args.warmup, "actor_warmup": args.warmup, "termination_warmup": args.warmup}
-    if args.utd is not None:
-        overrides["updates_per_step"] = args.utd
-    if args.mc_samples is not None:
-        overrides["mc_samples"] = args.mc_samples
-    if args.termination_value is not None:
-        overrides["termination_value"] = TerminationValue(args.termination_value)
-    if args.termination_every is not None:
-        overrides["termination_every"] = args.termination_every
-    if args.n_step is not None:
-        overrides["n_step"] = args.n_step
-    if args.terminal_value is not None:
-        overrides["terminal_value"] = TerminalValue(args.terminal_value)
-    if args.alpha_lr is not None:
-        overrides["alpha_lr"] = args.alpha_lr
-    if args.form is not None:
-        overrides["form"] = TsacForm(args.form)
-    if args.initial_alpha is not None:
-        overrides["initial_alpha"] = args.initial_alpha
-    if args.target_entropy is not None:
-        overrides["target_entropy"] = args.target_entropy
-    if args.entropy_bonus is not None:
-        overrides["entropy_bonus"] = EntropyBonus(args.entropy_bonus)
-    if args.prior is not None:
-        overrides["prior"] = PolicyPrior(args.prior)
-    if args.prior_std is not None:
-        overrides["prior_std"] = args.prior_std
-    if args.prior_kl_target is not None:
-        overrides["prior_kl_target"] = args.prior_kl_target
+    # Flags that set one field each (dest: field, or dest: (field, the field's enum)).
+    fields = {"utd": "updates_per_step", "mc_samples": "mc_samples", "termination_every": "termination_every",
+              "n_step": "n_step", "alpha_lr": "alpha_lr", "initial_alpha": "initial_alpha",
+              "target_entropy": "target_entropy", "prior_std": "prior_std", "prior_kl_target": "prior_kl_target",
+              "termination_value": ("termination_value", TerminationValue), "terminal_value": ("terminal_value", TerminalValue),
+              "form": ("form", TsacForm), "entropy_bonus": ("entropy_bonus", EntropyBonus), "prior": ("prior", PolicyPrior)}
+    for dest, field in fields.items():
+        value = getattr(args, dest)
+        if value is not None:
+            name, kind = field if isinstance(field, tuple) else (field, None)
+            overrides[name] = value if kind is None else kind(value)
     if args.option_frame is not None or getattr(args, "low_level", None) is not None:
         # The box follows both: the frame's (x, y), then the low level's own entries (CNP-B's ρ, η).
         recipe = base or {}

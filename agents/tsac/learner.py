@@ -341,17 +341,16 @@ class TsacLearner:
         if not learn_termination and self._termination_live():
             termination_loss = nan  # a delayed step: the epoch's mean is over the steps that learn it
         if learn_actor:
+            # `actor.sample`, with the Gaussian kept for the prior's KL (the same draw).
+            mean, log_std = self.actor.distribution(batch.obs)
+            noise = torch.randn(mean.shape, generator=self.generator, dtype=mean.dtype, device=self.device)
+            option_new, log_prob = self.actor.squash(mean, log_std, noise)
             frozen = [p.detach() for p in self.critic.params()]
+            q_new = self.critic(batch.obs, option_new, params=frozen).min(dim=0).values
             if cfg.prior is PolicyPrior.NONE:
-                option_new, log_prob = self.actor.sample(batch.obs, self.generator)
-                q_new = self.critic(batch.obs, option_new, params=frozen).min(dim=0).values
                 actor_loss = losses.actor_loss(self.log_alpha.exp().detach(), log_prob, q_new)
                 alpha_loss = losses.alpha_loss(self.log_alpha, log_prob, cfg.target_entropy)
             else:
-                mean, log_std = self.actor.distribution(batch.obs)
-                noise = torch.randn(mean.shape, generator=self.generator, device=self.device)
-                option_new, log_prob = self.actor.squash(mean, log_std, noise)
-                q_new = self.critic(batch.obs, option_new, params=frozen).min(dim=0).values
                 kl = losses.prior_kl(mean, log_std, cfg.prior_std)
                 actor_loss = losses.prior_actor_loss(self.log_alpha.exp().detach(), kl, q_new)
                 alpha_loss = losses.prior_alpha_loss(self.log_alpha, kl, cfg.prior_kl_target)
