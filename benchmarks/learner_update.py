@@ -190,7 +190,7 @@ def main() -> None:
         config = TsacConfig(termination_value=value)
         name = "antithetic pair" if value is TerminationValue.ANTITHETIC else "state value"
         updates[f"tsac, {name}, learned beta ({config.precision.value})"] = ours(config)
-    literal = TsacConfig(form=TsacForm.LITERAL)
+    literal = TsacConfig(form=TsacForm.LITERAL, termination_value=TerminationValue.MONTE_CARLO)
     updates["tsac literal, 50 MC, initial beta (bfloat16)"] = ours(literal)
     updates["tsac literal, 50 MC, beta 0.5 (bfloat16)"] = ours(replace(literal, fixed_beta=0.5))
     sync = torch.cuda.synchronize if device.startswith("cuda") else (lambda: None)
