@@ -73,7 +73,13 @@ def _learner_config(args: argparse.Namespace, base: dict | None = None):
         overrides["hidden"] = args.hidden
     if args.batch_size is not None:
         overrides["batch_size"] = args.batch_size
-    return replace(from_json(TsacConfig, base or {}), **overrides)
+    base = dict(base or {})
+    form = overrides.get("form", TsacForm(base.get("form", TsacForm.CODE.value)))
+    if form is TsacForm.LITERAL and "termination_value" not in overrides:
+        # The literal equations take V as a Monte Carlo mean, the only estimate they have:
+        # `--form literal` alone asks for it (an explicit other --termination-value is an error).
+        base["termination_value"] = TerminationValue.MONTE_CARLO.value
+    return replace(from_json(TsacConfig, base), **overrides)
 
 
 def _play(args: argparse.Namespace) -> int:

@@ -149,8 +149,8 @@ def _add_learner_flags(group) -> None:
     group.add_argument("--beta", type=_beta, default=argparse.SUPPRESS, metavar="learned|fixed:B",
                        help="the termination: 'learned' (default) or fixed at B, e.g. fixed:0.5")
     group.add_argument("--form", choices=tuple(f.value for f in TsacForm), default=None,
-                       help="TSAC's value estimates: the thesis code's (default) or its literal equations (with "
-                            "--termination-value monte-carlo)")
+                       help="TSAC's value estimates: the thesis code's (default) or its literal equations (which take "
+                            "the Monte Carlo V, --termination-value monte-carlo, by themselves)")
     group.add_argument("--termination-value", choices=tuple(v.value for v in TerminationValue), default=None,
                        help="how the learned termination's advantage estimates V(s'): antithetic (default: the "
                             "critic target's fresh option and its mirror, ~4.5 x faster), monte-carlo (thesis: the "

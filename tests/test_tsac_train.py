@@ -313,3 +313,20 @@ def test_a_cnpb_low_level_run_trains_saves_and_plays_over_cnpb(tmp_path, capsys)
     assert "CNP-B low level takes none" in capsys.readouterr().err
     with pytest.raises(ValueError, match="cnpb low level takes 4-D options"):
         TsacConfig(low_level=LowLevel.CNPB)
+
+
+def test_the_literal_form_takes_the_monte_carlo_v_by_itself(capsys, tmp_path):
+    """`--form literal` alone was a ValueError (the antithetic default is the code form's);
+    the literal equations have one estimate of V, and the flag now asks for it."""
+    from agents.tsac import TerminationValue, TsacForm
+    from league.cli import _learner_config, build_parser
+
+    literal = _learner_config(build_parser().parse_args(["train", "--form", "literal"]))
+    assert literal.form is TsacForm.LITERAL and literal.termination_value is TerminationValue.MONTE_CARLO
+    code = _learner_config(build_parser().parse_args(["train"]))
+    assert code.form is TsacForm.CODE and code.termination_value is TerminationValue.ANTITHETIC
+    # An explicit estimate the literal form cannot take stays one clear error.
+    assert main(["train", "--form", "literal", "--termination-value", "antithetic",
+                 "--run-dir", str(tmp_path / "x")]) == 2
+    assert "termination_value 'antithetic'" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
