@@ -51,9 +51,13 @@ def stacked_forward(x: torch.Tensor, params: Sequence[torch.Tensor], members: in
     for i in range(last):
         h = torch.relu_(torch.baddbmm(params[2 * i + 1], h, params[2 * i]))
     if scalar_out:
-        # A width-1 output layer as a product and a sum, not a matmul: it then stays exact
-        # float32 when the matmuls run in bfloat16 (`Precision.BFLOAT16`), and Q-values of a
-        # few hundred are not rounded to ~1 %.
+        if torch.get_float32_matmul_precision() == "highest":
+            # A matrix-vector product: no (members, B, width) temporary, and a backward of
+            # two products instead of an element-wise product, a sum and their gradients.
+            return torch.baddbmm(params[-1], h, params[-2]).squeeze(-1)
+        # With the matmuls in bfloat16 (`Precision.BFLOAT16`) a width-1 output layer is a
+        # product and a sum, not a matmul: it stays exact float32, and Q-values of a few
+        # hundred are not rounded to ~1 %.
         return (h * params[-2].transpose(1, 2)).sum(-1) + params[-1].squeeze(-1)
     return torch.baddbmm(params[-1], h, params[-2])
 

@@ -80,6 +80,8 @@ class Targets(NamedTuple):
     q_fresh: torch.Tensor | None = None
     """min_j Q'_j(s', w') of the code form's one fresh option (B,): the state value's
     regression target."""
+    keep: torch.Tensor | None = None
+    """(B,) bool: where w~ keeps w (code form, when the advantage is computed)."""
 
 
 class TsacLearner:
@@ -313,9 +315,9 @@ class TsacLearner:
         learn_actor = self.steps_seen >= cfg.actor_warmup
         learn_termination = self._learns_termination()
         literal = cfg.form is TsacForm.LITERAL
-        # beta(s', w) once: its value serves the target and, in the literal form, its graph
-        # the termination loss (the code form's loss takes beta at the judged option w~).
-        if learn_termination and literal:
+        # beta(s', w) once: its value serves the target and its graph the termination loss
+        # (the literal form's at w; the code form's at w~, which is w on most rows: `_beta_judged`).
+        if learn_termination and (literal or not self.cuda_graph):
             beta_next = self.termination(batch.next_obs, batch.option_boot)
         else:
             with torch.no_grad():
@@ -362,8 +364,7 @@ class TsacLearner:
             policy_loss = actor_loss + alpha_loss
             entropy = -log_prob.detach().mean()
         if learn_termination:
-            beta_judged = beta_next if literal else self.termination(batch.next_obs, targets.option_judged)
-            termination_loss = losses.termination_loss(beta_judged, targets.advantage)
+            termination_loss = losses.termination_loss(self._beta_judged(batch, beta_next, targets), targets.advantage)
             policy_loss = policy_loss + termination_loss
         if policy_loss.requires_grad:
             self.policy_opt.zero_grad(set_to_none=True)
@@ -376,6 +377,22 @@ class TsacLearner:
             self.log_alpha.detach().exp(), entropy, targets.beta_next.mean(), q_pred.detach().mean(),
             targets.advantage.mean() if targets.advantage is not None else nan, value_loss.detach(), prior_kl,
         ]).float()
+
+    def _beta_judged(self, batch: Batch, beta_next: torch.Tensor, targets: Targets) -> torch.Tensor:
+        """beta(s', w~) with its graph, for the termination loss. The literal form judges w
+        itself. In the code form w~ keeps w where the option goes on (probability 1 - beta,
+        ~95 % of rows at the thesis's initial beta), and there beta(s', w~) is the target's
+        beta(s', w), computed with its graph: only the rows whose option ended take a forward
+        of their own. (A CUDA graph needs fixed shapes: there every row takes it.)"""
+        if self.config.form is TsacForm.LITERAL:
+            return beta_next
+        if self.cuda_graph:
+            return self.termination(batch.next_obs, targets.option_judged)
+        ended = (~targets.keep).nonzero(as_tuple=True)[0]
+        if ended.numel() == 0:
+            return beta_next
+        beta_ended = self.termination(batch.next_obs[ended], targets.option_judged[ended])
+        return beta_next.index_put((ended,), beta_ended)
 
     @torch.no_grad()
     def targets(self, batch: Batch, beta_next: torch.Tensor | None = None, with_advantage: bool | None = None,
@@ -464,7 +481,7 @@ class TsacLearner:
         else:
             v_fresh = v_next
         adv = losses.clipped_advantage(torch.where(keep, q_kept, q_new), v_fresh, cfg.adv_bonus, cfg.adv_clip)
-        return Targets(y, beta_next, v_fresh, adv, judged, q_new)
+        return Targets(y, beta_next, v_fresh, adv, judged, q_new, keep)
 
     def _literal_targets(self, batch: Batch, beta_next: torch.Tensor, with_advantage: bool,
                          noise: torch.Tensor | None, keep: torch.Tensor | None) -> Targets:
