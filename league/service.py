@@ -51,6 +51,7 @@ from league.metrics import LeagueMetrics
 from league.pool import BASELINE_ID, OpponentPool, PoolError, PoolState, Sampling, WinBy
 from league.ray_runtime import RayAddressError, init_ray
 from league.run_dir import RunDir
+from league.tensorboard_log import BETA_ROWS, TensorBoardLog, replay_beta
 from league.workers import EpisodeStats, LocalExecutor, OpponentSpec, RayExecutor
 
 #: The thesis's six agent recipes: (self-learning, curriculum).
@@ -295,6 +296,7 @@ class League:
             self.guard: Guard | None = None
             """Set by the start's evaluation (`run`) when the guard is on."""
         self.epoch_log = self.run_folder.log("epochs.csv", EPOCH_FIELDS, keep_rows=self.epoch if resume else None)
+        self.scalars = TensorBoardLog(self.run_dir, purge_step=self.learner.steps_seen + 1 if resume else None)
         self.bc_loss: tuple[float, float] | None = None
         """(first, last) behaviour-cloning loss of a new run with `demos.bc_updates`."""
         if config.demos.steps:
@@ -456,6 +458,7 @@ class League:
             raise
         finally:
             self.executor.shutdown()
+            self.scalars.close()
         return self.epoch_log.rows()
 
     def _play_epoch(self, progress) -> None:
@@ -569,6 +572,7 @@ class League:
         self.epoch_log.append(row)
         self.epoch_steps = 0
         self.totals = EpochTotals()
+        self._log_scalars(row, new_pool)  # before the checkpoint: a resume re-logs from there
         self.save_checkpoint(new_pool)
         if self.metrics is not None:
             self.metrics.update(self, force=True)
@@ -579,6 +583,13 @@ class League:
                  + (f", evicted {', '.join(e.id for e in evicted)}" if evicted else "")
                  + (f"; guard {verdict.action.value} (vs best {verdict.vs_best}, vs start {verdict.vs_start} goals/episode; "
                     f"best epoch {self.guard.best_epoch})" if verdict is not None else ""))
+
+    def _log_scalars(self, row: dict, pool: PoolState) -> None:
+        """The epoch's row, each pool entry's P(win) and the β of the epoch's replay rows."""
+        win = {f"vs/{e.id}/win_probability": self.pool.win_rate(e.id) for e in pool.entries}
+        self.scalars.row(row, "epoch", win)
+        self.scalars.beta(replay_beta(self.learner, min(BETA_ROWS, self.config.steps_per_epoch)), row["env_steps"])
+        self.scalars.flush()
 
 
 def epoch_row(totals: EpochTotals, epoch: int, learner, version: int, evaluation: list[EpisodeStats],

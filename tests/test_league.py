@@ -22,6 +22,7 @@ from league.cli import main
 from league.curriculum import Curriculum, CurriculumConfig, CurriculumKind
 from league.pool import OpponentPool, PoolError, Sampling, WinBy, episode_score, pfsp_weight, sampling_probabilities
 from league.service import League, LeagueConfig
+from league.tensorboard_log import read_scalars
 
 TINY = TsacConfig(hidden=(32, 32), batch_size=32, buffer_size=20_000, critic_warmup=200, actor_warmup=200,
                   termination_warmup=200, mc_samples=8)
@@ -268,6 +269,12 @@ def test_sigkill_in_epoch_two_then_resume_loses_and_duplicates_nothing(tmp_path)
     assert result.returncode == 0, result.stdout + result.stderr
     lines = (run / "epochs.csv").read_text().splitlines()
     assert [line.split(",")[0] for line in lines[1:]] == ["1", "2"]
+    # TensorBoard shows each epoch once, at the env steps its row logged (whatever the killed
+    # process wrote after its checkpoint is hidden by the resumed one).
+    steps = [int(line.split(",")[1]) for line in lines[1:]]
+    scalars = read_scalars(run)
+    assert [step for step, _ in scalars["epoch/episodes"]] == steps
+    assert [step for step, _ in scalars["vs/baseline/win_probability"]] == steps
     pool = OpponentPool.load(run / "pool")
     assert [e.id for e in pool.entries] == ["baseline", "snapshot-e0001", "snapshot-e0002"]
     assert (run / "checkpoints" / "latest").read_text().strip() == "ckpt-e0002"

@@ -49,6 +49,7 @@ from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
 from league.csv_log import fmt
 from league.episode import EPISODE_FIELDS, UPDATE_FIELDS, EpochTotals, episode_row, play_episode
 from league.run_dir import RunDir
+from league.tensorboard_log import BETA_ROWS, TensorBoardLog, replay_beta
 
 
 POLICY_REFRESH_UPDATES = 50
@@ -145,6 +146,7 @@ class Trainer:
             self.totals = EpochTotals()
         self.episode_log = self.run_folder.log("episodes.csv", EPISODE_FIELDS, keep_rows=self.episodes if resume else None)
         self.epoch_log = self.run_folder.log("epochs.csv", EPOCH_FIELDS, keep_rows=self.epoch if resume else None)
+        self.scalars = TensorBoardLog(run_dir, purge_step=self.env_steps + 1 if resume else None)
         env = EnvConfig(reward=config.reward, opponent_ee_in_obs=self.learner.config.observes_opponent_ee)
         task = TaskConfig(task=config.task, env=env)
         self.env = AirHockeyTaskEnv(task, self.opponent)
@@ -201,7 +203,11 @@ class Trainer:
                                     reward=f"{row['reward']:.1f}", upd=self.learner.updates, refresh=False)
                 epoch_end = self.env_steps >= (self.epoch + 1) * cfg.epoch_steps
                 if epoch_end:
-                    self.epoch_log.append(self.epoch_row(self.epoch + 1))
+                    row = self.epoch_row(self.epoch + 1)
+                    self.epoch_log.append(row)
+                    self.scalars.row(row, "epoch")
+                    self.scalars.beta(replay_beta(self.learner, min(BETA_ROWS, cfg.epoch_steps)), self.env_steps)
+                    self.scalars.flush()
                     self.epoch += 1
                     self.totals = EpochTotals()
                 if epoch_end or self.env_steps >= cfg.steps:
@@ -212,6 +218,7 @@ class Trainer:
             raise
         finally:
             bar.close()
+            self.scalars.close()
         rows = self.epoch_log.rows()
         return rows[-1] if rows else self.epoch_row(self.epoch)
 
@@ -255,6 +262,7 @@ class Trainer:
         self.totals.add_episode(row)
         self.totals.s["wall_s"] += time.perf_counter() - start
         self.episode_log.append(row)
+        self.scalars.row(row, "episode")
         return row
 
     # ------------------------------------------------------------------ checkpoints
