@@ -4,8 +4,8 @@
                                            [--termination-every 1] [--termination-value monte-carlo|antithetic|network]
                                            [--learner-threads 2] [--json]
 
-In one run, on an embedded Ray (the machine's CPUs), with the thesis learner settings (UTD 1,
-batch 256, 3 x 256, 50 MC samples for the termination's V, bfloat16):
+In one run, on an embedded Ray (the machine's CPUs), with the league's default learner (the
+thesis's UTD 1, batch 256, 3 x 256, the termination learned with its V from the antithetic pair):
   league   one real league epoch of `--steps` env steps after a warm-up epoch;
   learner  the learner's bare update rate: the same config on `--learner-threads` threads,
            minibatches replayed from a filled buffer, nothing else running;
@@ -15,8 +15,8 @@ The league cannot beat min(workers, learner / UTD) env steps/s; prints each boun
 league's rate and the ratio league / min(bounds) (target >= 0.85). `--beta fixed:0.5` keeps
 the termination alive at 0.5 (no V to estimate); `--termination-every K` learns it on every
 K-th update only (its V with it), the critic and actor on every one; `--termination-value
-antithetic|network` takes the learned termination's V from the critic target's fresh option and
-its mirror, or from a learned state value, instead of 50 samples.
+monte-carlo|network` takes the learned termination's V from the thesis's 50 fresh options, or
+from a learned state value, instead of the antithetic pair.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ import argparse
 import json
 import os
 
-from agents.tsac import TerminationValue
+from agents.tsac import TerminationValue, TsacConfig
 from league_epoch import learner_rate, league_epoch, worker_rate
 
 
@@ -47,9 +47,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--termination-every", type=int, default=1,
                         help="learn the termination on every k-th update only (default 1, thesis)")
     parser.add_argument("--termination-value", choices=tuple(v.value for v in TerminationValue),
-                        default=TerminationValue.MONTE_CARLO.value,
-                        help="the learned termination's V: the thesis's 50 samples (default), the antithetic pair "
-                             "or a state value")
+                        default=TsacConfig().termination_value.value,
+                        help="the learned termination's V: the antithetic pair (the league's default), the "
+                             "thesis's 50 samples (monte-carlo) or a state value")
     parser.add_argument("--learner-threads", type=int, default=2)
     parser.add_argument("--device", default="auto", help="the learner's device: auto (default), cpu, cuda")
     parser.add_argument("--updates", type=int, default=150, help="updates timed for the learner's bare rate")

@@ -1,6 +1,6 @@
 """RLlib's multi-agent SAC beside this league's TSAC learner: env steps/s and updates/s.
 
-    python benchmarks/rllib_vs_league.py [--steps 1000] [--workers 2] [--json]
+    python benchmarks/rllib_vs_league.py [--steps 1000] [--workers 2] [--learners ID,...] [--json]
 
 One embedded Ray (2 CPUs here), in one run:
   league  one league epoch of `--steps` env steps after an epoch of warm-up (`League`, Ray
@@ -9,7 +9,8 @@ One embedded Ray (2 CPUs here), in one run:
           termination, its V over 50 MC options) on one torch thread and on two (the default
           of `league start --learner-threads`: the workers need little CPU at that rate),
           TSAC with beta fixed at 0.5 (no V), and the league's flat SAC (RLlib's algorithm,
-          through the same update);
+          through the same update); `--learners` picks some of them by id
+          (tsac-mc50, tsac-mc50-2t, tsac-beta0.5, sac);
   rllib   RLlib's SAC on the new API stack through its `ParallelPettingZooEnv`: one learning
           policy ("learner", home side) against a policy that is not trained (away), the same
           network sizes and batch, `--workers` env runners (the league's match workers), the
@@ -33,14 +34,23 @@ BATCH = 256
 HIDDEN = [256, 256, 256]
 
 
-#: The league's learners timed: name -> (algorithm, overrides of the thesis learner settings,
-#: of the league's `LeagueConfig`).
+#: The league's learners timed: id -> (name, algorithm, overrides of the thesis learner
+#: settings, of the league's `LeagueConfig`).
 LEAGUE_LEARNERS = {
-    "tsac (thesis: learned beta, V over 50 MC options)": ("tsac", {}, {"torch_threads": 1}),
-    "tsac (thesis), learner on 2 threads": ("tsac", {}, {"torch_threads": 2}),
-    "tsac, beta fixed 0.5": ("tsac", {"fixed_beta": 0.5}, {"torch_threads": 1}),
-    "sac (this league's flat SAC)": ("sac", {}, {"torch_threads": 1}),
+    "tsac-mc50": ("tsac (thesis: learned beta, V over 50 MC options)", "tsac", {}, {"torch_threads": 1}),
+    "tsac-mc50-2t": ("tsac (thesis), learner on 2 threads", "tsac", {}, {"torch_threads": 2}),
+    "tsac-beta0.5": ("tsac, beta fixed 0.5", "tsac", {"fixed_beta": 0.5}, {"torch_threads": 1}),
+    "sac": ("sac (this league's flat SAC)", "sac", {}, {"torch_threads": 1}),
 }
+
+
+def _learner_ids(text: str) -> list[str]:
+    ids = [i.strip() for i in text.split(",") if i.strip()]
+    unknown = sorted(set(ids) - set(LEAGUE_LEARNERS))
+    if not ids or unknown:
+        raise argparse.ArgumentTypeError(f"unknown league learner(s) {unknown or text!r}; "
+                                         f"choose from {', '.join(LEAGUE_LEARNERS)}")
+    return ids
 
 
 def rllib_sac(steps: int, workers: int, seed: int, fragment: int = 50) -> dict:
@@ -117,6 +127,8 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=1000, help="env steps timed for each (and of warm-up)")
     parser.add_argument("--workers", type=int, default=2, help="league match workers = RLlib env runners")
+    parser.add_argument("--learners", type=_learner_ids, default=list(LEAGUE_LEARNERS), metavar="ID,...",
+                        help=f"the league learners to time (default all: {','.join(LEAGUE_LEARNERS)})")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
@@ -128,7 +140,8 @@ def main(argv: list[str] | None = None) -> None:
     ray.init(num_cpus=args.workers, include_dashboard=False, log_to_driver=False)
     try:
         league = {}
-        for name, (algo, overrides, league_overrides) in LEAGUE_LEARNERS.items():
+        for learner_id in args.learners:
+            name, algo, overrides, league_overrides = LEAGUE_LEARNERS[learner_id]
             league[name] = league_epoch(args.steps, args.workers, args.seed, algo, overrides, league_overrides)
             print(f"{name}: {league[name]}", file=sys.stderr)
         rllib = rllib_sac(args.steps, args.workers, args.seed)

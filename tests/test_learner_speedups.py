@@ -13,7 +13,6 @@ from dataclasses import replace
 import pytest
 import torch
 
-from agents.rl.networks import StackedMLP
 from agents.rl.replay import Batch
 from agents.tsac import TsacConfig, TsacLearner
 from agents.tsac.config import TerminationValue
@@ -69,39 +68,3 @@ def test_the_shared_termination_forward_gives_the_same_update(value):
     keep = fast.targets(batch, with_advantage=True).keep
     assert 0 < int((~keep).sum()) < keep.numel() // 2
 
-
-def _scalar_head_as_product_and_sum(x: torch.Tensor, net: StackedMLP) -> torch.Tensor:
-    """The width-1 output layer as it was (and still is under bfloat16 matmuls)."""
-    params = net.params()
-    h = x.unsqueeze(0).expand(net.members, -1, -1)
-    for i in range(len(params) // 2 - 1):
-        h = torch.relu(torch.baddbmm(params[2 * i + 1], h, params[2 * i]))
-    return (h * params[-2].transpose(1, 2)).sum(-1) + params[-1].squeeze(-1)
-
-
-def test_the_scalar_head_as_a_matrix_vector_product_gives_the_same_values_and_gradients():
-    torch.manual_seed(0)
-    net = StackedMLP(9, (32, 32), 1, members=2)
-    x = torch.randn(50, 9)
-    fast = net(x)
-    fast_grads = torch.autograd.grad(fast.square().sum(), net.params())
-    reference = _scalar_head_as_product_and_sum(x, net)
-    reference_grads = torch.autograd.grad(reference.square().sum(), net.params())
-    assert fast.shape == reference.shape == (2, 50)
-    torch.testing.assert_close(fast, reference)
-    for a, b in zip(fast_grads, reference_grads):
-        torch.testing.assert_close(a, b)
-
-
-def test_the_scalar_head_stays_a_product_and_sum_under_bfloat16_matmuls():
-    torch.manual_seed(0)
-    net = StackedMLP(9, (32,), 1)
-    x = torch.randn(20, 9)
-    previous = torch.get_float32_matmul_precision()
-    torch.set_float32_matmul_precision("medium")
-    try:
-        # Both paths' hidden layer is the same matmul; only the product-and-sum head is exact
-        # float32, so the two agree bit for bit only if the head was not a (bfloat16) matmul.
-        assert torch.equal(net(x), _scalar_head_as_product_and_sum(x, net))
-    finally:
-        torch.set_float32_matmul_precision(previous)

@@ -51,13 +51,10 @@ def stacked_forward(x: torch.Tensor, params: Sequence[torch.Tensor], members: in
     for i in range(last):
         h = torch.relu_(torch.baddbmm(params[2 * i + 1], h, params[2 * i]))
     if scalar_out:
-        if torch.get_float32_matmul_precision() == "highest":
-            # A matrix-vector product: no (members, B, width) temporary, and a backward of
-            # two products instead of an element-wise product, a sum and their gradients.
-            return torch.baddbmm(params[-1], h, params[-2]).squeeze(-1)
-        # With the matmuls in bfloat16 (`Precision.BFLOAT16`) a width-1 output layer is a
-        # product and a sum, not a matmul: it stays exact float32, and Q-values of a few
-        # hundred are not rounded to ~1 %.
+        # A width-1 output layer as a product and a sum, not a matmul: it then stays exact
+        # float32 when the matmuls run in bfloat16 (`Precision.BFLOAT16`), and Q-values of a
+        # few hundred are not rounded to ~1 %. (In float32 it is also faster here than a
+        # batched matrix-vector product: measured on the benchmarks page, learner_roofline.py.)
         return (h * params[-2].transpose(1, 2)).sum(-1) + params[-1].squeeze(-1)
     return torch.baddbmm(params[-1], h, params[-2])
 
