@@ -79,6 +79,7 @@ nav:
   - Home: index.md
   - Getting started: getting-started.md
   - Concepts:
+      - Design: concepts/design.md
       - Architecture: concepts/architecture.md
       - The table: concepts/table.md
       - Options and low levels: concepts/low-levels.md
@@ -90,6 +91,7 @@ nav:
       - Train by self-play: how-to/train-league.md
       - Resume a run: how-to/resume.md
       - Watch a run: how-to/dashboard.md
+      - Watch a run in TensorBoard: how-to/tensorboard.md
       - Play and record matches: how-to/play.md
       - Run a tournament: how-to/tournament.md
       - Reproduce the thesis's experiments: how-to/experiments.md

@@ -476,8 +476,9 @@ def build_parser() -> argparse.ArgumentParser:
     cnpb_eval = _command(
         cnpb_commands, "eval", "violation rate, losses and duration of a planner's plans",
         "Plan fresh start/goal problems from rest and print the violation rate, the share of plans over the "
-        "acceleration bound, every loss term and the durations.", "league cnpb eval controllers/cnpb/planner --json")
-    cnpb_eval.add_argument("planner", type=Path, help="a planner folder (planner.json) or a CNP-B run folder")
+        "acceleration bound, every loss term and the durations.", "league cnpb eval shipped --json")
+    cnpb_eval.add_argument("planner", type=Path, help="a planner folder (planner.json), a CNP-B run folder, or "
+                                                       "'shipped': the planner that comes with the package")
     cnpb_eval.add_argument("--problems", type=_positive_int, default=512, metavar="N", help="fresh start/goal pairs")
     cnpb_eval.add_argument("--seed", type=int, default=123, metavar="S", help="seed of the problems")
     cnpb_eval.add_argument("--json", action="store_true", help="print the result as JSON")

@@ -23,7 +23,8 @@ from controllers.cnpb.bspline import SplineBasis
 from controllers.cnpb.dataset import DatasetConfig, build_bank, draw_pairs
 from controllers.cnpb.losses import LOSS_TERMS, ConstraintLosses
 from controllers.cnpb.network import CnpbNetwork
-from controllers.cnpb.shipped import PLANNER_JSON, PLANNER_WEIGHTS, load_planner_folder, network_from_tensors
+from controllers.cnpb.shipped import (PLANNER_JSON, PLANNER_WEIGHTS, load_planner_folder, load_shipped_planner,
+                                     network_from_tensors)
 from controllers.cnpb.training import TERMS_LOGGED, CnpbLearner, CnpbTrainConfig, judge
 from league.csv_log import fmt
 from league.run_dir import RunDir
@@ -124,9 +125,16 @@ def export_planner(run_dir: Path, out: Path) -> str:
     return sha
 
 
+SHIPPED = "shipped"
+"""The name of the planner shipped with the package, wherever it is installed."""
+
+
 def load_planner(path: Path) -> CnpbNetwork:
-    """A planner folder (`planner.json`), or a training run (its latest checkpoint's network)."""
+    """A planner folder (`planner.json`), a training run (its latest checkpoint's network) or
+    `shipped`, the package's own planner (unless a folder of that name is here)."""
     path = Path(path)
+    if str(path) == SHIPPED and not path.exists():
+        return load_shipped_planner()
     if (path / PLANNER_JSON).is_file():
         return load_planner_folder(path)
     if not (path / "cnpb.json").is_file():

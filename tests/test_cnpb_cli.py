@@ -40,3 +40,14 @@ def test_bad_input_is_one_line(tmp_path, capsys):
     (tmp_path / "p" / "planner.safetensors").write_bytes(b"not a safetensors file")
     assert main(["cnpb", "eval", str(tmp_path / "p")]) == 2
     assert "corrupted" in capsys.readouterr().err
+
+
+def test_the_shipped_planner_evaluates_by_name_wherever_the_package_is(tmp_path, capsys, monkeypatch):
+    from controllers.cnpb.shipped import SHIPPED_DIR
+
+    monkeypatch.chdir(tmp_path)  # no controllers/cnpb/planner below the working folder
+    assert main(["cnpb", "eval", "shipped", "--problems", "16", "--json"]) == 0
+    by_name = json.loads(capsys.readouterr().out)
+    assert main(["cnpb", "eval", str(SHIPPED_DIR), "--problems", "16", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == by_name
+    assert by_name["violation_rate"] == 0.0  # the shipped planner's plans keep every constraint
