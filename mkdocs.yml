@@ -99,6 +99,7 @@ nav:
       - Train on one task: how-to/train-single.md
       - Train the CNP-B planner: how-to/cnpb.md
       - RLlib and Stable-Baselines3: how-to/rllib-sb3.md
+      - The 2023 challenge's framework: how-to/challenge.md
       - Add an algorithm: how-to/add-algorithm.md
       - Add an opponent-sampling rule: how-to/add-sampling-rule.md
       - Change the table's size: how-to/table-size.md

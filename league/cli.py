@@ -472,6 +472,20 @@ def _zoo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export_challenge(args: argparse.Namespace) -> int:
+    from league.challenge_agent import export_challenge_agent
+
+    try:
+        written = export_challenge_agent(args.agent, args.folder)
+    except (ValueError, FileExistsError) as error:
+        print(f"league export-challenge: error: {error}", file=sys.stderr)
+        return 2
+    print(f"wrote {', '.join(str(p) for p in written)}")
+    print(f"play it in the challenge's framework: put {args.folder} where it loads agents (its air_hockey_agent/), "
+          f"with this package installed beside it")
+    return 0
+
+
 def _cnpb(args: argparse.Namespace) -> int:
     from dataclasses import replace as dc_replace
 
@@ -580,7 +594,7 @@ def main(argv: list[str] | None = None) -> int:
 
     args = build_parser().parse_args(argv)
     commands = {"play": _play, "tournament": _tournament, "train": _train, "plot": _plot, "start": _start,
-                "status": _status, "pool": _pool, "zoo": _zoo, "cnpb": _cnpb,
+                "status": _status, "pool": _pool, "zoo": _zoo, "cnpb": _cnpb, "export-challenge": _export_challenge,
                 "experiment": _experiment}
     try:
         code = commands[args.command](args)

@@ -447,6 +447,14 @@ def build_parser() -> argparse.ArgumentParser:
              "Each shipped agent: its name, the sha256 of its weights, its 40-minute results and training budget.",
              "league zoo list")
 
+    export = _command(commands, "export-challenge", "write an agent as an agent of the 2023 challenge's framework",
+                      "Write a folder that the 2023 Robot Air Hockey Challenge's framework loads as an agent "
+                      "(agent_builder.py with build_agent, agent_config.yml; a run's policy copied in): it plays "
+                      "AGENT, its observations converted to this project's layout and its commands passed through.",
+                      "league export-challenge zoo:tsac-skills-prior-22k my_agent")
+    export.add_argument("agent", help="the agent: a name, zoo:NAME, a run or checkpoint folder")
+    export.add_argument("folder", type=Path, help="a new (or empty) folder to write")
+
     cnpb = _command(commands, "cnpb", "the CNP-B planner (B-spline low level): train, evaluate, export",
                     "The CNP-B planner, the thesis's second low level: train it on the constraint losses, evaluate "
                     "a planner on fresh problems.", "league cnpb eval controllers/cnpb/planner")
