@@ -39,11 +39,16 @@ except ImportError:
             self.env_info, self.agent_id = env_info, agent_id
 
 
+def _our_order(env_info: dict) -> list[int]:
+    """The framework's indices of this project's observation, in its order."""
+    return [i for key in OUR_ORDER for i in env_info[key]] + list(env_info.get("opponent_ee_ids") or [])
+
+
 def observation_from_challenge(observation: np.ndarray, env_info: dict) -> np.ndarray:
     """The framework's observation as this project's (20 floats, or 23 with the opponent's
     end-effector where the framework gives it)."""
     observation = np.asarray(observation, dtype=np.float64)
-    ids = [i for key in OUR_ORDER for i in env_info[key]] + list(env_info.get("opponent_ee_ids") or [])
+    ids = _our_order(env_info)
     if observation.ndim != 1 or len(ids) not in (OBS_SIZE, OBS_SIZE_WITH_OPPONENT_EE) or max(ids) >= observation.size:
         raise ValueError(f"a challenge observation of shape {observation.shape} does not hold the indices of its "
                          f"env_info ({len(ids)} of them)")
@@ -53,7 +58,7 @@ def observation_from_challenge(observation: np.ndarray, env_info: dict) -> np.nd
 def observation_to_challenge(obs: np.ndarray, env_info: dict) -> np.ndarray:
     """This project's observation in the framework's layout (the inverse, for tests and tools)."""
     obs = np.asarray(obs, dtype=np.float64)
-    ids = [i for key in OUR_ORDER for i in env_info[key]] + list(env_info.get("opponent_ee_ids") or [])
+    ids = _our_order(env_info)
     out = np.zeros(max(ids) + 1)
     out[ids] = obs[:len(ids)]
     return out
