@@ -51,7 +51,7 @@ from league.metrics import LeagueMetrics
 from league.pool import BASELINE_ID, OpponentPool, PoolError, PoolState, Sampling, WinBy
 from league.ray_runtime import RayAddressError, init_ray
 from league.run_dir import RunDir
-from league.tensorboard_log import BETA_ROWS, TensorBoardLog, replay_beta
+from league.tensorboard_log import TensorBoardLog
 from league.workers import EpisodeStats, LocalExecutor, OpponentSpec, RayExecutor
 
 #: The thesis's six agent recipes: (self-learning, curriculum).
@@ -587,9 +587,7 @@ class League:
     def _log_scalars(self, row: dict, pool: PoolState) -> None:
         """The epoch's row, each pool entry's P(win) and the β of the epoch's replay rows."""
         win = {f"vs/{e.id}/win_probability": self.pool.win_rate(e.id) for e in pool.entries}
-        self.scalars.row(row, "epoch", win)
-        self.scalars.beta(replay_beta(self.learner, min(BETA_ROWS, self.config.steps_per_epoch)), row["env_steps"])
-        self.scalars.flush()
+        self.scalars.epoch(row, self.learner, self.config.steps_per_epoch, win)
 
 
 def epoch_row(totals: EpochTotals, epoch: int, learner, version: int, evaluation: list[EpisodeStats],

@@ -82,6 +82,12 @@ class TensorBoardLog:
         for tag, value in beta_scalars(beta).items():
             self._writer.add_scalar(tag, value, step)
 
+    def epoch(self, row: dict, learner, epoch_steps: int, extra: dict[str, float] | None = None) -> None:
+        """An epoch's row, the β of its replay rows (the newest, at most `BETA_ROWS`), flushed."""
+        self.row(row, "epoch", extra)
+        self.beta(replay_beta(learner, min(BETA_ROWS, epoch_steps)), int(row["env_steps"]))
+        self.flush()
+
     def flush(self) -> None:
         self._writer.flush()
 

@@ -49,7 +49,7 @@ from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
 from league.csv_log import fmt
 from league.episode import EPISODE_FIELDS, UPDATE_FIELDS, EpochTotals, episode_row, play_episode
 from league.run_dir import RunDir
-from league.tensorboard_log import BETA_ROWS, TensorBoardLog, replay_beta
+from league.tensorboard_log import TensorBoardLog
 
 
 POLICY_REFRESH_UPDATES = 50
@@ -205,9 +205,7 @@ class Trainer:
                 if epoch_end:
                     row = self.epoch_row(self.epoch + 1)
                     self.epoch_log.append(row)
-                    self.scalars.row(row, "epoch")
-                    self.scalars.beta(replay_beta(self.learner, min(BETA_ROWS, cfg.epoch_steps)), self.env_steps)
-                    self.scalars.flush()
+                    self.scalars.epoch(row, self.learner, cfg.epoch_steps)
                     self.epoch += 1
                     self.totals = EpochTotals()
                 if epoch_end or self.env_steps >= cfg.steps:
