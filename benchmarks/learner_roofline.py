@@ -34,10 +34,9 @@ from torch.utils._python_dispatch import TorchDispatchMode
 from torch.utils.flop_counter import FlopCounterMode
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from learner_update import ReferenceSac, interleaved_rates, project_learner  # noqa: E402
+from learner_update import ReferenceSac, benchmark_device, interleaved_rates, project_learner  # noqa: E402
 
 from agents.flat_sac import flat_sac_config  # noqa: E402
-from agents.rl.runtime import configure_torch, resolve_device  # noqa: E402
 from agents.tsac import TsacConfig  # noqa: E402
 from agents.tsac.config import TerminationValue  # noqa: E402
 
@@ -151,12 +150,7 @@ def main() -> None:
     args = parser.parse_args()
     if args.updates < 1:
         parser.error(f"--updates must be >= 1, got {args.updates}")
-    try:
-        device = str(resolve_device(args.device))
-    except ValueError as exc:
-        parser.error(str(exc))
-    configure_torch(args.threads)
-    torch.manual_seed(0)
+    device = benchmark_device(parser, args)
     sync = torch.cuda.synchronize if device.startswith("cuda") else (lambda: None)
 
     updates = cases(device)

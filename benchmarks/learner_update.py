@@ -41,7 +41,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from agents.flat_sac import flat_sac_config
-from agents.rl.runtime import configure_torch
+from agents.rl.runtime import configure_torch, resolve_device
 from agents.tsac import TsacConfig, TsacLearner
 from agents.tsac.config import Precision, TerminationValue, TsacForm
 
@@ -158,6 +158,18 @@ def interleaved_rates(cases: dict, updates: int, rounds: int = 10, sync=lambda: 
     return {name: float(statistics.median(v)) for name, v in samples.items()}
 
 
+def benchmark_device(parser: argparse.ArgumentParser, args: argparse.Namespace) -> str:
+    """`--device` resolved (one parser error where it is absent), torch on `--threads`
+    threads, seeded: the set-up the learner benchmarks share."""
+    try:
+        device = str(resolve_device(args.device))
+    except ValueError as exc:
+        parser.error(str(exc))
+    configure_torch(args.threads)
+    torch.manual_seed(0)
+    return device
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--updates", type=int, default=200)
@@ -165,14 +177,7 @@ def main() -> None:
     parser.add_argument("--device", choices=("cpu", "cuda"), default="cpu", help="where every case runs (default cpu)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
-    from agents.rl.runtime import resolve_device
-
-    try:
-        device = str(resolve_device(args.device))
-    except ValueError as exc:
-        parser.error(str(exc))
-    configure_torch(args.threads)
-    torch.manual_seed(0)
+    device = benchmark_device(parser, args)
 
     def ours(config: TsacConfig):
         return project_learner(config, device).update_async
