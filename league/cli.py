@@ -115,7 +115,7 @@ def _play(args: argparse.Namespace) -> int:
     switches = {side: agent.policy.switches for side, agent in (("home", home), ("away", away))
                 if hasattr(getattr(agent, "policy", None), "switches")}
     if args.json:
-        extra = {"steps_per_s": result.steps_per_s, "physics": args.physics, "opponent_ee": args.opponent_ee,
+        extra = {"seed": args.seed, "steps_per_s": result.steps_per_s, "physics": args.physics, "opponent_ee": args.opponent_ee,
                  "acting": acting.value if switches else None,
                  "option_switches": switches}
         print(json.dumps(asdict(result) | extra, indent=2))
@@ -466,9 +466,9 @@ def _zoo(args: argparse.Namespace) -> int:
     except ZooError as error:
         print(f"league zoo: error: {error}", file=sys.stderr)
         return 2
-    print(f"{'name':24s} {'sha256':12s}  40-minute matches, goals:concedes  (training budget)")
-    for card in cards:
-        print(card.summary())
+    from agents.zoo.tables import zoo_list
+
+    print(zoo_list(cards))
     return 0
 
 

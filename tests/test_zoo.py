@@ -20,7 +20,7 @@ def _zoo(tmp_path: Path, name: str = "tiny") -> Path:
     shutil.copytree(TRAINED, folder)
     card = {"command": "league train --task game --opponent hold --steps 50000", "budget": "50,000 env steps",
             "seed": 0, "sha256": sha256_file(folder / "policy.safetensors"),
-            "results": {"hold": {"goals": 1, "concedes": 0, "faults": 3}}}
+            "matches": {"hold": [{"seed": 0, "goals": 1, "concedes": 0, "faults": 3}]}}
     (folder / "card.json").write_text(json.dumps(card))
     return tmp_path
 
@@ -29,7 +29,7 @@ def test_a_zoo_lists_its_cards_and_checks_the_weights(tmp_path):
     zoo = _zoo(tmp_path)
     assert zoo_names(zoo) == ("zoo:tiny",)
     (card,) = zoo_cards(zoo)
-    assert card.seed == 0 and card.results["hold"]["goals"] == 1
+    assert card.seed == 0 and card.results["hold"] == {"goals": 1, "concedes": 0, "faults": 3, "seeds": 1}
     assert zoo_folder("zoo:tiny", zoo) == zoo / "tiny" == zoo_folder("tiny", zoo)
     with pytest.raises(ZooError, match="unknown zoo agent 'zoo:nobody'; the zoo has: zoo:tiny"):
         zoo_folder("zoo:nobody", zoo)
