@@ -94,6 +94,7 @@ nav:
       - Watch a run in TensorBoard: how-to/tensorboard.md
       - Play and record matches: how-to/play.md
       - Run a tournament: how-to/tournament.md
+      - Judge under a perturbed table: how-to/robustness.md
       - Reproduce the thesis's experiments: how-to/experiments.md
       - Run on a Ray cluster: how-to/cluster.md
       - Train on one task: how-to/train-single.md
@@ -122,6 +123,7 @@ nav:
       - The baseline's attack: experiments/baseline-attack.md
       - "One motor system: the skills": experiments/skills.md
       - "Improving on the start: prior and guard": experiments/beat-the-teacher.md
+      - Robustness to the table: experiments/robustness.md
       - The thesis's experiments:
           - experiments/thesis/index.md
           - HRL against flat SAC: experiments/thesis/hrl-vs-flat.md

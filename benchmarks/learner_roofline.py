@@ -34,7 +34,8 @@ from torch.utils._python_dispatch import TorchDispatchMode
 from torch.utils.flop_counter import FlopCounterMode
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from learner_update import ReferenceSac, benchmark_device, interleaved_rates, project_learner  # noqa: E402
+from learner_update import (ReferenceSac, add_timing_arguments, benchmark_device, interleaved_rates,  # noqa: E402
+                            project_learner)
 
 from agents.flat_sac import flat_sac_config  # noqa: E402
 from agents.tsac import TsacConfig  # noqa: E402
@@ -144,6 +145,7 @@ def cases(device: str) -> dict[str, object]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--updates", type=int, default=100, help="timed updates per case (default 100)")
+    add_timing_arguments(parser)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
     parser.add_argument("--json", action="store_true")
@@ -155,7 +157,7 @@ def main() -> None:
 
     updates = cases(device)
     for update in updates.values():  # past the lazy set-up (and, on CUDA, the graph capture)
-        for _ in range(8):
+        for _ in range(args.warmup):
             update()
     sync()
     flops, replays = {}, {}
@@ -166,7 +168,7 @@ def main() -> None:
             raise RuntimeError(f"{name}: the replay counts {replay_flops} FLOPs, the update {flops[name]}")
     # One round robin over updates and replays alike: the VM's speed drifts within minutes.
     rates = interleaved_rates(updates | {f"{name} [matmuls]": run for name, run in replays.items()}, args.updates,
-                              sync=sync)
+                              rounds=args.rounds, sync=sync, warmup=args.warmup)
     update_rate = {name: rates[name] for name in updates}
     replay_rate = {name: rates[f"{name} [matmuls]"] for name in updates}
     rows = {}

@@ -139,12 +139,14 @@ def project_learner(config: TsacConfig, device: str = "cpu") -> TsacLearner:
     return learner
 
 
-def interleaved_rates(cases: dict, updates: int, rounds: int = 10, sync=lambda: None) -> dict[str, float]:
+def interleaved_rates(cases: dict, updates: int, rounds: int = 10, sync=lambda: None,
+                      warmup: int = 8) -> dict[str, float]:
     """Updates/s of each case, timed in `rounds` interleaved blocks of updates/rounds each
     (round robin over the cases, so a drift of the machine's speed hits all of them alike);
-    the median block rate per case. Each block ends with `sync()` (the GPU's queue drained)."""
+    the median block rate per case, after `warmup` untimed updates of each. Each block ends
+    with `sync()` (the GPU's queue drained)."""
     for update in cases.values():
-        for _ in range(8):  # on CUDA: a graphed learner's side-stream warm-ups and its capture
+        for _ in range(warmup):  # on CUDA: a graphed learner's side-stream warm-ups and its capture
             update()
     per_block = max(updates // rounds, 1)
     samples: dict[str, list[float]] = {name: [] for name in cases}
@@ -158,9 +160,17 @@ def interleaved_rates(cases: dict, updates: int, rounds: int = 10, sync=lambda: 
     return {name: float(statistics.median(v)) for name, v in samples.items()}
 
 
+def add_timing_arguments(parser: argparse.ArgumentParser) -> None:
+    """--rounds and --warmup of `interleaved_rates` (small ones for a quick check that the script runs)."""
+    parser.add_argument("--rounds", type=int, default=10, help="interleaved timing blocks per case (default 10)")
+    parser.add_argument("--warmup", type=int, default=8, help="untimed updates of each case first (default 8)")
+
+
 def benchmark_device(parser: argparse.ArgumentParser, args: argparse.Namespace) -> str:
     """`--device` resolved (one parser error where it is absent), torch on `--threads`
     threads, seeded: the set-up the learner benchmarks share."""
+    if args.rounds < 1 or args.warmup < 1:
+        parser.error(f"--rounds and --warmup must be >= 1, got {args.rounds} and {args.warmup}")
     try:
         device = str(resolve_device(args.device))
     except ValueError as exc:
@@ -173,6 +183,7 @@ def benchmark_device(parser: argparse.ArgumentParser, args: argparse.Namespace) 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--updates", type=int, default=200)
+    add_timing_arguments(parser)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--device", choices=("cpu", "cuda"), default="cpu", help="where every case runs (default cpu)")
     parser.add_argument("--json", action="store_true")
@@ -199,7 +210,7 @@ def main() -> None:
     updates["tsac literal, 50 MC, initial beta (bfloat16)"] = ours(literal)
     updates["tsac literal, 50 MC, beta 0.5 (bfloat16)"] = ours(replace(literal, fixed_beta=0.5))
     sync = torch.cuda.synchronize if device.startswith("cuda") else (lambda: None)
-    cases = interleaved_rates(updates, args.updates, sync=sync)
+    cases = interleaved_rates(updates, args.updates, rounds=args.rounds, sync=sync, warmup=args.warmup)
     reference = cases["reference eager SAC"]
     if args.json:
         print(json.dumps({"updates_per_s": cases, "ratio_to_reference": {k: v / reference for k, v in cases.items()}}))

@@ -122,8 +122,15 @@ def commit_checkpoint(checkpoints: Path, name: str, fill, keep: int = 2) -> Path
     checkpoints = Path(checkpoints)
     final, tmp = checkpoints / name, checkpoints / f".tmp-{name}-{os.getpid()}"
     shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    fill(tmp)
+    try:
+        tmp.mkdir(parents=True)
+        fill(tmp)
+    except OSError as exc:  # a full disk, a quota: the files already there stay as they were
+        shutil.rmtree(tmp, ignore_errors=True)
+        previous = latest_checkpoint(checkpoints) if (checkpoints / LATEST).is_file() else None
+        kept = f"the previous one, {previous.name}, is intact" if previous else "no checkpoint was there before"
+        raise CheckpointError(f"could not write checkpoint {final} ({exc.strerror or exc}: {exc.filename or tmp}); "
+                              f"{kept}") from None
     shutil.rmtree(final, ignore_errors=True)
     os.replace(tmp, final)
     fsync_dir(checkpoints)

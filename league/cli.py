@@ -4,6 +4,7 @@
     league train --task hit|defend|game ...           train on one task against a fixed opponent
     league play A B [--steps N] [--video out.mp4]     a match between two agents
     league tournament [--agents all|A,B,...]          round robin with ratings
+    league robustness AGENT [--opponent O]            its goal difference across table conditions
     league experiment list | run NAME [--budget N] | report DIR   the thesis's studies
     league status | pool list | zoo list | plot RUN_DIR | cnpb train|eval
 
@@ -105,6 +106,11 @@ def _play(args: argparse.Namespace) -> int:
     env = EnvConfig(physics=PhysicsProfile(args.physics), render_width=width, render_height=height,
                     render_camera=args.camera, opponent_ee_in_obs=args.opponent_ee)
     try:
+        env = _with_condition(env, args)
+    except ValueError as error:
+        print(f"league play: error: {error}", file=sys.stderr)
+        return 2
+    try:
         config = MatchConfig(steps=args.steps, seed=args.seed, video_path=args.video, snapshot_path=args.snapshot,
                              snapshot_step=args.snapshot_step, env=env)
     except ValueError as error:
@@ -115,7 +121,8 @@ def _play(args: argparse.Namespace) -> int:
     switches = {side: agent.policy.switches for side, agent in (("home", home), ("away", away))
                 if hasattr(getattr(agent, "policy", None), "switches")}
     if args.json:
-        extra = {"seed": args.seed, "steps_per_s": result.steps_per_s, "physics": args.physics, "opponent_ee": args.opponent_ee,
+        extra = {"seed": args.seed, "steps_per_s": result.steps_per_s, "physics": env.physics.value,
+                 "condition": args.condition or "nominal", "opponent_ee": args.opponent_ee,
                  "acting": acting.value if switches else None,
                  "option_switches": switches}
         print(json.dumps(asdict(result) | extra, indent=2))
@@ -187,7 +194,7 @@ def _tournament(args: argparse.Namespace) -> int:
         check_agents(names)
         config = TournamentConfig(agents=names, steps=args.steps, seeds=args.seeds, workers=args.workers,
                                   out=args.out, executor="local" if args.local else "ray",
-                                  env=EnvConfig(physics=PhysicsProfile(args.physics)),
+                                  env=_with_condition(EnvConfig(physics=PhysicsProfile(args.physics)), args),
                                   **({"acting": args.acting} if args.acting else {}))
     except ValueError as error:
         print(f"league tournament: error: {error}", file=sys.stderr)
@@ -211,6 +218,45 @@ def _tournament(args: argparse.Namespace) -> int:
     print((config.out / "table.md").read_text())
     print(f"wrote {config.out}/games.csv, ratings.csv, table.md and 4 plots ({len(rows)} games)")
     return 0 if len(table) else 1
+
+
+def _with_condition(env, args: argparse.Namespace):
+    """`env` under --condition (both sides observe it), which must agree with --physics."""
+    if args.condition is None:
+        return env
+    from league.conditions import condition
+
+    named = condition(args.condition)
+    if args.physics != "challenge" and named.physics.value != args.physics:
+        raise ValueError(f"--condition {args.condition} plays the {named.physics.value} table; drop --physics {args.physics}")
+    return named.env_config(env, ("home", "away"))
+
+
+def _robustness(args: argparse.Namespace) -> int:
+    from league.robustness import RobustnessConfig, run_robustness, table_markdown, write_report
+
+    try:
+        config = RobustnessConfig(agent=args.agent, opponent=args.opponent, conditions=args.conditions,
+                                  steps=args.steps, seeds=args.seeds, workers=args.workers, out=args.out,
+                                  executor="local" if args.local else "ray", observed=args.observed,
+                                  **({"acting": args.acting} if args.acting else {}))
+    except ValueError as error:
+        print(f"league robustness: error: {error}", file=sys.stderr)
+        return 2
+    from tqdm import tqdm
+
+    bar = tqdm(total=len(config.conditions) * len(config.seeds), unit="match", desc="robustness")
+    try:
+        rows = run_robustness(config, lambda done, total: bar.update(done))
+    except ValueError as error:  # an unknown agent, or a folder of other settings
+        bar.close()
+        print(f"league robustness: error: {error}", file=sys.stderr)
+        return 2
+    bar.close()
+    results = write_report(config, rows)
+    print(table_markdown(results, config.agent, config.opponent))
+    print(f"wrote {config.out}/games.csv, summary.csv, table.md and robustness.png ({len(rows)} matches)")
+    return 0
 
 
 def _demo_config(args: argparse.Namespace, base: dict | None = None):
@@ -261,6 +307,10 @@ def _train(args: argparse.Namespace) -> int:
         print(f"\ninterrupted at {trainer.env_steps} steps; checkpoint saved, continue with "
               f"league train --resume {config.run_dir}", file=sys.stderr)
         return 130
+    except (OSError, CheckpointError) as error:
+        print(f"\nleague train: error: {_io_error_text(error)}; continue from the last checkpoint with "
+              f"league train --resume {config.run_dir}", file=sys.stderr)
+        return 1
     print(summary_line(row))
     print(f"wrote {config.run_dir}/episodes.csv, epochs.csv, checkpoints/ ({trainer.episodes} episodes)")
     return 0
@@ -331,6 +381,7 @@ def _guard_config(args: argparse.Namespace, base: dict | None = None):
 
 
 def _start(args: argparse.Namespace) -> int:
+    from checkpoints.files import CheckpointError
     from league.pool import PoolError
     from league.service import League, LeagueError, resume_league_config, start_ray
 
@@ -396,6 +447,11 @@ def _start(args: argparse.Namespace) -> int:
             print(f"\nstopped: checkpoint saved at epoch {league.epoch} + {league.epoch_steps} steps; "
                   f"continue with league start --resume --run-dir {config.run_dir}", file=sys.stderr)
             return 130
+        except (OSError, CheckpointError, PoolError) as error:  # a full disk at an epoch's end
+            bar.close()
+            print(f"\nleague start: error: {_io_error_text(error)}; continue from the last checkpoint with "
+                  f"league start --resume --run-dir {config.run_dir}", file=sys.stderr)
+            return 1
         bar.close()
         print(f"done: {league.epoch} epochs; see league status --run-dir {config.run_dir}")
         return 0
@@ -404,6 +460,13 @@ def _start(args: argparse.Namespace) -> int:
             import ray
 
             ray.shutdown()
+
+
+def _io_error_text(error: Exception) -> str:
+    """One line for a failed write: what failed and on which file."""
+    if isinstance(error, OSError) and not isinstance(error, FileExistsError):
+        return f"{error.strerror or error}: {error.filename}" if error.filename else str(error.strerror or error)
+    return str(error)
 
 
 def _stop_cleanly_on_sigterm() -> None:
@@ -595,6 +658,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     commands = {"play": _play, "tournament": _tournament, "train": _train, "plot": _plot, "start": _start,
                 "status": _status, "pool": _pool, "zoo": _zoo, "cnpb": _cnpb, "export-challenge": _export_challenge,
+                "robustness": _robustness,
                 "experiment": _experiment}
     try:
         code = commands[args.command](args)

@@ -133,6 +133,28 @@ def _widths(text: str) -> tuple[int, ...]:
     return widths
 
 
+def _seed_list(text: str) -> tuple[int, ...]:
+    try:
+        seeds = tuple(int(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated seeds like 0,1,2, got {text!r}") from None
+    if min(seeds) < 0 or len(set(seeds)) != len(seeds):
+        raise argparse.ArgumentTypeError(f"seeds must be >= 0 and differ, got {text!r}")
+    return seeds
+
+
+def _conditions(text: str) -> tuple[str, ...]:
+    from league.conditions import CONDITIONS
+
+    names = tuple(x.strip() for x in text.split(","))
+    unknown = [n for n in names if n not in CONDITIONS]
+    if unknown:
+        raise argparse.ArgumentTypeError(f"unknown condition {unknown[0]!r}; known: {', '.join(CONDITIONS)}")
+    if "nominal" not in names or len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(f"the conditions must include nominal, each once, got {text!r}")
+    return names
+
+
 def _add_reward_flags(group) -> None:
     group.add_argument("--fault-reward", type=_penalty, default=None, metavar="R",
                        help="reward when the learner faults, e.g. -66.7 (a third of a goal, the 2023 "
@@ -247,7 +269,10 @@ def build_parser() -> argparse.ArgumentParser:
     from league.pool import Sampling, WinBy
     from league.service import PRESETS, RECIPES
 
+    from league.conditions import CONDITIONS, JUDGED
+
     acting_choices = tuple(m.value for m in ActingMode)
+    condition_choices = tuple(CONDITIONS)
     physics_choices = tuple(p.value for p in PhysicsProfile)
     fast, skills = RECIPES["fast"], RECIPES["skills"]
 
@@ -280,6 +305,9 @@ def build_parser() -> argparse.ArgumentParser:
     match.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the env and agents")
     match.add_argument("--physics", choices=physics_choices, default=PhysicsProfile.CHALLENGE.value,
                        help="the table's physics profile (default challenge: the 2023 challenge simulator's)")
+    match.add_argument("--condition", choices=condition_choices, default=None,
+                       help="a named table condition for both sides (league robustness --help lists them; "
+                            "'real-table' sets --physics)")
     match.add_argument("--opponent-ee", action="store_true",
                        help="observations carry the opponent's end-effector (23 floats, as the 2023 challenge's): "
                             "the baseline aims past the defender; other agents see the 20 floats as always")
@@ -319,12 +347,40 @@ def build_parser() -> argparse.ArgumentParser:
     games.add_argument("--seeds", type=_positive_int, default=3, metavar="K", help="seeds per pair")
     games.add_argument("--physics", choices=physics_choices, default=PhysicsProfile.CHALLENGE.value,
                        help="the table's physics profile")
+    games.add_argument("--condition", choices=condition_choices, default=None,
+                       help="a named table condition for every game, both sides (see league robustness --help)")
     games.add_argument("--acting", choices=acting_choices, default=None,
                        help="how learned agents act (default mean; see league play --help)")
     run = tour.add_argument_group("run")
     run.add_argument("--workers", type=_positive_int, default=2, metavar="W", help="games in parallel")
     run.add_argument("--local", action="store_true", help="play in-process instead of on Ray")
     run.add_argument("--out", type=Path, default=Path("tournament"), metavar="DIR", help="output folder")
+
+    robust = _command(
+        commands, "robustness", "an agent's goal difference against one opponent across table conditions",
+        "Play the agent (at home) against --opponent for each condition and seed, and report its goal difference "
+        "a match with a 90 % interval (goals and concedes as Poisson counts) and the share of the nominal one it "
+        "keeps. The observation's noise and delay act on the agent's view only (--observed both: on both). "
+        "Writes games.csv (resumable), summary.csv, table.md and robustness.png. Conditions: "
+        + "; ".join(f"{c.name}: {c.what}" for c in CONDITIONS.values()) + ".",
+        "league robustness zoo:tsac-skills-prior-22k --opponent baseline-weak --steps 30000 --seeds 0,1,2")
+    robust.add_argument("agent", help="the judged agent (a name, zoo:NAME, a checkpoint or run path)")
+    judged = robust.add_argument_group("matches")
+    judged.add_argument("--opponent", default="baseline-weak", metavar="NAME", help="its opponent (default baseline-weak)")
+    judged.add_argument("--conditions", type=_conditions, default=JUDGED, metavar="C,C,...",
+                        help=f"conditions to play, 'nominal' among them (default {','.join(JUDGED)}; 'all' is "
+                             "every departure at once)")
+    judged.add_argument("--steps", type=_positive_int, default=120_000, metavar="N",
+                        help="control steps a match (default 120000, the thesis's 40 minutes)")
+    judged.add_argument("--seeds", type=_seed_list, default=(0, 1, 2), metavar="S,S,...", help="match seeds (default 0,1,2)")
+    judged.add_argument("--observed", choices=("agent", "both"), default="agent",
+                        help="whose observation the noise and delay act on (default agent)")
+    judged.add_argument("--acting", choices=acting_choices, default=None,
+                        help="how learned agents act (default mean; see league play --help)")
+    where = robust.add_argument_group("run")
+    where.add_argument("--workers", type=_positive_int, default=2, metavar="W", help="matches in parallel")
+    where.add_argument("--local", action="store_true", help="play in-process instead of on Ray")
+    where.add_argument("--out", type=Path, default=Path("robustness"), metavar="DIR", help="output folder")
 
     train = _command(
         commands, "train", "train a learned agent on a task against a fixed opponent",

@@ -162,36 +162,45 @@ def run_tournament(config: TournamentConfig, progress=None) -> list[dict]:
     check_agents(config.agents)
     config.out.mkdir(parents=True, exist_ok=True)
     games = CsvLog(config.out / "games.csv", COLUMNS)
-    finished = games.rows()
-    check_resumable(games.path, finished, config.acting, env_version(config.env))
-    done = {row["game_id"] for row in finished}
+    played = games.rows()
+    check_resumable(games.path, played, config.acting, env_version(config.env))
+    done = {row["game_id"] for row in played}
     todo = [spec for spec in schedule(config) if spec.game_id not in done]
     if progress is not None:
         progress(len(done), len(done) + len(todo))
-    if config.executor == "local":
-        for spec in todo:
-            games.append(play_game(spec, config.steps, config.env, config.acting))
-            if progress is not None:
-                progress(1, None)
-    else:
-        _run_on_ray(config, todo, games, progress)
+
+    def finished(index: int, row: dict) -> None:
+        games.append(row)
+        if progress is not None:
+            progress(1, None)
+
+    play_games([(spec, config.steps, config.env, config.acting) for spec in todo], config.executor, config.workers,
+               finished)
     return games.rows()
 
 
-def _run_on_ray(config: TournamentConfig, todo: list[GameSpec], games: CsvLog, progress) -> None:
+Job = tuple[GameSpec, int, EnvConfig, str]
+"""A game to play: its spec, steps, table and acting mode (`play_game`'s arguments)."""
+
+
+def play_games(jobs: list[Job], executor: str, workers: int, finished) -> None:
+    """Play every job's game, in-process (`executor="local"`) or as Ray tasks (a Ray already
+    joined, RAY_ADDRESS's, or a local one of `workers` CPUs); `finished(index, row)` as each ends."""
+    if executor == "local":
+        for index, job in enumerate(jobs):
+            finished(index, play_game(*job))
+        return
     import ray
 
     started_here = not ray.is_initialized()
-    if started_here:  # RAY_ADDRESS joins that cluster, else a local Ray of `workers` CPUs
-        init_ray(num_cpus=config.workers, dashboard=False)
+    if started_here:
+        init_ray(num_cpus=workers, dashboard=False)
     try:
         remote = ray.remote(num_cpus=1, max_retries=1)(play_game)
-        pending = [remote.remote(spec, config.steps, config.env, config.acting) for spec in todo]
+        pending = {remote.remote(*job): index for index, job in enumerate(jobs)}
         while pending:
-            finished, pending = ray.wait(pending, num_returns=1)
-            games.append(ray.get(finished[0]))
-            if progress is not None:
-                progress(1, None)
+            (ref,), _ = ray.wait(list(pending), num_returns=1)
+            finished(pending.pop(ref), ray.get(ref))
     finally:
         if started_here:
             ray.shutdown()

@@ -54,3 +54,18 @@ def ray_cluster(tmp_path_factory):
     yield cluster
     ray.shutdown()
     cluster.shutdown()
+
+
+def sizes(small, full) -> list:
+    """Parametrize a test's size: `small` in the default run, `full` behind `-m slow` (the same
+    behaviour checked on more play, where the default run's time would not allow it)."""
+    return [pytest.param(small, id=f"small-{small}"), pytest.param(full, id=f"full-{full}", marks=pytest.mark.slow)]
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under pytest-xdist (`--dist loadgroup`), the tests that start or join a Ray run on one
+    worker, one after another: two Rays started side by side on one machine can pick the same
+    port, and each already spreads over the cores."""
+    for item in items:
+        if "ray_cluster" in getattr(item, "fixturenames", ()) or "_ray" in item.name:
+            item.add_marker(pytest.mark.xdist_group("ray"))

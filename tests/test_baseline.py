@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from agents import HoldAgent, make_agent
+from conftest import sizes
 from agents.baseline import WEAK_SKILL, BaselineAgent, BaselineConfig, BaselineSkill, Mode
 from agents.baseline.planner import shot_directions
 from envs import AirHockeyParallelEnv
@@ -95,7 +96,9 @@ def test_a_defence_that_misjudges_its_line_lets_shots_through():
     misjudging = BaselineAgent(BaselineConfig(skill=BaselineSkill(defend_error_m=0.10)))
     conceded, violations = _bank_shots_conceded(misjudging, 2.0)
     assert exact <= 1 and conceded >= exact + 4 and violations == 0, (exact, conceded)
-    assert _bank_shots_conceded(misjudging, 2.0)[0] == conceded  # the same seeds, the same draws
+    # The same seeds, the same draws: the first 6 shots again, alone.
+    assert _bank_shots_conceded(misjudging, 2.0, shots=6) == _bank_shots_conceded(
+        BaselineAgent(BaselineConfig(skill=BaselineSkill(defend_error_m=0.10))), 2.0, shots=6)
     with pytest.raises(ValueError):
         BaselineSkill(defend_error_m=-0.01)
 
@@ -129,12 +132,13 @@ def test_baseline_scores_against_hold_when_it_serves():
     assert sum(r["violations"] for r in results) == 0
 
 
-def test_baseline_against_itself_is_safe_clean_and_does_not_chatter():
-    """20 episodes, serves alternating. Goals are rare (0 here; 1 in 200 seeded episodes, 1 in a
+@pytest.mark.parametrize("episodes", sizes(6, 20))
+def test_baseline_against_itself_is_safe_clean_and_does_not_chatter(episodes):
+    """Serves alternating. Goals are rare (0 in 20 episodes; 1 in 200 seeded episodes, 1 in a
     40-minute match): its defence stops its own shots, see the test above and the README."""
-    results = _episodes(BaselineAgent(), BaselineAgent(), 20, alternate_serve=True)
+    results = _episodes(BaselineAgent(), BaselineAgent(), episodes, alternate_serve=True)
     faults = sum(r["faulter"] is not None for r in results)
-    assert faults < 4, faults  # < 20 % of episodes
+    assert faults * 5 < episodes, faults  # < 20 % of episodes
     assert sum(r["violations"] for r in results) == 0
     # Hysteresis: at most one switch per 15 steps (0.3 s), and in practice far fewer.
     assert max(r["mode_changes_per_s"] for r in results) <= 2.0

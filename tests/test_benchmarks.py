@@ -30,12 +30,12 @@ TINY: dict[str, list[str]] = {
     "env_throughput.py": ["--steps", "100", "--repeats", "1", "--json"],
     "league_throughput.py": ["--steps", "256", "--workers", "1", "--updates", "4", "--learner-threads", "1",
                              "--json"],
-    "learner_roofline.py": ["--updates", "10", "--threads", "1", "--json"],
-    "learner_update.py": ["--updates", "10", "--threads", "1", "--json"],
+    "learner_roofline.py": ["--updates", "1", "--rounds", "1", "--warmup", "1", "--threads", "1", "--json"],
+    "learner_update.py": ["--updates", "1", "--rounds", "1", "--warmup", "1", "--threads", "1", "--json"],
     "physics_fidelity.py": ["--profile", "challenge", "--json"],
     "rllib_vs_league.py": ["--steps", "256", "--workers", "1", "--learners", "sac", "--json"],
     "skills_low_level.py": ["--steps", "60", "--seeds", "0", "--json"],
-    "termination_value.py": ["{run}", "--states", "64", "--reference", "50", "--json"],
+    "termination_value.py": ["{run}", "--states", "16", "--reference", "8", "--json"],
     "video_recording.py": ["--steps", "30", "--size", "160x120", "--json"],
 }
 """The arguments of each script's tiny run ({run}: a trained run's folder)."""

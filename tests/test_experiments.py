@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from conftest import sizes
 from league.cli import main
 from league.experiments import EXPERIMENTS, THESIS_BUDGET, Budget, ExperimentConfig, ExperimentError, ExperimentRun, scaled
 from league.experiments.catalog import Arm, Claim
@@ -144,12 +145,18 @@ def test_every_claim_of_the_catalog_names_its_arms():
 
 
 # ---------------------------------------------------------------- end to end
-@pytest.fixture(scope="module")
-def every_experiment(tmp_path_factory):
-    """All six experiments, short, into one output folder; the log of each."""
+SHARING = ("hrl-vs-flat", "beta", "low-levels")
+"""The default run's experiments: every kind of arm (TSAC, flat SAC, fixed betas, CNP-B, the
+skills) and arms shared between them; all six, with the self-learning arms and the tournament
+of play-games, run with -m slow."""
+
+
+@pytest.fixture(scope="module", params=sizes(SHARING, tuple(EXPERIMENTS)))
+def every_experiment(tmp_path_factory, request):
+    """The experiments, short, into one output folder; the log of each."""
     out = tmp_path_factory.mktemp("experiments")
     logs = {}
-    for name in EXPERIMENTS:
+    for name in request.param:
         lines = []
         run = ExperimentRun.open(name, out, resume=False, config=ExperimentConfig(name, out=out, **SHORT),
                                  log=lines.append)
@@ -159,8 +166,9 @@ def every_experiment(tmp_path_factory):
 
 
 def test_every_experiment_writes_its_figures_tables_and_claims(every_experiment):
-    out, _ = every_experiment
-    for name, exp in EXPERIMENTS.items():
+    out, logs = every_experiment
+    for name in logs:
+        exp = EXPERIMENTS[name]
         folder = out / name
         for figure in exp.figures:
             assert (folder / f"{figure.id}.png").stat().st_size > 1000, (name, figure.id)
@@ -188,11 +196,14 @@ def test_every_experiment_writes_its_figures_tables_and_claims(every_experiment)
 
 def test_experiments_share_arms_and_do_not_redo_them(every_experiment):
     out, logs = every_experiment
-    assert len(list((out / "arms").iterdir())) == 12  # six presets, three fixed betas, flat SAC, CNP-B, skills
+    # six presets, three fixed betas, flat SAC, CNP-B, skills; of them the default run's:
+    # TSAC (OCAD) = learned beta = ATACOM, flat SAC, three fixed betas, CNP-B, skills.
+    assert len(list((out / "arms").iterdir())) == (12 if "play-games" in logs else 7)
     assert any("TSAC (OCAD)" in line and "started" in line for line in logs["hrl-vs-flat"])
     assert any("learned beta" in line and "done before, not redone" in line for line in logs["beta"])
-    assert all("started" not in line for line in logs["play-games"] if line.startswith("["))
     assert any("ATACOM" in line and "done before" in line for line in logs["low-levels"])
+    if "play-games" in logs:
+        assert all("started" not in line for line in logs["play-games"] if line.startswith("["))
 
 
 def test_the_learned_beta_is_measured_on_the_replay(every_experiment):
@@ -209,7 +220,9 @@ def test_the_learned_beta_is_measured_on_the_replay(every_experiment):
 def test_the_tournament_plays_every_pairing_both_sides(every_experiment):
     from league.tournament import read_games
 
-    out, _ = every_experiment
+    out, logs = every_experiment
+    if "play-games" not in logs:
+        pytest.skip("play-games runs with -m slow (its six self-learning arms)")
     games = read_games(out / "play-games" / "tournament" / "games.csv")
     assert len(games) == 21 * 2  # seven agents (six and the baseline), one seed, both sides
     assert {int(g["steps"]) for g in games} == {100}
@@ -217,7 +230,7 @@ def test_the_tournament_plays_every_pairing_both_sides(every_experiment):
 
 
 def test_a_report_is_rewritten_from_the_files_alone(every_experiment, capsys):
-    out, _ = every_experiment
+    out, logs = every_experiment
     claims = out / "beta" / "claims.csv"
     before = claims.read_text()
     claims.unlink()
@@ -225,7 +238,7 @@ def test_a_report_is_rewritten_from_the_files_alone(every_experiment, capsys):
     assert claims.read_text() == before
     capsys.readouterr()
     assert main(["experiment", "report", str(out)]) == 0
-    assert capsys.readouterr().out.count("wrote") == len(EXPERIMENTS)
+    assert capsys.readouterr().out.count("wrote") == len(logs)
 
 
 def ctrl_c_at_first_epoch():

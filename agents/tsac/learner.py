@@ -600,7 +600,7 @@ class TsacLearner:
             learner.generator.set_state(rng)
         for name, opt in learner._optimizers().items():
             try:
-                load_optimizer_state(name, opt, tensors, state["optimizers"][name])
+                load_optimizer_state(name, opt, tensors, state["optimizers"][name], source=str(path))
             except (KeyError, ValueError) as exc:
                 raise CheckpointError(f"checkpoint file {path}: optimiser {name} does not load ({exc})") from None
         learner.steps_seen = int(state["steps_seen"])
