@@ -353,7 +353,7 @@ def _league_config(args: argparse.Namespace):
     fixed = args.fixed.split(",") if args.fixed is not None else recipe.get("fixed", ["baseline"])
     config = LeagueConfig(run_dir=args.run_dir, pool_size=args.pool_size, preset=args.preset, epochs=epochs,
                           steps_per_epoch=args.steps_per_epoch or recipe.get("steps_per_epoch", 20_000),
-                          workers=args.workers, local=args.local,
+                          workers=args.workers, local=args.local, condition=args.condition,
                           address=args.address, sampling=Sampling(args.sampling or recipe.get("sampling", "uniform")),
                           win_by=WinBy(args.win_by or recipe.get("win_by", "result")),
                           win_rate_prior_games=args.win_rate_prior,

@@ -436,6 +436,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="SL presets: epochs against the baseline only before the pool joins (default: the "
                              f"thesis's 100, or half of --epochs when that is less; --preset fast: {fast['pretrain_epochs']})")
     recipe.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the run")
+    recipe.add_argument("--condition", choices=condition_choices, default="nominal",
+                        help="the table the workers play, evaluation included: training for it (see league "
+                             "robustness --help; the observation's noise and delay on the learner's side)")
     opponents = start.add_argument_group("opponents and pool")
     opponents.add_argument("--pool-size", type=_positive_int, default=4, metavar="N",
                            help="learner snapshots kept in the pool (the thesis's opponent buffer)")

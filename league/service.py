@@ -186,6 +186,9 @@ class LeagueConfig:
     """Guarded progress (`league.guard`): the evaluation's seeds judged against the start and
     the best epoch, the best policy kept (`run_dir/best`), a regression rolled back."""
     horizon: int = 600
+    condition: str = "nominal"
+    """The table the workers play (`league.conditions`: physics, randomisation; the observation's
+    noise and delay on the learner's side), the evaluation included: training for it."""
     algo: str = "tsac"
     """The learner's algorithm (`agents.algorithms`)."""
     learner: TsacConfig = field(default_factory=TsacConfig)
@@ -228,6 +231,9 @@ class LeagueConfig:
         if not 0.0 <= self.win_rate_prior_games < float("inf"):
             raise ValueError(f"win_rate_prior_games must be finite and >= 0, got {self.win_rate_prior_games}")
         algorithm(self.algo)  # an unknown algorithm is a ValueError here
+        from league.conditions import condition
+
+        condition(self.condition)  # an unknown condition too
         resolve_device(self.device)  # an unknown or absent device too
         check_demos(self.demos, self.algo, self.learner)
         if BASELINE_ID not in self.fixed:
@@ -389,10 +395,11 @@ class League:
         cfg = self.config
         learner_json = self.algorithm.config_to_json(self.learner.config)
         if cfg.local:
-            self.executor = LocalExecutor(cfg.workers, learner_json, cfg.horizon, kind=cfg.algo)
+            self.executor = LocalExecutor(cfg.workers, learner_json, cfg.horizon, kind=cfg.algo,
+                                          condition=cfg.condition)
         else:
             self.executor = RayExecutor(cfg.workers, learner_json, cfg.horizon, run_name=self.run_dir.name,
-                                        cpus=cfg.worker_cpus, kind=cfg.algo)
+                                        cpus=cfg.worker_cpus, kind=cfg.algo, condition=cfg.condition)
         self.worker_version = [-1] * cfg.workers
         self._publish()
 

@@ -72,10 +72,12 @@ class WorkerResult(NamedTuple):
 
 
 class MatchWorker:
-    def __init__(self, index: int, learner_config: dict, horizon: int = 600, kind: str = "tsac") -> None:
+    def __init__(self, index: int, learner_config: dict, horizon: int = 600, kind: str = "tsac",
+                 condition: str = "nominal") -> None:
         from agents.algorithms import algorithm
         from envs.parallel_env import EnvConfig
         from envs.tasks import AirHockeyTaskEnv, Task, TaskConfig
+        from league.conditions import condition as named_condition
 
         torch.set_num_threads(1)
         self.index = index
@@ -84,6 +86,8 @@ class MatchWorker:
         self._acting = algo.acting(self.config, name="learner")
         self.policy, self.agent = self._acting.policy, self._acting.agent
         env = EnvConfig(horizon=horizon, opponent_ee_in_obs=self.config.observes_opponent_ee)
+        # The table under `condition`; its noise and delay on the learner's side (home) only.
+        env = named_condition(condition).env_config(env, ("home",))
         self.env = AirHockeyTaskEnv(TaskConfig(task=Task.GAME, env=env), opponent=None)
         self.version = -1
         self._opponents: dict[str, object] = {}
@@ -144,8 +148,9 @@ class MatchWorker:
 class LocalExecutor:
     """Workers in this process, called one at a time (deterministic, easy to debug)."""
 
-    def __init__(self, n_workers: int, learner_config: dict, horizon: int, kind: str = "tsac") -> None:
-        self.workers = [MatchWorker(i, learner_config, horizon, kind) for i in range(n_workers)]
+    def __init__(self, n_workers: int, learner_config: dict, horizon: int, kind: str = "tsac",
+                 condition: str = "nominal") -> None:
+        self.workers = [MatchWorker(i, learner_config, horizon, kind, condition) for i in range(n_workers)]
         self._pending: list[tuple[int, dict]] = []
         self.failures = 0
 
@@ -171,13 +176,13 @@ class RayExecutor:
     max_restarts, takes the next call) and is counted in `failures`."""
 
     def __init__(self, n_workers: int, learner_config: dict, horizon: int, run_name: str, cpus: float,
-                 max_restarts: int = 3, kind: str = "tsac") -> None:
+                 max_restarts: int = 3, kind: str = "tsac", condition: str = "nominal") -> None:
         import ray
 
         remote = ray.remote(MatchWorker)
         self.actors = [
             remote.options(name=f"league-{run_name}-worker-{i}", num_cpus=cpus, max_restarts=max_restarts,
-                           max_task_retries=0).remote(i, learner_config, horizon, kind)
+                           max_task_retries=0).remote(i, learner_config, horizon, kind, condition)
             for i in range(n_workers)
         ]
         ray.get([a.ping.remote() for a in self.actors])

@@ -10,6 +10,7 @@ import pytest
 import torch
 
 from agents.learned import load_learned_agent
+from conftest import sizes
 from agents.rl.networks import SquashedGaussianActor, TerminationNet
 from agents.simple import HoldAgent
 from agents.tsac import EVAL_MODE, ActingMode, TsacConfig, TsacOptionPolicy
@@ -61,11 +62,12 @@ def switches_per_s(mode: ActingMode, steps: int = 3000) -> float:
     return agent.policy.switches / (steps * 0.02)
 
 
-def test_evaluation_switches_options_at_the_trained_rate():
+@pytest.mark.parametrize("steps", sizes(1000, 3000))
+def test_evaluation_switches_options_at_the_trained_rate(steps):
     """On a trained checkpoint, against the opponent it was trained on: evaluation (`EVAL_MODE`)
     switches options within a factor of 2 of training's rate (`ActingMode.SAMPLE`)."""
-    trained = switches_per_s(ActingMode.SAMPLE)
-    evaluation = switches_per_s(EVAL_MODE)
+    trained = switches_per_s(ActingMode.SAMPLE, steps)
+    evaluation = switches_per_s(EVAL_MODE, steps)
     print(f"option switches per s: training {trained:.2f}, evaluation {evaluation:.2f}")
     assert trained > 0.5  # the learned termination is alive
     assert 0.5 <= evaluation / trained <= 2.0

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from agents import HoldAgent
+from conftest import sizes
 from controllers.atacom import AtacomConfig, AtacomController, constraint_jacobian, tangent_basis
 from controllers.constraints import POSITION_INEQUALITY_ROWS, evaluate
 from controllers.kinematics import ArmKinematics
@@ -55,9 +56,11 @@ def _env():
     return AirHockeyParallelEnv(EnvConfig(sim=SimConfig(rules=rules), horizon=10**6))
 
 
-def test_driving_toward_1000_targets_never_violates_a_constraint_and_reaches_them():
-    """200 held targets (1 s each) and 800 that switch every step, half of them outside the
-    option box. Zero violations on the observed state throughout.
+@pytest.mark.parametrize("held", sizes(50, 200))
+def test_driving_toward_targets_never_violates_a_constraint_and_reaches_them(held):
+    """`held` targets held 1 s each, then 4 x as many that switch every step, half of them
+    outside the option box (1,000 in all in the full run). Zero violations on the observed
+    state throughout.
 
     Reachable, for the 1 s reach check, means: inside the option box, within 1.25 m of the
     base axis (beyond, the arm is close to full extension and near-singular), and at most
@@ -82,7 +85,7 @@ def test_driving_toward_1000_targets_never_violates_a_constraint_and_reaches_the
         assert env.agents, infos["home"]["outcome"]
 
     reach_steps = []
-    for _ in range(200):
+    for _ in range(held):
         ee = env.sim.site_pos_robot("ee")[0, :2]
         while True:
             target = np.array([rng.uniform(0.61, 1.31), rng.uniform(-0.45, 0.45)])
@@ -94,7 +97,7 @@ def test_driving_toward_1000_targets_never_violates_a_constraint_and_reaches_the
             if reached is None and np.linalg.norm(env.sim.site_pos_robot("ee")[0, :2] - target) < 0.02:
                 reached = k + 1
         reach_steps.append(reached)
-    for i in range(800):
+    for i in range(4 * held):
         if i % 2:
             target = np.array([rng.uniform(-1.0, 3.0), rng.uniform(-1.5, 1.5)])  # far outside the box
         else:

@@ -4,7 +4,7 @@ A benchmark is run by hand and rarely: without this, one broke unseen (`learner_
 stopped with a ValueError before timing anything). Speed is not asserted here — the figures
 are the benchmarks' to print — only that each finishes and says what it measures, with
 figures in its --json output. A new script without an entry in
-`TINY` fails `test_every_benchmark_has_a_tiny_run`. The two that start Ray run with `-m slow`.
+`TINY` fails `test_every_benchmark_has_a_tiny_run`. The three that start Ray run with `-m slow`.
 """
 
 from __future__ import annotations
@@ -30,6 +30,10 @@ TINY: dict[str, list[str]] = {
     "env_throughput.py": ["--steps", "100", "--repeats", "1", "--json"],
     "league_throughput.py": ["--steps", "256", "--workers", "1", "--updates", "4", "--learner-threads", "1",
                              "--json"],
+    "league_soak.py": ["--minutes", "1.5", "--kill-every", "0.4", "--whole-kill-at", "0.6", "--sample-every", "10",
+                       "--json", "--", "--steps-per-epoch", "300", "--workers", "1", "--warmup", "100", "--hidden",
+                       "32,32", "--batch-size", "32", "--pretrain-epochs", "1", "--eval-episodes", "1", "--epochs",
+                       "1000"],
     "learner_roofline.py": ["--updates", "1", "--rounds", "1", "--warmup", "1", "--threads", "1", "--json"],
     "learner_update.py": ["--updates", "1", "--rounds", "1", "--warmup", "1", "--threads", "1", "--json"],
     "physics_fidelity.py": ["--profile", "challenge", "--json"],
@@ -40,9 +44,9 @@ TINY: dict[str, list[str]] = {
 }
 """The arguments of each script's tiny run ({run}: a trained run's folder)."""
 
-SLOW = {"league_throughput.py": 80, "rllib_vs_league.py": 210}
+SLOW = {"league_throughput.py": 80, "rllib_vs_league.py": 210, "league_soak.py": 120}
 """Scripts whose tiny run still starts Ray and plays league epochs (seconds on 2 cores): behind
-`-m slow`."""
+`-m slow` (league_soak.py's 5-minute form is tests/test_soak.py)."""
 
 
 def _scripts() -> list[str]:
@@ -60,7 +64,8 @@ def trained_run(tmp_path_factory) -> Path:
 
     run = tmp_path_factory.mktemp("bench") / "run"
     assert main(["train", "--task", "game", "--opponent", "hold", "--steps", "400", "--epoch-steps", "400",
-                 "--warmup", "300", "--run-dir", str(run), "--no-progress"]) == 0
+                 "--warmup", "300", "--hidden", "32,32", "--batch-size", "32", "--run-dir", str(run),
+                 "--no-progress"]) == 0
     return run
 
 

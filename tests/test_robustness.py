@@ -127,3 +127,25 @@ def test_write_report_reads_the_rows_alone(tmp_path):
     assert [r.condition for r in results] == ["nominal", "noise"] and results[1].kept == 0.75
     table = (tmp_path / "table.md").read_text()
     assert "| noise | 1 | 3 : 0 | +3.0" in table and "75% (< 80 %)" in table
+
+
+def test_a_league_trains_under_a_condition_on_the_learners_side(tmp_path, capsys):
+    """`league start --condition`: the workers' table under it (the noise and delay on the
+    learner's view only), recorded in league.json so a resume keeps it."""
+    from agents.tsac import TsacConfig
+    from agents.tsac.learner import config_to_json
+    from league.workers import MatchWorker
+
+    worker = MatchWorker(0, config_to_json(TsacConfig(hidden=(32, 32))), horizon=100, condition="all")
+    env = worker.env.env.config
+    assert env.physics is PhysicsProfile.REAL_TABLE and env.randomize is not None
+    assert env.obs_noise is not None and env.obs_delay_steps == 1 and env.obs_sides == ("home",)
+    run = tmp_path / "run"
+    assert main(["start", "--local", "--run-dir", str(run), "--condition", "noise", "--epochs", "1",
+                 "--steps-per-epoch", "200", "--workers", "1", "--warmup", "100", "--hidden", "32,32",
+                 "--batch-size", "32", "--pretrain-epochs", "1", "--eval-episodes", "1"]) == 0
+    assert json.loads((run / "league.json").read_text())["condition"] == "noise"
+    capsys.readouterr()
+    with pytest.raises(SystemExit):
+        main(["start", "--local", "--run-dir", str(tmp_path / "x"), "--condition", "windy"])
+    assert "invalid choice: 'windy'" in capsys.readouterr().err

@@ -44,7 +44,8 @@ def test_league_train_writes_the_csv_series_and_a_resume_shows_each_step_once(tm
 
     run = tmp_path / "run"
     assert main(["train", "--task", "game", "--opponent", "hold", "--epoch-steps", "100", "--warmup", "200",
-                 "--steps", "100", "--run-dir", str(run), "--no-progress"]) == 0  # one episode, one epoch
+                 "--steps", "100", "--hidden", "32,32", "--batch-size", "32", "--run-dir", str(run),
+                 "--no-progress"]) == 0  # one episode, one epoch
     checkpoint_steps = int(_csv(run / "epochs.csv")[-1]["env_steps"])
     # What a process killed after that checkpoint had logged: hidden once the run resumes.
     killed = TensorBoardLog(run)

@@ -194,7 +194,8 @@ def test_training_metrics_are_consistent(tmp_path):
 def test_cli_train_resume_and_plot(tmp_path, capsys):
     run = tmp_path / "cli"
     args = ["train", "--task", "hit", "--opponent", "hold", "--steps", "300", "--run-dir", str(run), "--warmup", "100",
-            "--mc-samples", "4", "--epoch-steps", "200", "--threads", "1", "--no-progress", "--beta", "fixed:0.5"]
+            "--mc-samples", "4", "--epoch-steps", "200", "--threads", "1", "--no-progress", "--beta", "fixed:0.5",
+            "--hidden", "32,32", "--batch-size", "32"]
     assert main(args) == 0
     out = capsys.readouterr().out
     assert "success_rate=" in out and "wrote" in out
