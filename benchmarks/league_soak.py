@@ -15,7 +15,8 @@ after each fault, and the memory growth per hour after the first `--settle` minu
 least-squares slope over the mean).
 
 Everything after `--` goes to `league start` (default: the thesis settings). Processes: the
-soak starts the league in its own session and ends every process it started.
+soak starts the league in its own session and ends every process it started. Ctrl-C (or
+SIGTERM) ends the soak early: the run is stopped, checked and reported all the same.
 """
 
 from __future__ import annotations
@@ -139,39 +140,45 @@ def soak(args: argparse.Namespace, league_flags: list[str]) -> dict:
     next_kill = rng.uniform(0.5, 1.5) * args.kill_every * 60.0
     next_sample, whole_done = 0.0, False
     faults, samples = [], []
+    stopped_early = False
+    signal.signal(signal.SIGTERM, signal.default_int_handler)  # kill: stop like Ctrl-C
     try:
-        while (now := time.monotonic() - t0) < end_s:
-            if driver.poll() is not None:
-                raise RuntimeError(f"league start ended early (exit {driver.returncode}); see the soak log")
-            epochs_now = len(_rates(run_dir))
-            if not whole_done and now >= whole_at_s:
-                kill_tree(driver)
-                faults.append({"t_s": round(now, 1), "kind": "whole run (SIGKILL)", "epochs_before": epochs_now})
-                driver = launch(resume_cmd)
-                whole_done = True
-            elif now >= next_kill:
-                workers = workers_of(driver)
-                if workers:
-                    victim = rng.choice(workers)
-                    victim.send_signal(signal.SIGKILL)
-                    faults.append({"t_s": round(now, 1), "kind": "match worker (SIGKILL)", "pid": victim.pid,
-                                   "epochs_before": epochs_now})
-                next_kill = now + rng.uniform(0.5, 1.5) * args.kill_every * 60.0
-            if now >= next_sample:
-                workers = workers_of(driver)
-                driver_rss, driver_fds = _rss_fds([driver])
-                workers_rss, workers_fds = _rss_fds(workers)
-                per = max(len(workers), 1)  # a worker's mean: a restart changes how many there are
-                samples.append({"t_s": round(now, 1), "driver_rss_mib": round(driver_rss, 1), "driver_fds": driver_fds,
-                                "workers": len(workers), "worker_rss_mib": round(workers_rss / per, 1),
-                                "worker_fds": round(workers_fds / per, 1)})
-                next_sample = now + args.sample_every
-            time.sleep(1.0)
-        driver.send_signal(signal.SIGINT)  # Ctrl-C: a checkpoint, then exit 130
         try:
-            driver.wait(timeout=300)
-        except psutil.TimeoutExpired:
-            kill_tree(driver)
+            while (now := time.monotonic() - t0) < end_s:
+                if driver.poll() is not None:
+                    raise RuntimeError(f"league start ended early (exit {driver.returncode}); see the soak log")
+                epochs_now = len(_rates(run_dir))
+                if not whole_done and now >= whole_at_s:
+                    kill_tree(driver)
+                    faults.append({"t_s": round(now, 1), "kind": "whole run (SIGKILL)", "epochs_before": epochs_now})
+                    driver = launch(resume_cmd)
+                    whole_done = True
+                elif now >= next_kill:
+                    workers = workers_of(driver)
+                    if workers:
+                        victim = rng.choice(workers)
+                        victim.send_signal(signal.SIGKILL)
+                        faults.append({"t_s": round(now, 1), "kind": "match worker (SIGKILL)", "pid": victim.pid,
+                                       "epochs_before": epochs_now})
+                    next_kill = now + rng.uniform(0.5, 1.5) * args.kill_every * 60.0
+                if now >= next_sample:
+                    workers = workers_of(driver)
+                    driver_rss, driver_fds = _rss_fds([driver])
+                    workers_rss, workers_fds = _rss_fds(workers)
+                    per = max(len(workers), 1)  # a worker's mean: a restart changes how many there are
+                    samples.append({"t_s": round(now, 1), "driver_rss_mib": round(driver_rss, 1), "driver_fds": driver_fds,
+                                    "workers": len(workers), "worker_rss_mib": round(workers_rss / per, 1),
+                                    "worker_fds": round(workers_fds / per, 1)})
+                    next_sample = now + args.sample_every
+                time.sleep(1.0)
+        except KeyboardInterrupt:  # stopped by hand: the run is still checked and reported
+            stopped_early = True
+        if driver.is_running():
+            driver.send_signal(signal.SIGINT)  # Ctrl-C: a checkpoint, then exit 130
+            try:
+                driver.wait(timeout=300)
+            except psutil.TimeoutExpired:
+                kill_tree(driver)
     finally:
         if driver.is_running():
             kill_tree(driver)
@@ -184,7 +191,9 @@ def soak(args: argparse.Namespace, league_flags: list[str]) -> dict:
         fault["steps_per_s_before"] = round(float(np.mean(before)), 1) if before else None
         fault["steps_per_s_after"] = round(float(np.mean(after)), 1) if after else None
     settle = args.settle * 60.0
-    return {"run_dir": str(run_dir), "minutes": args.minutes, "faults": faults, "check": check_run(run_dir),
+    minutes = round((time.monotonic() - t0) / 60.0, 1)
+    return {"run_dir": str(run_dir), "minutes": minutes, "stopped_early": stopped_early, "faults": faults,
+            "check": check_run(run_dir),
             "memory_growth_per_hour": {key: growth_per_hour(samples, key, settle)
                                        for key in ("driver_rss_mib", "worker_rss_mib", "driver_fds", "worker_fds")},
             "first_sample_after_settle": next((s for s in samples if s["t_s"] >= settle), None),
@@ -220,7 +229,8 @@ def main() -> None:
         print(json.dumps(report))
         return
     check = report["check"]
-    print(f"soak of {report['run_dir']}: {args.minutes:g} min, {len(report['faults'])} faults")
+    print(f"soak of {report['run_dir']}: {report['minutes']:g} min"
+          + (" (stopped early)" if report["stopped_early"] else "") + f", {len(report['faults'])} faults")
     for fault in report["faults"]:
         print(f"  {fault['t_s']:8.1f} s  {fault['kind']:24s} after epoch {fault['epochs_before']}: "
               f"{fault['steps_per_s_before']} -> {fault['steps_per_s_after']} env steps/s")

@@ -253,6 +253,14 @@ def _add_device_flag(group) -> None:
                             "cuda or cuda:N; on --resume the run's own unless given")
 
 
+def _add_games_run_group(parser: argparse.ArgumentParser, what: str, out: Path) -> None:
+    """--workers, --local and --out of the commands that play many games (`league.tournament.play_games`)."""
+    run = parser.add_argument_group("run")
+    run.add_argument("--workers", type=_positive_int, default=2, metavar="W", help=f"{what} in parallel")
+    run.add_argument("--local", action="store_true", help="play in-process instead of on Ray")
+    run.add_argument("--out", type=Path, default=out, metavar="DIR", help="output folder")
+
+
 def _command(commands, name: str, summary: str, description: str, example: str) -> argparse.ArgumentParser:
     """A subcommand whose help opens with `description` and closes with `example`."""
     return commands.add_parser(name, help=summary, description=textwrap.fill(description, DESCRIPTION_WIDTH),
@@ -351,10 +359,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="a named table condition for every game, both sides (see league robustness --help)")
     games.add_argument("--acting", choices=acting_choices, default=None,
                        help="how learned agents act (default mean; see league play --help)")
-    run = tour.add_argument_group("run")
-    run.add_argument("--workers", type=_positive_int, default=2, metavar="W", help="games in parallel")
-    run.add_argument("--local", action="store_true", help="play in-process instead of on Ray")
-    run.add_argument("--out", type=Path, default=Path("tournament"), metavar="DIR", help="output folder")
+    _add_games_run_group(tour, "games", Path("tournament"))
 
     robust = _command(
         commands, "robustness", "an agent's goal difference against one opponent across table conditions",
@@ -377,10 +382,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="whose observation the noise and delay act on (default agent)")
     judged.add_argument("--acting", choices=acting_choices, default=None,
                         help="how learned agents act (default mean; see league play --help)")
-    where = robust.add_argument_group("run")
-    where.add_argument("--workers", type=_positive_int, default=2, metavar="W", help="matches in parallel")
-    where.add_argument("--local", action="store_true", help="play in-process instead of on Ray")
-    where.add_argument("--out", type=Path, default=Path("robustness"), metavar="DIR", help="output folder")
+    _add_games_run_group(robust, "matches", Path("robustness"))
 
     train = _command(
         commands, "train", "train a learned agent on a task against a fixed opponent",
