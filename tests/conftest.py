@@ -64,7 +64,7 @@ def ray_cluster(tmp_path_factory):
 def sizes(small, full) -> list:
     """Parametrize a test's size: `small` in the default run, `full` behind `-m slow` (the same
     behaviour checked on more play, where the default run's time would not allow it)."""
-    return [pytest.param(small, id=f"small-{small}"), pytest.param(full, id=f"full-{full}", marks=pytest.mark.slow)]
+    return [pytest.param(small, id="small"), pytest.param(full, id="full", marks=pytest.mark.slow)]
 
 
 def pytest_collection_modifyitems(config, items):
