@@ -1,4 +1,6 @@
 import os
+import shutil
+import tempfile
 
 import numpy as np
 import pytest
@@ -39,7 +41,7 @@ def sim():
 
 
 @pytest.fixture(scope="session")
-def ray_cluster(tmp_path_factory):
+def ray_cluster():
     """The test session's one Ray: a two-node `ray.cluster_utils.Cluster` (1 CPU per node,
     2 in all), so the multi-node path is exercised; shut down at the end."""
     import ray
@@ -50,15 +52,19 @@ def ray_cluster(tmp_path_factory):
     # temp_dir it is given; on a machine where no Ray has run yet that folder is missing
     # and the fixture fails with FileNotFoundError (the intermittent failure seen in CI).
     os.makedirs(get_default_ray_temp_dir(), exist_ok=True)
+    # A short temp dir: Ray's socket paths live under it, and a Unix socket's path may not pass
+    # 107 bytes (pytest-xdist's basetemp, /tmp/pytest-of-USER/pytest-N/popen-gwK/, is too deep).
+    temp_dir = tempfile.mkdtemp(prefix="ray-", dir="/tmp")
     # Metrics reported every second (Ray's default: 10 s), so the metrics test waits less.
     cluster = Cluster(initialize_head=True, head_node_args={
-        "num_cpus": 1, "include_dashboard": False, "temp_dir": str(tmp_path_factory.mktemp("ray")),
+        "num_cpus": 1, "include_dashboard": False, "temp_dir": temp_dir,
         "_system_config": {"metrics_report_interval_ms": 1000}})
     cluster.add_node(num_cpus=1)
     ray.init(address=cluster.address, log_to_driver=False)
     yield cluster
     ray.shutdown()
     cluster.shutdown()
+    shutil.rmtree(temp_dir, ignore_errors=True)
 
 
 def sizes(small, full) -> list:

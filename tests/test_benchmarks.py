@@ -39,7 +39,7 @@ TINY: dict[str, list[str]] = {
     "physics_fidelity.py": ["--profile", "challenge", "--json"],
     "rllib_vs_league.py": ["--steps", "256", "--workers", "1", "--learners", "sac", "--json"],
     "skills_low_level.py": ["--steps", "60", "--seeds", "0", "--json"],
-    "termination_value.py": ["{run}", "--states", "16", "--reference", "8", "--json"],
+    "termination_value.py": ["{run}", "--states", "16", "--reference", "50", "--json"],
     "video_recording.py": ["--steps", "30", "--size", "160x120", "--json"],
 }
 """The arguments of each script's tiny run ({run}: a trained run's folder)."""

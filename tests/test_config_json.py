@@ -46,7 +46,8 @@ CONFIGS = [TsacConfig, TrainConfig, LeagueConfig, CurriculumConfig, RewardConfig
 
 #: Strings that must stay valid names: another valid value for each.
 OTHER_STRING = {"home": "away", "away": "home", "sl-origin": "cl-line", "ray": "local", "mean": "sample",
-                "baseline": "hold", "127.0.0.1": "0.0.0.0", "tsac": "sac", "broadcast": "top", "auto": "cpu"}
+                "baseline": "hold", "127.0.0.1": "0.0.0.0", "tsac": "sac", "broadcast": "top", "auto": "cpu",
+                "nominal": "noise"}
 
 
 def other_value(hint, value, name: str):
