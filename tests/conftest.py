@@ -73,10 +73,20 @@ def sizes(small, full) -> list:
     return [pytest.param(small, id="small"), pytest.param(full, id="full", marks=pytest.mark.slow)]
 
 
+SHARED_FIXTURES = {"every_experiment": "experiments", "finished_run": "bad-files", "trained_run": "benchmarks"}
+"""Module-scoped fixtures that cost tens of seconds: their tests share one xdist process, so
+the fixture is built once (each process would build its own)."""
+
+
 def pytest_collection_modifyitems(config, items):
     """Under pytest-xdist (`--dist loadgroup`), the tests that start or join a Ray run on one
     worker, one after another: two Rays started side by side on one machine can pick the same
-    port, and each already spreads over the cores."""
+    port, and each already spreads over the cores. The users of a shared fixture run together."""
     for item in items:
-        if "ray_cluster" in getattr(item, "fixturenames", ()) or "_ray" in item.name:
+        names = getattr(item, "fixturenames", ())
+        if "ray_cluster" in names or "_ray" in item.name:
             item.add_marker(pytest.mark.xdist_group("ray"))
+        else:
+            for fixture, group in SHARED_FIXTURES.items():
+                if fixture in names:
+                    item.add_marker(pytest.mark.xdist_group(group))

@@ -314,6 +314,7 @@ def test_the_cli_lists_and_runs_an_experiment(tmp_path, capsys):
     assert pd.read_csv(Path(tmp_path) / "curriculum" / "fig4_9.csv")["arm"].nunique() == 3
 
 
+@pytest.mark.slow  # 70-100 s on 2 cores: a Ray of 4 CPUs, two arm tasks and their workers
 def test_arms_train_side_by_side_as_ray_tasks(tmp_path):
     """--parallel-arms: both arms of hrl-vs-flat at once, each a Ray task with its worker actor."""
     import ray
@@ -333,3 +334,10 @@ def test_arms_train_side_by_side_as_ray_tasks(tmp_path):
     assert (tmp_path / "hrl-vs-flat" / "fig4_6.png").is_file()
     with pytest.raises(ValueError, match="parallel-arms"):
         replace(config, local=True)
+
+
+def test_parallel_arms_need_ray(tmp_path):
+    """The default run's part of --parallel-arms (its Ray tasks run with -m slow, above)."""
+    with pytest.raises(ValueError, match="parallel-arms"):
+        ExperimentConfig("hrl-vs-flat", out=tmp_path, parallel_arms=2, **SHORT)
+    assert ExperimentConfig("hrl-vs-flat", out=tmp_path, parallel_arms=2, **(SHORT | {"local": False})).parallel_arms == 2
