@@ -239,7 +239,9 @@ def test_a_killed_worker_is_restarted_and_the_epoch_completes(ray_cluster, tmp_p
 
     rows = league.run(progress)
     assert killed and len(rows) == 1
-    assert int(rows[0]["lost_calls"]) >= 1
+    # Each kill lands in a call (lost) or, when the worker had just finished it, between calls
+    # (nothing lost); either way Ray restarts the worker and the epoch completes.
+    assert 0 <= int(rows[0]["lost_calls"]) <= len(killed)
     assert int(rows[0]["env_steps"]) >= 900
     OpponentPool.load(tmp_path / "run" / "pool")
 
