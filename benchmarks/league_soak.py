@@ -147,10 +147,10 @@ def soak(args: argparse.Namespace, league_flags: list[str]) -> dict:
             while (now := time.monotonic() - t0) < end_s:
                 if driver.poll() is not None:
                     raise RuntimeError(f"league start ended early (exit {driver.returncode}); see the soak log")
-                epochs_now = len(_rates(run_dir))
                 if not whole_done and now >= whole_at_s:
+                    epochs_before = len(_rates(run_dir))
                     kill_tree(driver)
-                    faults.append({"t_s": round(now, 1), "kind": "whole run (SIGKILL)", "epochs_before": epochs_now})
+                    faults.append({"t_s": round(now, 1), "kind": "whole run (SIGKILL)", "epochs_before": epochs_before})
                     driver = launch(resume_cmd)
                     whole_done = True
                 elif now >= next_kill:
@@ -159,7 +159,7 @@ def soak(args: argparse.Namespace, league_flags: list[str]) -> dict:
                         victim = rng.choice(workers)
                         victim.send_signal(signal.SIGKILL)
                         faults.append({"t_s": round(now, 1), "kind": "match worker (SIGKILL)", "pid": victim.pid,
-                                       "epochs_before": epochs_now})
+                                       "epochs_before": len(_rates(run_dir))})
                     next_kill = now + rng.uniform(0.5, 1.5) * args.kill_every * 60.0
                 if now >= next_sample:
                     workers = workers_of(driver)

@@ -127,7 +127,7 @@ def commit_checkpoint(checkpoints: Path, name: str, fill, keep: int = 2) -> Path
         fill(tmp)
     except OSError as exc:  # a full disk, a quota: the files already there stay as they were
         shutil.rmtree(tmp, ignore_errors=True)
-        previous = latest_checkpoint(checkpoints) if (checkpoints / LATEST).is_file() else None
+        previous = latest_checkpoint(checkpoints)
         kept = f"the previous one, {previous.name}, is intact" if previous else "no checkpoint was there before"
         raise CheckpointError(f"could not write checkpoint {final} ({exc.strerror or exc}: {exc.filename or tmp}); "
                               f"{kept}") from None

@@ -224,10 +224,11 @@ def _with_condition(env, args: argparse.Namespace):
     """`env` under --condition (both sides observe it), which must agree with --physics."""
     if args.condition is None:
         return env
+    from envs.physics import PhysicsProfile
     from league.conditions import condition
 
     named = condition(args.condition)
-    if args.physics != "challenge" and named.physics.value != args.physics:
+    if args.physics != PhysicsProfile.CHALLENGE.value and named.physics.value != args.physics:
         raise ValueError(f"--condition {args.condition} plays the {named.physics.value} table; drop --physics {args.physics}")
     return named.env_config(env, ("home", "away"))
 

@@ -89,21 +89,22 @@ def run_robustness(config: RobustnessConfig, progress=None) -> list[dict]:
     """Play every missing (condition, seed) match; returns every row of games.csv."""
     check_agents((config.agent, config.opponent))
     config.out.mkdir(parents=True, exist_ok=True)
-    settings_path = config.out / "robustness.json"
+    settings, settings_path = config.settings(), config.out / "robustness.json"
     if settings_path.exists():
         recorded = json.loads(settings_path.read_text())
-        if recorded != config.settings():
-            differ = sorted(k for k in recorded if recorded.get(k) != config.settings().get(k))
+        if recorded != settings:
+            differ = sorted(k for k in recorded if recorded.get(k) != settings.get(k))
             raise ValueError(f"{config.out} holds matches with other settings ({', '.join(differ)}); "
                              f"use another --out or the same settings")
     else:
-        atomic_write_bytes(settings_path, (json.dumps(config.settings(), indent=1) + "\n").encode())
+        atomic_write_bytes(settings_path, (json.dumps(settings, indent=1) + "\n").encode())
     games = CsvLog(config.out / "games.csv", COLUMNS)
     done = {row["game_id"] for row in games.rows()}
-    todo = [(name, GameSpec(config.agent, config.opponent, seed)) for name in config.conditions
-            for seed in config.seeds if game_id(name, GameSpec(config.agent, config.opponent, seed)) not in done]
+    schedule = [(name, GameSpec(config.agent, config.opponent, seed)) for name in config.conditions
+                for seed in config.seeds]
+    todo = [(name, spec) for name, spec in schedule if game_id(name, spec) not in done]
     if progress is not None:
-        progress(len(config.conditions) * len(config.seeds) - len(todo), len(config.conditions) * len(config.seeds))
+        progress(len(schedule) - len(todo), len(schedule))
 
     def finished(index: int, row: dict) -> None:
         name, spec = todo[index]

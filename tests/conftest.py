@@ -6,15 +6,15 @@ import numpy as np
 import pytest
 
 import envs  # noqa: F401  (sets MUJOCO_GL before mujoco loads)
+from envs import constants as C
+from envs.physics_probe import ARMS_ASIDE_Q
+from envs.serve import Serve
+from envs.sim import AirHockeySim
 
 # Ray starts its workers at nice 15. Beside the other test process (pytest-xdist) they would
 # get a sliver of a core and a Ray test minutes: at 0 they share the cores fairly. Every Ray
 # the tests start (in-process or in a subprocess) inherits it.
 os.environ.setdefault("RAY_worker_niceness", "0")
-from envs import constants as C
-from envs.physics_probe import ARMS_ASIDE_Q
-from envs.serve import Serve
-from envs.sim import AirHockeySim
 
 
 def hold_commands(arm_q: np.ndarray | None = None) -> np.ndarray:
