@@ -14,7 +14,8 @@ learner and replay loading. The report gives the faults, the rate in the epochs 
 after each fault, and the memory growth per hour after the first `--settle` minutes (a
 least-squares slope over the mean).
 
-Everything after `--` goes to `league start` (default: the thesis settings). Processes: the
+Everything after `--` goes to `league start`, with `--preset sl-origin` (the thesis settings,
+which the soak was measured with) unless the flags name a preset. Processes: the
 soak starts the league in its own session and ends every process it started. Ctrl-C (or
 SIGTERM) ends the soak early: the run is stopped, checked and reported all the same.
 """
@@ -204,6 +205,8 @@ def soak(args: argparse.Namespace, league_flags: list[str]) -> dict:
 def main() -> None:
     argv = sys.argv[1:]
     league_flags = argv[argv.index("--") + 1:] if "--" in argv else []
+    if "--preset" not in league_flags:
+        league_flags = ["--preset", "sl-origin", *league_flags]
     argv = argv[: argv.index("--")] if "--" in argv else argv
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--minutes", type=float, default=120.0, help="how long the league runs (default 120)")

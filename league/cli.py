@@ -5,6 +5,7 @@
     league play A B [--steps N] [--video out.mp4]     a match between two agents
     league tournament [--agents all|A,B,...]          round robin with ratings
     league robustness AGENT [--opponent O]            its goal difference across table conditions
+    league select RUN_DIR                             a league run's agent picked on full matches
     league experiment list | run NAME [--budget N] | report DIR   the thesis's studies
     league status | pool list | zoo list | plot RUN_DIR | cnpb train|eval
 
@@ -233,6 +234,58 @@ def _with_condition(env, args: argparse.Namespace):
     return named.env_config(env, ("home", "away"))
 
 
+def _select_after_training(config) -> int:
+    """`league start`'s last step with `LeagueConfig.select_steps`: the run's agent picked on full
+    matches (`league.select`), on the league's own Ray (its workers are gone by now)."""
+    from tqdm import tqdm
+
+    from league.select import SELECTED, SelectConfig, check_selection, run_selection, table_markdown, write_report
+
+    select = SelectConfig(run_dir=config.run_dir, steps=config.select_steps, workers=config.workers,
+                          executor="local" if config.local else "ray")
+    try:
+        candidates = check_selection(select)
+    except ValueError as error:  # a run from before policies were kept
+        print(f"select skipped: {error}")
+        return 0
+    print(f"select: every epoch's policy, {len(candidates)}, in a {select.steps:,}-step match against "
+          f"{select.opponent} (seed {', '.join(map(str, select.seeds))})")
+    try:
+        with tqdm(total=len(candidates) * len(select.seeds), unit="match", desc="select") as bar:
+            rows = run_selection(select, lambda done, _: bar.update(done))
+    except KeyboardInterrupt:
+        print(f"\nstopped: the finished matches are kept; continue with league select {config.run_dir}", file=sys.stderr)
+        return 130
+    results, chosen = write_report(select, rows)
+    print(table_markdown(results, chosen, select.opponent))
+    print(f"the run's agent: epoch {chosen.epoch}'s policy, {config.run_dir / SELECTED} "
+          f"(league play {config.run_dir / SELECTED} baseline)")
+    return 0
+
+
+def _select(args: argparse.Namespace) -> int:
+    from league.select import SelectConfig, check_selection, run_selection, table_markdown, write_report
+
+    try:
+        config = SelectConfig(run_dir=args.run_dir, opponent=args.opponent, steps=args.steps, seeds=args.seeds,
+                              epochs=args.epochs, workers=args.workers, out=args.out, ship=args.ship,
+                              executor="local" if args.local else "ray",
+                              **({"acting": args.acting} if args.acting else {}))
+        total = len(check_selection(config)) * len(config.seeds)
+    except ValueError as error:  # no kept policies, an unknown opponent, a folder of other settings
+        print(f"league select: error: {error}", file=sys.stderr)
+        return 2
+    from tqdm import tqdm
+
+    with tqdm(total=total, unit="match", desc="select") as bar:
+        rows = run_selection(config, lambda done, _: bar.update(done))
+    results, chosen = write_report(config, rows)
+    print(table_markdown(results, chosen, config.opponent))
+    shipped = f"; epoch {chosen.epoch}'s policy is {config.run_dir / 'selected'}" if config.ship else ""
+    print(f"wrote {config.out_dir}/games.csv, table.md and selection.json ({len(rows)} matches){shipped}")
+    return 0
+
+
 def _robustness(args: argparse.Namespace) -> int:
     from league.robustness import RobustnessConfig, run_robustness, table_markdown, write_report
 
@@ -362,6 +415,8 @@ def _league_config(args: argparse.Namespace):
                           eval_episodes=(args.eval_episodes if args.eval_episodes is not None
                                          else recipe.get("eval_episodes", 4)),
                           guard=_guard_config(args, recipe.get("guard")), seed=args.seed, pretrain_epochs=pretrain,
+                          select_steps=(args.select_steps if args.select_steps is not None
+                                        else recipe.get("select_steps", 0)),
                           dashboard_host=args.dashboard_host, torch_threads=args.learner_threads,
                           device=args.device or "auto",
                           curriculum=CurriculumConfig(base_reward=_reward_config(args, recipe.get("reward"))),
@@ -455,6 +510,9 @@ def _start(args: argparse.Namespace) -> int:
             return 1
         bar.close()
         print(f"done: {league.epoch} epochs; see league status --run-dir {config.run_dir}")
+        if config.select_steps:
+            return _select_after_training(config)
+        print(f"pick its agent on full matches against the teacher: league select {config.run_dir}")
         return 0
     finally:
         if not config.local:
@@ -660,6 +718,7 @@ def main(argv: list[str] | None = None) -> int:
     commands = {"play": _play, "tournament": _tournament, "train": _train, "plot": _plot, "start": _start,
                 "status": _status, "pool": _pool, "zoo": _zoo, "cnpb": _cnpb, "export-challenge": _export_challenge,
                 "robustness": _robustness,
+                "select": _select,
                 "experiment": _experiment}
     try:
         code = commands[args.command](args)

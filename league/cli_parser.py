@@ -35,7 +35,7 @@ def default_text(action: argparse.Action) -> str | None:
     value = action.default
     if value is None or value is argparse.SUPPRESS or value is False or value == [] or not action.option_strings:
         return None
-    if isinstance(action, (argparse._StoreTrueAction, argparse._HelpAction)):
+    if isinstance(action, (argparse._StoreTrueAction, argparse._StoreFalseAction, argparse._HelpAction)):
         return None
     if isinstance(value, tuple) and len(value) == 2 and action.metavar == "WxH":
         return f"{value[0]}x{value[1]}"
@@ -158,7 +158,7 @@ def _conditions(text: str) -> tuple[str, ...]:
 def _add_reward_flags(group) -> None:
     group.add_argument("--fault-reward", type=_penalty, default=None, metavar="R",
                        help="reward when the learner faults, e.g. -66.7 (a third of a goal, the 2023 "
-                            "challenge's rule); default 0, the thesis: a fault only ends the episode")
+                            "challenge's rule); default 0, the thesis: a fault only ends the episode (--preset skills and fast: -66.7)")
 
 
 def _add_learner_flags(group) -> None:
@@ -169,7 +169,8 @@ def _add_learner_flags(group) -> None:
     from agents.tsac.option_frame import OptionFrame
 
     group.add_argument("--beta", type=_beta, default=argparse.SUPPRESS, metavar="learned|fixed:B",
-                       help="the termination: 'learned' (default) or fixed at B, e.g. fixed:0.5")
+                       help="the termination: 'learned' (default, thesis) or fixed at B, e.g. fixed:0.5 (--preset skills: "
+                            "fixed:0.05, fast: fixed:0.5)")
     group.add_argument("--form", choices=tuple(f.value for f in TsacForm), default=None,
                        help="TSAC's value estimates: the thesis code's (default) or its literal equations (which take "
                             "the Monte Carlo V, --termination-value monte-carlo, by themselves)")
@@ -184,7 +185,8 @@ def _add_learner_flags(group) -> None:
                        help="update the learned termination (and its Monte Carlo V) on every k-th learner update "
                             "only, the critic and actor on every one (default 1, thesis)")
     group.add_argument("--warmup", type=_non_negative_int, default=None, metavar="N",
-                       help="critic, actor and termination warm-up in env steps (default 20000, thesis)")
+                       help="critic, actor and termination warm-up in env steps (default 20000, thesis; --preset skills: "
+                            "the critic 2000, the actor and termination 20000)")
     group.add_argument("--utd", type=_ratio, default=None, metavar="R", help="learner updates per env step (default 1)")
     group.add_argument("--n-step", type=_positive_int, default=None, metavar="N",
                        help="rewards per critic target: n-step returns bootstrapped at the option held n steps "
@@ -192,11 +194,13 @@ def _add_learner_flags(group) -> None:
     group.add_argument("--terminal-value", choices=tuple(v.value for v in TerminalValue), default=None,
                        help="what an episode's end is worth beyond its reward: zero (default, thesis) or play-on "
                             "(the minibatch's mean value of playing on: the rules serve again after every end; "
-                            "--preset fast's)")
+                            "--preset fast's and skills')")
     group.add_argument("--alpha-lr", type=_learning_rate, default=None, metavar="L",
-                       help="learning rate of the entropy temperature alpha (default 1e-5, thesis; SAC's is 3e-4)")
+                       help="learning rate of the entropy temperature alpha (default 1e-5, thesis; SAC's is 3e-4, "
+                            "--preset skills' too)")
     group.add_argument("--initial-alpha", type=_float_in(lambda v: 0 < v < 1e6, "> 0"), default=None, metavar="A",
-                       help="initial temperature of the entropy bonus or of the prior's KL (default 0.4, thesis code)")
+                       help="initial temperature of the entropy bonus or of the prior's KL (default 0.4, thesis code; "
+                            "--preset skills: 2)")
     group.add_argument("--target-entropy", type=_float_in(math.isfinite, "a finite number"), default=None, metavar="H",
                        help="the entropy SAC's temperature holds (default -2, thesis)")
     group.add_argument("--entropy-bonus", choices=tuple(e.value for e in EntropyBonus), default=None,
@@ -214,11 +218,11 @@ def _add_learner_flags(group) -> None:
                        help="what an option names: the target point (table: thesis, default), an offset from the puck "
                             "(puck), an offset from the puck or, while it comes at the player, from where it will "
                             "cross the defend line (intercept), or, over --low-level skills, an offset from the "
-                            "scripted baseline's own skill call (baseline: the zero option plays as the baseline)")
+                            "scripted baseline's own skill call (baseline: the zero option plays as the baseline; --preset skills')")
     group.add_argument("--low-level", choices=tuple(k.value for k in LowLevel), default=None,
                        help="what the options drive: atacom (default, thesis; options [x, y]), cnpb (the shipped "
                             "CNP-B planner, options [x, y, rho, eta]; thesis Table 3.1) or skills (the baseline's "
-                            "motor skills: move, meet, line up and strike; options [x, y, rho, eta])")
+                            "motor skills: move, meet, line up and strike; options [x, y, rho, eta]; --preset skills')")
     group.add_argument("--opponent-ee", action="store_const", const=True, default=None,
                        help="the policy also observes the opponent's end-effector (23 floats, the 2023 challenge's "
                             "observation; default: thesis Table 4.3's 20); the scripted opponents still play on 20")
@@ -233,7 +237,8 @@ def _add_demo_flags(group) -> None:
     Their defaults are None: none (or a preset's)."""
     group.add_argument("--demos", type=_non_negative_int, default=None, metavar="N",
                        help="transitions of the baseline's play of the task turned into options (over "
-                            "--low-level skills: its own skill calls) and mixed into every minibatch (default 0: none)")
+                            "--low-level skills: its own skill calls) and mixed into every minibatch (default 0: none; --preset "
+                            "skills: 20000)")
     group.add_argument("--demo-fraction", type=float, default=None, metavar="F",
                        help="share of each minibatch drawn from the demonstrations (default 0.5, RLPD)")
     group.add_argument("--demo-lead", type=_positive_int, default=None, metavar="K",
@@ -241,7 +246,7 @@ def _add_demo_flags(group) -> None:
                             "ahead (default 1)")
     group.add_argument("--bc-updates", type=_non_negative_int, default=None, metavar="K",
                        help="behaviour-cloning updates of the actor on the demonstrations before training; the "
-                            "cloned actor then acts from the first step (default 0: none; needs --demos)")
+                            "cloned actor then acts from the first step (default 0: none; needs --demos; --preset skills: 500)")
     group.add_argument("--bc-weight", type=float, default=None, metavar="W",
                        help="keep a behaviour-cloning term on the demonstrations in the actor's loss, weighted "
                             "as TD3+BC (0.4 is its alpha 2.5; default 0: none; needs --demos)")
@@ -253,12 +258,14 @@ def _add_device_flag(group) -> None:
                             "cuda or cuda:N; on --resume the run's own unless given")
 
 
-def _add_games_run_group(parser: argparse.ArgumentParser, what: str, out: Path) -> None:
-    """--workers, --local and --out of the commands that play many games (`league.tournament.play_games`)."""
+def _add_games_run_group(parser: argparse.ArgumentParser, what: str, out: Path | None) -> None:
+    """--workers, --local and --out of the commands that play many games (`league.tournament.play_games`);
+    `out` None: the command's own default, which its help names."""
     run = parser.add_argument_group("run")
     run.add_argument("--workers", type=_positive_int, default=2, metavar="W", help=f"{what} in parallel")
     run.add_argument("--local", action="store_true", help="play in-process instead of on Ray")
-    run.add_argument("--out", type=Path, default=out, metavar="DIR", help="output folder")
+    run.add_argument("--out", type=Path, default=out, metavar="DIR",
+                     help="output folder" + (" (default RUN_DIR/select)" if out is None else ""))
 
 
 def _command(commands, name: str, summary: str, description: str, example: str) -> argparse.ArgumentParser:
@@ -275,9 +282,10 @@ def build_parser() -> argparse.ArgumentParser:
     from envs.constants import VIDEO_CAMERAS
     from envs.physics import PhysicsProfile
     from league.pool import Sampling, WinBy
-    from league.service import PRESETS, RECIPES
+    from league.service import DEFAULT_PRESET, PRESETS, RECIPES
 
     from league.conditions import CONDITIONS, JUDGED
+    from league.select import SELECT_SEEDS
 
     acting_choices = tuple(m.value for m in ActingMode)
     condition_choices = tuple(CONDITIONS)
@@ -291,8 +299,8 @@ def build_parser() -> argparse.ArgumentParser:
             "hierarchical TSAC agent trained against a pool of opponents on Ray, tournaments with ratings.",
             DESCRIPTION_WIDTH),
         epilog="examples:\n"
-               "  league start --pool-size 4               train by self-play (thesis defaults, local Ray)\n"
-               "  league start --preset fast               the best recipe measured here (~90 min on 2 cores)\n"
+               "  league start --pool-size 4               train by self-play (the skills recipe, local Ray)\n"
+               "  league start --preset sl-origin          the thesis's settings (Table 4.1's SL agent)\n"
                "  league play zoo:tsac-fast-375k baseline  a match of a shipped agent against the baseline\n"
                "  league tournament --agents all           round robin with ratings\n"
                "\n'league COMMAND --help' for a command's flags. Exit codes: 0 success, 2 bad input (one line on\n"
@@ -384,6 +392,31 @@ def build_parser() -> argparse.ArgumentParser:
                         help="how learned agents act (default mean; see league play --help)")
     _add_games_run_group(robust, "matches", Path("robustness"))
 
+    select = _command(
+        commands, "select", "pick a league run's agent on enough play: every epoch's policy in full matches",
+        "Play each epoch policy a league run kept (RUN_DIR/policies/epoch-NNNN) against --opponent in full matches "
+        "and copy the one with the highest goal difference (then fewer concedes, then the earlier epoch) to "
+        "RUN_DIR/selected. The guard's per-epoch evaluation tells a collapse from the start, not a gain of a few "
+        "goals in 40 minutes; this does. The default seeds lie apart from the 0, 1, 2 that matches are judged "
+        "on, so a pick's report is not flattered by the pick. Writes games.csv (resumable), table.md and "
+        "selection.json in --out.",
+        "league select runs/league --epochs 2,4,6,8\n"
+        "league play runs/league/selected baseline --steps 120000 --seed 0")
+    select.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a league run (league start --run-dir)")
+    picked = select.add_argument_group("matches")
+    picked.add_argument("--opponent", default="baseline", metavar="NAME", help="the opponent (default baseline, the teacher)")
+    picked.add_argument("--epochs", type=_seed_list, default=None, metavar="E,E,...",
+                        help="the candidate epochs (default: every kept one)")
+    picked.add_argument("--steps", type=_positive_int, default=120_000, metavar="N",
+                        help="control steps a match (default 120000, the thesis's 40 minutes)")
+    picked.add_argument("--seeds", type=_seed_list, default=SELECT_SEEDS, metavar="S,S,...",
+                        help="match seeds, each candidate plays one match a seed (default 100)")
+    picked.add_argument("--acting", choices=acting_choices, default=None,
+                        help="how the candidates act (default mean; see league play --help)")
+    picked.add_argument("--no-ship", dest="ship", action="store_false",
+                        help="report the pick only; leave RUN_DIR/selected as it is")
+    _add_games_run_group(select, "matches", None)
+
     train = _command(
         commands, "train", "train a learned agent on a task against a fixed opponent",
         "Single-process training: the learned agent plays a task against one fixed opponent; every transition "
@@ -415,28 +448,35 @@ def build_parser() -> argparse.ArgumentParser:
         commands, "start", "train by self-play against an evolving pool (the league service)",
         "The league service: a central TSAC learner in this process, match workers on Ray (an embedded local Ray "
         "unless --address names a cluster), an opponent pool on disk with the baseline kept forever and a "
-        "snapshot of the learner added each epoch. The thesis's six agents are --preset origin ... sl-cl-r "
-        "(sl-origin, the default, is the thesis's settings); --preset fast is the best recipe over ATACOM "
-        "measured here, --preset skills the one over the baseline's motor skills, starting from its play. "
+        "snapshot of the learner added each epoch. By default it trains --preset skills, the best recipe measured "
+        "here: over the baseline's motor skills, starting from its play, held near it by a KL, each epoch judged "
+        "against the start (RUN_DIR/best is the run's agent). The thesis's six agents are --preset origin ... "
+        "sl-cl-r (sl-origin is the thesis's own settings: ATACOM, the learned termination, Table 4.4); --preset "
+        "fast is the best recipe over ATACOM. A preset sets what the flags below leave out. "
         "Ctrl-C saves a checkpoint; --resume continues.",
         "league start --pool-size 4\n"
-        "league start --preset fast --run-dir runs/fast\n"
+        "league start --preset sl-origin --run-dir runs/thesis\n"
         "league start --resume --run-dir runs/fast --epochs 45")
     recipe = start.add_argument_group("recipe")
-    recipe.add_argument("--preset", choices=tuple(PRESETS), default="sl-origin",
-                        help="thesis Table 4.1's agents (SL = self-learning, CL = curriculum line / reward; default "
-                             "sl-origin, the thesis's settings), fast (the best recipe over ATACOM measured here) or "
-                             "skills (over the baseline's motor skills, options as offsets from its calls, from its "
-                             "play, held near it by a KL to the zero offset, progress guarded: the best evaluated "
-                             "policy ships as RUN_DIR/best); flags given still win")
+    recipe.add_argument("--preset", choices=tuple(PRESETS), default=DEFAULT_PRESET,
+                        help=f"skills (the default: over the baseline's motor skills, options as offsets from its "
+                             f"calls, from its play, held near it by a KL to the zero offset, progress guarded: the "
+                             f"best evaluated policy ships as RUN_DIR/best; {skills['epochs']} epochs x "
+                             f"{skills['steps_per_epoch']} env steps), thesis Table 4.1's agents (origin, sl-origin, "
+                             f"cl-line, sl-cl-line, cl-r, sl-cl-r; SL = self-learning, CL = curriculum line / reward; "
+                             f"sl-origin is the thesis's own settings) or fast (the best recipe over ATACOM measured "
+                             f"here); flags given still win")
     recipe.add_argument("--epochs", type=_positive_int, default=None, metavar="N",
-                        help=f"epochs to train (default 10, --preset fast {fast['epochs']}; "
+                        help=f"epochs to train (default: --preset skills {skills['epochs']}, the thesis's 10, "
+                             f"--preset fast {fast['epochs']}; "
                              "with --resume: the run's own total unless given)")
     recipe.add_argument("--steps-per-epoch", type=_positive_int, default=None, metavar="N",
-                        help=f"env steps per epoch (default 20000, thesis; --preset fast: {fast['steps_per_epoch']})")
+                        help=f"env steps per epoch (default: --preset skills and fast {skills['steps_per_epoch']}, "
+                             "the thesis's 20000)")
     recipe.add_argument("--pretrain-epochs", type=_non_negative_int, default=None, metavar="N",
                         help="SL presets: epochs against the baseline only before the pool joins (default: the "
-                             f"thesis's 100, or half of --epochs when that is less; --preset fast: {fast['pretrain_epochs']})")
+                             f"thesis's 100, or half of --epochs when that is less; --preset skills: "
+                             f"{skills['pretrain_epochs']}, fast: {fast['pretrain_epochs']})")
     recipe.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the run")
     recipe.add_argument("--condition", choices=condition_choices, default="nominal",
                         help="the table the workers play, evaluation included: training for it (see league "
@@ -446,31 +486,37 @@ def build_parser() -> argparse.ArgumentParser:
                            help="learner snapshots kept in the pool (the thesis's opponent buffer)")
     opponents.add_argument("--fixed", default=None, metavar="A,B,...",
                            help="permanent opponents, comma-separated agent names with the baseline among them "
-                                "(default baseline; a ladder: baseline,baseline-weak,hold, best with --sampling "
-                                f"pfsp-hard; --preset fast: {','.join(fast['fixed'])})")
+                                f"(default: --preset skills and fast {','.join(skills['fixed'])}, a ladder for "
+                                "--sampling pfsp-hard; the thesis's: baseline)")
     opponents.add_argument("--sampling", choices=tuple(s.value for s in Sampling), default=None,
-                           help=f"opponent sampling (default uniform, thesis; --preset fast: {fast['sampling']})")
+                           help=f"opponent sampling (default: --preset skills and fast {skills['sampling']}, the "
+                                "thesis's uniform)")
     opponents.add_argument("--win-by", choices=tuple(w.value for w in WinBy), default=None,
                            help="what beats an opponent in the win rates PFSP samples by: result (default: a goal "
                                 "or its fault, a draw half) or goals (only more goals than conceded)")
     opponents.add_argument("--win-rate-prior", type=_pseudo_games, default=2.0, metavar="N",
                            help="pseudo-games at P = 0.5 added to each opponent's win rate before PFSP weighs it "
                                 "(default 2; 0: the raw rate, where one won episode gives PFSP-hard weight 0)")
-    _add_learner_flags(start.add_argument_group("learner (TSAC; defaults: thesis Table 4.4, or the preset's)"))
+    _add_learner_flags(start.add_argument_group("learner (TSAC; defaults: the preset's, else thesis Table 4.4; "
+                                                "--preset skills' are marked)"))
     _add_reward_flags(start.add_argument_group("reward"))
     _add_demo_flags(start.add_argument_group("demonstrations (TSAC; default none, or the preset's)"))
     evaluation = start.add_argument_group("evaluation (end of each epoch, against the baseline)")
     evaluation.add_argument("--eval-episodes", type=_non_negative_int, default=None, metavar="N",
-                            help="evaluation episodes per epoch, the same seeds every epoch (default 4; --preset "
-                                 f"skills: {skills['eval_episodes']})")
+                            help="evaluation episodes per epoch, the same seeds every epoch (default: --preset "
+                                 f"skills {skills['eval_episodes']}, else 4)")
     evaluation.add_argument("--guard", action=argparse.BooleanOptionalAction, default=None,
                             help="guarded progress: evaluate the start too, keep the best evaluated policy (the run's "
                                  "agent: RUN_DIR/best) and roll back to it when an epoch is worse with --guard-confidence "
-                                 "(default off, thesis; --preset skills: on)")
+                                 "(default: --preset skills on, else off, thesis)")
     evaluation.add_argument("--guard-confidence", type=_float_in(lambda v: 0 < v < 1, "in (0, 1)"), default=None,
                             metavar="P", help="two-sided confidence of the guard's paired intervals (default 0.9)")
     evaluation.add_argument("--rollback", action=argparse.BooleanOptionalAction, default=None,
                             help="with --guard: go back to the best policy after a regression (default on)")
+    evaluation.add_argument("--select-steps", type=_non_negative_int, default=None, metavar="N",
+                            help="after the last epoch, play every epoch's kept policy a match of N steps against "
+                                 "the baseline and ship the best as RUN_DIR/selected (league select --help; default: "
+                                 "--preset skills 120000, a 40-minute match; else 0: none)")
     evaluation.add_argument("--eval-mode", choices=acting_choices, default=None,
                             help="how the learner acts in the evaluation (default mean; see league play --help)")
     compute = start.add_argument_group("compute and run folder")

@@ -51,6 +51,7 @@ from league.metrics import LeagueMetrics
 from league.pool import BASELINE_ID, OpponentPool, PoolError, PoolState, Sampling, WinBy
 from league.ray_runtime import RayAddressError, init_ray
 from league.run_dir import RunDir
+from league.select import keep_policy
 from league.tensorboard_log import TensorBoardLog
 from league.workers import EpisodeStats, LocalExecutor, OpponentSpec, RayExecutor
 
@@ -65,6 +66,12 @@ PRESETS: dict[str, tuple[bool, CurriculumKind]] = {
     "fast": (True, CurriculumKind.NONE),
     "skills": (True, CurriculumKind.NONE),
 }
+
+#: What `league start` trains when no --preset is given: the best recipe measured here
+#: (docs/experiments/beat-the-teacher.md, "The default run"). The dataclasses' own defaults
+#: stay the thesis's (`LeagueConfig.preset`, `TsacConfig`), so a config built in code is the
+#: thesis's unless it says otherwise.
+DEFAULT_PRESET = "skills"
 
 #: Recipes beyond the thesis: the settings a preset changes besides its (self-learning,
 #: curriculum) entry above, league fields and, under "learner", `TsacConfig` fields (JSON
@@ -119,6 +126,7 @@ RECIPES: dict[str, dict] = {
         "demos": {"steps": 20_000, "bc_updates": 500},
         "eval_episodes": 24,
         "guard": {"enabled": True},
+        "select_steps": 120_000,
     },
 }
 
@@ -185,6 +193,11 @@ class LeagueConfig:
     guard: GuardConfig = field(default_factory=GuardConfig)
     """Guarded progress (`league.guard`): the evaluation's seeds judged against the start and
     the best epoch, the best policy kept (`run_dir/best`), a regression rolled back."""
+    select_steps: int = 0
+    """After the last epoch `league start` picks the run's agent on full matches: every kept epoch
+    policy in a match of this many steps against the baseline (`league.select`, seed 100), the
+    pick copied to `run_dir/selected`; 0: none (thesis). The guard's few episodes tell a collapse
+    from the start, not a gain of a few goals in 40 minutes (120,000 steps)."""
     horizon: int = 600
     condition: str = "nominal"
     """The table the workers play (`league.conditions`: physics, randomisation; the observation's
@@ -222,8 +235,8 @@ class LeagueConfig:
                      "horizon", "torch_threads"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name.replace('_', '-')} must be > 0, got {getattr(self, name)}")
-        if self.pretrain_epochs < 0 or self.eval_episodes < 0:
-            raise ValueError("pretrain-epochs and eval-episodes must be >= 0")
+        if self.pretrain_epochs < 0 or self.eval_episodes < 0 or self.select_steps < 0:
+            raise ValueError("pretrain-epochs, eval-episodes and select-steps must be >= 0")
         if self.guard.enabled and self.eval_episodes < 2:
             raise ValueError(f"the guard judges epochs by a paired interval: it needs eval-episodes >= 2, got {self.eval_episodes}")
         if not 0.0 < self.win_rate_decay <= 1.0:
@@ -571,6 +584,8 @@ class League:
         learner = self.learner
         new_pool, evicted = self.pool.with_snapshot(
             self.epoch, lambda folder: save_policy(folder, learner.config, learner.policy_tensors(), learner.kind))
+        snapshot = next(e for e in new_pool.entries if e.kind == "snapshot" and e.epoch == self.epoch)
+        keep_policy(self.run_dir, self.epoch, self.pool.folder / snapshot.path)  # for `league select`
         verdict = self._guard(evaluation)
         row = epoch_row(self.totals, self.epoch, learner, self.version, evaluation,
                         opponents=";".join(e.id for e in new_pool.entries), curriculum=self.curriculum.describe(),

@@ -73,7 +73,8 @@ def sizes(small, full) -> list:
     return [pytest.param(small, id="small"), pytest.param(full, id="full", marks=pytest.mark.slow)]
 
 
-SHARED_FIXTURES = {"every_experiment": "experiments", "finished_run": "bad-files", "trained_run": "benchmarks"}
+SHARED_FIXTURES = {"every_experiment": "experiments", "finished_run": "bad-files", "trained_run": "benchmarks",
+                   "league_run": "select"}
 """Module-scoped fixtures that cost tens of seconds: their tests share one xdist process, so
 the fixture is built once (each process would build its own)."""
 

@@ -17,7 +17,7 @@ import checkpoints.files as files
 from checkpoints.files import sha256_file
 from league.cli import main
 
-TINY_FLAGS = ["--local", "--epochs", "2", "--steps-per-epoch", "300", "--workers", "1", "--warmup", "100",
+TINY_FLAGS = ["--preset", "sl-origin", "--local", "--epochs", "2", "--steps-per-epoch", "300", "--workers", "1", "--warmup", "100",
               "--hidden", "32,32", "--batch-size", "32", "--pretrain-epochs", "1", "--eval-episodes", "1"]
 
 

@@ -248,7 +248,7 @@ def test_a_killed_worker_is_restarted_and_the_epoch_completes(ray_cluster, tmp_p
 
 # ---------------------------------------------------------------------- crash safety (driver SIGKILL)
 def _start_cmd(run: Path, *extra: str) -> list[str]:
-    return [sys.executable, "-m", "league.cli", "start", "--local", "--run-dir", str(run), "--epochs", "2",
+    return [sys.executable, "-m", "league.cli", "start", "--preset", "sl-origin", "--local", "--run-dir", str(run), "--epochs", "2",
             "--steps-per-epoch", "600", "--workers", "1", "--warmup", "200", "--hidden", "32,32", "--batch-size", "32",
             "--pretrain-epochs", "1", "--eval-episodes", "1", *extra]
 

@@ -141,7 +141,7 @@ def test_a_league_trains_under_a_condition_on_the_learners_side(tmp_path, capsys
     assert env.physics is PhysicsProfile.REAL_TABLE and env.randomize is not None
     assert env.obs_noise is not None and env.obs_delay_steps == 1 and env.obs_sides == ("home",)
     run = tmp_path / "run"
-    assert main(["start", "--local", "--run-dir", str(run), "--condition", "noise", "--epochs", "1",
+    assert main(["start", "--preset", "sl-origin", "--local", "--run-dir", str(run), "--condition", "noise", "--epochs", "1",
                  "--steps-per-epoch", "200", "--workers", "1", "--warmup", "100", "--hidden", "32,32",
                  "--batch-size", "32", "--pretrain-epochs", "1", "--eval-episodes", "1"]) == 0
     assert json.loads((run / "league.json").read_text())["condition"] == "noise"

@@ -123,12 +123,12 @@ def test_league_start_takes_demonstrations_and_refuses_bad_ones(tmp_path, capsys
     from league.cli import main
     from tests.test_league import _parsed_league_config
 
-    config = _parsed_league_config("--demos", "100", "--bc-updates", "5", "--demo-fraction", "0.25")
+    config = _parsed_league_config("--preset", "sl-origin", "--demos", "100", "--bc-updates", "5", "--demo-fraction", "0.25")
     assert (config.demos.steps, config.demos.bc_updates, config.demos.fraction) == (100, 5, 0.25)
-    assert _parsed_league_config().demos.steps == 0  # the thesis presets take none
+    assert _parsed_league_config("--preset", "sl-origin").demos.steps == 0  # the thesis presets take none
     for bad, message in ((["--bc-updates", "5"], "needs demonstrations"),
                          (["--demos", "10", "--low-level", "cnpb", "--option-frame", "table"], "atacom or skills")):
-        assert main(["start", "--local", "--run-dir", str(tmp_path / "x"), *bad]) == 2
+        assert main(["start", "--preset", "sl-origin", "--local", "--run-dir", str(tmp_path / "x"), *bad]) == 2
         err = capsys.readouterr().err
         assert message in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "x").exists()
