@@ -95,6 +95,7 @@ nav:
       - Play and record matches: how-to/play.md
       - Run a tournament: how-to/tournament.md
       - Judge under a perturbed table: how-to/robustness.md
+      - "Pick a run's agent: league select": how-to/select.md
       - Reproduce the thesis's experiments: how-to/experiments.md
       - Run on a Ray cluster: how-to/cluster.md
       - Train on one task: how-to/train-single.md
