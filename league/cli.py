@@ -234,12 +234,24 @@ def _with_condition(env, args: argparse.Namespace):
     return named.env_config(env, ("home", "away"))
 
 
+def _play_selection(select, total: int):
+    """Play a selection's missing matches under a progress bar, write its report and print its
+    table; returns (rows, pick)."""
+    from tqdm import tqdm
+
+    from league.select import run_selection, table_markdown, write_report
+
+    with tqdm(total=total, unit="match", desc="select") as bar:
+        rows = run_selection(select, lambda done, _: bar.update(done))
+    results, chosen = write_report(select, rows)
+    print(table_markdown(results, chosen, select.opponent))
+    return rows, chosen
+
+
 def _select_after_training(config) -> int:
     """`league start`'s last step with `LeagueConfig.select_steps`: the run's agent picked on full
     matches (`league.select`), on the league's own Ray (its workers are gone by now)."""
-    from tqdm import tqdm
-
-    from league.select import SELECTED, SelectConfig, check_selection, run_selection, table_markdown, write_report
+    from league.select import SELECTED, SelectConfig, check_selection
 
     select = SelectConfig(run_dir=config.run_dir, steps=config.select_steps, workers=config.workers,
                           executor="local" if config.local else "ray")
@@ -251,20 +263,17 @@ def _select_after_training(config) -> int:
     print(f"select: every epoch's policy, {len(candidates)}, in a {select.steps:,}-step match against "
           f"{select.opponent} (seed {', '.join(map(str, select.seeds))})")
     try:
-        with tqdm(total=len(candidates) * len(select.seeds), unit="match", desc="select") as bar:
-            rows = run_selection(select, lambda done, _: bar.update(done))
+        _, chosen = _play_selection(select, len(candidates) * len(select.seeds))
     except KeyboardInterrupt:
         print(f"\nstopped: the finished matches are kept; continue with league select {config.run_dir}", file=sys.stderr)
         return 130
-    results, chosen = write_report(select, rows)
-    print(table_markdown(results, chosen, select.opponent))
     print(f"the run's agent: epoch {chosen.epoch}'s policy, {config.run_dir / SELECTED} "
           f"(league play {config.run_dir / SELECTED} baseline)")
     return 0
 
 
 def _select(args: argparse.Namespace) -> int:
-    from league.select import SelectConfig, check_selection, run_selection, table_markdown, write_report
+    from league.select import SELECTED, SelectConfig, check_selection
 
     try:
         config = SelectConfig(run_dir=args.run_dir, opponent=args.opponent, steps=args.steps, seeds=args.seeds,
@@ -275,13 +284,8 @@ def _select(args: argparse.Namespace) -> int:
     except ValueError as error:  # no kept policies, an unknown opponent, a folder of other settings
         print(f"league select: error: {error}", file=sys.stderr)
         return 2
-    from tqdm import tqdm
-
-    with tqdm(total=total, unit="match", desc="select") as bar:
-        rows = run_selection(config, lambda done, _: bar.update(done))
-    results, chosen = write_report(config, rows)
-    print(table_markdown(results, chosen, config.opponent))
-    shipped = f"; epoch {chosen.epoch}'s policy is {config.run_dir / 'selected'}" if config.ship else ""
+    rows, chosen = _play_selection(config, total)
+    shipped = f"; epoch {chosen.epoch}'s policy is {config.run_dir / SELECTED}" if config.ship else ""
     print(f"wrote {config.out_dir}/games.csv, table.md and selection.json ({len(rows)} matches){shipped}")
     return 0
 
