@@ -68,9 +68,10 @@ PRESETS: dict[str, tuple[bool, CurriculumKind]] = {
 }
 
 #: What `league start` trains when no --preset is given: the best recipe measured here
-#: (docs/experiments/beat-the-teacher.md, "The default run"). The dataclasses' own defaults
-#: stay the thesis's (`LeagueConfig.preset`, `TsacConfig`), so a config built in code is the
-#: thesis's unless it says otherwise.
+#: (docs/experiments/beat-the-teacher.md, "The default run against the thesis's": for the same
+#: budget 14 : 2 against the baseline where the thesis's settings scored 1 : 517). The
+#: dataclasses' own defaults stay the thesis's (`LeagueConfig.preset`, `TsacConfig`), so a
+#: config built in code is the thesis's unless it says otherwise.
 DEFAULT_PRESET = "skills"
 
 #: Recipes beyond the thesis: the settings a preset changes besides its (self-learning,

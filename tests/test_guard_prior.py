@@ -296,7 +296,7 @@ def test_the_skills_preset_takes_the_prior_and_the_guard_and_flags_win():
     (["--guard-confidence", "1"], "in (0, 1)"),
     (["--initial-alpha", "-1"], "> 0"),
     (["--prior", "baseline"], "invalid choice"),
-    (["--prior", "zero-offset"], "option_frame 'baseline'"),  # the thesis preset's table frame
+    (["--preset", "sl-origin", "--prior", "zero-offset"], "option_frame 'baseline'"),  # the thesis's table frame
     (["--preset", "skills", "--eval-episodes", "1"], "eval-episodes >= 2"),
 ])
 def test_bad_prior_and_guard_flags_are_one_line_errors(args, message, tmp_path, capsys):
