@@ -400,8 +400,8 @@ def build_parser() -> argparse.ArgumentParser:
         "goals in 40 minutes; this does. The default seeds lie apart from the 0, 1, 2 that matches are judged "
         "on, so a pick's report is not flattered by the pick. Writes games.csv (resumable), table.md and "
         "selection.json in --out.",
-        "league select runs/league --epochs 2,4,6,8\n"
-        "league play runs/league/selected baseline --steps 120000 --seed 0")
+        "league select runs/league\n"
+        "league select runs/league --epochs 2,4,6,8 --seeds 100,101 --out runs/league/select-2")
     select.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a league run (league start --run-dir)")
     picked = select.add_argument_group("matches")
     picked.add_argument("--opponent", default="baseline", metavar="NAME", help="the opponent (default baseline, the teacher)")
