@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,7 +26,7 @@ from envs import EnvConfig
 from league.conditions import CONDITIONS, JUDGED, condition
 from league.csv_log import CsvLog
 from league.tournament import COLUMNS as GAME_COLUMNS
-from league.tournament import GameSpec, check_agents, play_games
+from league.tournament import GameSpec, check_agents, play_games, record_settings
 
 Z90 = 1.6449
 COLUMNS = ["condition", *GAME_COLUMNS]
@@ -89,15 +88,7 @@ def run_robustness(config: RobustnessConfig, progress=None) -> list[dict]:
     """Play every missing (condition, seed) match; returns every row of games.csv."""
     check_agents((config.agent, config.opponent))
     config.out.mkdir(parents=True, exist_ok=True)
-    settings, settings_path = config.settings(), config.out / "robustness.json"
-    if settings_path.exists():
-        recorded = json.loads(settings_path.read_text())
-        if recorded != settings:
-            differ = sorted(k for k in recorded if recorded.get(k) != settings.get(k))
-            raise ValueError(f"{config.out} holds matches with other settings ({', '.join(differ)}); "
-                             f"use another --out or the same settings")
-    else:
-        atomic_write_bytes(settings_path, (json.dumps(settings, indent=1) + "\n").encode())
+    record_settings(config.out / "robustness.json", config.settings())
     games = CsvLog(config.out / "games.csv", COLUMNS)
     done = {row["game_id"] for row in games.rows()}
     schedule = [(name, GameSpec(config.agent, config.opponent, seed)) for name in config.conditions

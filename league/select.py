@@ -28,7 +28,7 @@ from envs import EnvConfig
 from league.csv_log import CsvLog
 from league.robustness import goal_difference_interval
 from league.tournament import COLUMNS as GAME_COLUMNS
-from league.tournament import GameSpec, check_agents, play_games
+from league.tournament import GameSpec, check_agents, play_games, record_settings
 
 POLICIES = "policies"
 """Every epoch's policy inside a league run (`league.service.League`)."""
@@ -125,15 +125,7 @@ def check_selection(config: SelectConfig) -> dict[int, Path]:
     check_agents((config.opponent,))
     out = config.out_dir
     out.mkdir(parents=True, exist_ok=True)
-    settings, settings_path = config.settings(), out / "select.json"
-    if settings_path.exists():
-        recorded = json.loads(settings_path.read_text())
-        if recorded != settings:
-            differ = sorted(k for k in recorded if recorded.get(k) != settings.get(k))
-            raise ValueError(f"{out} holds matches with other settings ({', '.join(differ)}); "
-                             "use another --out or the same settings")
-    else:
-        atomic_write_bytes(settings_path, (json.dumps(settings, indent=1) + "\n").encode())
+    record_settings(out / "select.json", config.settings())
     return candidates
 
 

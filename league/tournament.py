@@ -9,6 +9,7 @@ the plots are made from `games.csv` alone (`league.report`).
 from __future__ import annotations
 
 import itertools
+import json
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
@@ -16,6 +17,7 @@ import numpy as np
 
 from agents.registry import make_agent
 from agents.tsac.policy import EVAL_MODE, ActingMode
+from checkpoints.files import atomic_write_bytes
 from envs.parallel_env import AirHockeyParallelEnv, EnvConfig
 from league.csv_log import CsvLog
 from league.episode import ATTACK_FIGURES
@@ -150,6 +152,19 @@ def play_game(spec: GameSpec, steps: int, env_config: EnvConfig, acting: str = E
     )
     attack = {f"{name}_{side}": getattr(p, name) for name in ATTACK_FIGURES for side, p in (("home", h), ("away", a))}
     return asdict(row) | attack
+
+
+def record_settings(path: Path, settings: dict) -> None:
+    """Record a resumable folder's `settings` in the JSON file `path` on first use; a folder
+    that recorded others is a ValueError naming the keys that differ."""
+    if path.exists():
+        recorded = json.loads(path.read_text())
+        if recorded != settings:
+            differ = sorted(k for k in recorded if recorded.get(k) != settings.get(k))
+            raise ValueError(f"{path.parent} holds matches with other settings ({', '.join(differ)}); "
+                             "use another --out or the same settings")
+    else:
+        atomic_write_bytes(path, (json.dumps(settings, indent=1) + "\n").encode())
 
 
 def read_games(path: Path) -> list[dict]:
