@@ -234,15 +234,15 @@ def _with_condition(env, args: argparse.Namespace):
     return named.env_config(env, ("home", "away"))
 
 
-def _play_selection(select, total: int):
-    """Play a selection's missing matches under a progress bar, write its report and print its
-    table; returns (rows, pick)."""
+def _play_selection(select, candidates: dict):
+    """Play a selection's missing matches (`candidates` checked by `check_selection`) under a
+    progress bar, write its report and print its table; returns (rows, pick)."""
     from tqdm import tqdm
 
     from league.select import run_selection, table_markdown, write_report
 
-    with tqdm(total=total, unit="match", desc="select") as bar:
-        rows = run_selection(select, lambda done, _: bar.update(done))
+    with tqdm(total=len(candidates) * len(select.seeds), unit="match", desc="select") as bar:
+        rows = run_selection(select, lambda done, _: bar.update(done), candidates)
     results, chosen = write_report(select, rows)
     print(table_markdown(results, chosen, select.opponent))
     return rows, chosen
@@ -263,7 +263,7 @@ def _select_after_training(config) -> int:
     print(f"select: every epoch's policy, {len(candidates)}, in a {select.steps:,}-step match against "
           f"{select.opponent} (seed {', '.join(map(str, select.seeds))})")
     try:
-        _, chosen = _play_selection(select, len(candidates) * len(select.seeds))
+        _, chosen = _play_selection(select, candidates)
     except KeyboardInterrupt:
         print(f"\nstopped: the finished matches are kept; continue with league select {config.run_dir}", file=sys.stderr)
         return 130
@@ -280,11 +280,11 @@ def _select(args: argparse.Namespace) -> int:
                               epochs=args.epochs, workers=args.workers, out=args.out, ship=args.ship,
                               executor="local" if args.local else "ray",
                               **({"acting": args.acting} if args.acting else {}))
-        total = len(check_selection(config)) * len(config.seeds)
+        candidates = check_selection(config)
     except ValueError as error:  # no kept policies, an unknown opponent, a folder of other settings
         print(f"league select: error: {error}", file=sys.stderr)
         return 2
-    rows, chosen = _play_selection(config, total)
+    rows, chosen = _play_selection(config, candidates)
     shipped = f"; epoch {chosen.epoch}'s policy is {config.run_dir / SELECTED}" if config.ship else ""
     print(f"wrote {config.out_dir}/games.csv, table.md and selection.json ({len(rows)} matches){shipped}")
     return 0

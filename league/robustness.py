@@ -7,16 +7,13 @@ act on the agent's view only unless `observed="both"`. Finished matches are appe
 summary, its table and its figure are made from that file alone.
 
 The interval of a condition's goal difference per match treats goals and concedes as Poisson
-counts (their difference is Skellam-distributed, variance = goals + concedes): a 90 % normal
-interval of ±1.645·sqrt(G + C)/n per match over n matches. "kept" is the condition's goal
-difference over the nominal one.
+counts (`league.match_totals`). "kept" is the condition's goal difference over the nominal one.
 """
 
 from __future__ import annotations
 
 import csv
 import io
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -25,10 +22,10 @@ from checkpoints.files import atomic_write_bytes
 from envs import EnvConfig
 from league.conditions import CONDITIONS, JUDGED, condition
 from league.csv_log import CsvLog
+from league.match_totals import MatchTotals
 from league.tournament import COLUMNS as GAME_COLUMNS
 from league.tournament import GameSpec, check_agents, play_games, record_settings
 
-Z90 = 1.6449
 COLUMNS = ["condition", *GAME_COLUMNS]
 """games.csv: the condition, then the tournament's game row (`league.tournament.GameRow`)."""
 KEPT_TARGET = 0.8
@@ -109,16 +106,9 @@ def run_robustness(config: RobustnessConfig, progress=None) -> list[dict]:
 
 
 @dataclass(frozen=True)
-class ConditionResult:
-    condition: str
-    matches: int
-    goals: int
-    concedes: int
-    faults: int
-    violations: int
-    goal_diff_per_match: float
-    interval_90: tuple[float, float]
-    kept: float | None
+class ConditionResult(MatchTotals):
+    condition: str = ""
+    kept: float | None = None
     """This condition's goal difference over the nominal one (None where the nominal one is <= 0)."""
 
     @property
@@ -126,32 +116,15 @@ class ConditionResult:
         return None if self.kept is None else self.kept >= KEPT_TARGET
 
 
-def goal_difference_interval(goals: int, concedes: int, matches: int) -> tuple[float, float, float]:
-    """The goal difference per match and its 90 % interval (goals, concedes Poisson)."""
-    mean = (goals - concedes) / matches
-    half = Z90 * math.sqrt(goals + concedes) / matches
-    return mean, mean - half, mean + half
-
-
 def summarise(rows: list[dict], conditions: tuple[str, ...] | None = None) -> list[ConditionResult]:
     """Per condition (in `conditions`' order, else the rows'), the matches summed."""
     order = list(conditions) if conditions else list(dict.fromkeys(r["condition"] for r in rows))
-    totals = {}
-    for name in order:
-        mine = [r for r in rows if r["condition"] == name]
-        if mine:
-            totals[name] = {key: sum(int(r[col]) for r in mine) for key, col in (
-                ("goals", "goals_home"), ("concedes", "goals_away"), ("faults", "faults_home"),
-                ("violations", "violations_home"))} | {"matches": len(mine)}
+    totals = {name: MatchTotals.of(mine) for name in order if (mine := [r for r in rows if r["condition"] == name])}
     nominal = totals.get("nominal")
-    nominal_diff = (nominal["goals"] - nominal["concedes"]) / nominal["matches"] if nominal else None
-    results = []
-    for name, t in totals.items():
-        mean, low, high = goal_difference_interval(t["goals"], t["concedes"], t["matches"])
-        kept = mean / nominal_diff if nominal_diff is not None and nominal_diff > 0 else None
-        results.append(ConditionResult(name, t["matches"], t["goals"], t["concedes"], t["faults"], t["violations"],
-                                       mean, (low, high), kept))
-    return results
+    return [ConditionResult(**t.totals(), condition=name,
+                            kept=t.goal_diff_per_match / nominal.goal_diff_per_match
+                            if nominal is not None and nominal.goal_diff_per_match > 0 else None)
+            for name, t in totals.items()]
 
 
 def table_markdown(results: list[ConditionResult], agent: str, opponent: str) -> str:

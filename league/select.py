@@ -26,7 +26,7 @@ from agents.tsac.policy import EVAL_MODE, POLICY_JSON, ActingMode
 from checkpoints.files import atomic_write_bytes
 from envs import EnvConfig
 from league.csv_log import CsvLog
-from league.robustness import goal_difference_interval
+from league.match_totals import MatchTotals
 from league.tournament import COLUMNS as GAME_COLUMNS
 from league.tournament import GameSpec, check_agents, play_games, record_settings
 
@@ -129,9 +129,10 @@ def check_selection(config: SelectConfig) -> dict[int, Path]:
     return candidates
 
 
-def run_selection(config: SelectConfig, progress=None) -> list[dict]:
-    """Play every missing (candidate, seed) match; returns every row of games.csv."""
-    candidates = check_selection(config)
+def run_selection(config: SelectConfig, progress=None, candidates: dict[int, Path] | None = None) -> list[dict]:
+    """Play every missing (candidate, seed) match; returns every row of games.csv. `candidates`:
+    what `check_selection(config)` returned, where the caller has checked already."""
+    candidates = check_selection(config) if candidates is None else candidates
     games = CsvLog(config.out_dir / "games.csv", COLUMNS)
     done = {(int(row["epoch"]), int(row["seed"])) for row in games.rows()}
     todo = [(epoch, GameSpec(str(path), config.opponent, seed)) for epoch, path in candidates.items()
@@ -151,27 +152,14 @@ def run_selection(config: SelectConfig, progress=None) -> list[dict]:
 
 
 @dataclass(frozen=True)
-class Candidate:
-    epoch: int
-    matches: int
-    goals: int
-    concedes: int
-    faults: int
-    violations: int
-    goal_diff_per_match: float
-    interval_90: tuple[float, float]
+class Candidate(MatchTotals):
+    epoch: int = 0
 
 
 def summarise(rows: list[dict]) -> list[Candidate]:
     """Per epoch, its matches summed, in epoch order."""
-    results = []
-    for epoch in sorted({int(r["epoch"]) for r in rows}):
-        mine = [r for r in rows if int(r["epoch"]) == epoch]
-        goals, concedes = sum(int(r["goals_home"]) for r in mine), sum(int(r["goals_away"]) for r in mine)
-        mean, low, high = goal_difference_interval(goals, concedes, len(mine))
-        results.append(Candidate(epoch, len(mine), goals, concedes, sum(int(r["faults_home"]) for r in mine),
-                                 sum(int(r["violations_home"]) for r in mine), mean, (low, high)))
-    return results
+    return [Candidate(**MatchTotals.of([r for r in rows if int(r["epoch"]) == epoch]).totals(), epoch=epoch)
+            for epoch in sorted({int(r["epoch"]) for r in rows})]
 
 
 def pick(results: list[Candidate]) -> Candidate:
@@ -216,8 +204,7 @@ def write_report(config: SelectConfig, rows: list[dict]) -> tuple[list[Candidate
     atomic_write_bytes(out / "table.md", (table_markdown(results, chosen, config.opponent) + "\n").encode())
     record = {"selected_epoch": chosen.epoch, "rule": "highest goal difference, then fewer concedes, then earlier",
               **config.settings(), "seeds": list(config.seeds),
-              "candidates": [{"epoch": c.epoch, "matches": c.matches, "goals": c.goals, "concedes": c.concedes,
-                              "faults": c.faults, "violations": c.violations} for c in results]}
+              "candidates": [{"epoch": c.epoch, **c.totals()} for c in results]}
     atomic_write_bytes(out / "selection.json", (json.dumps(record, indent=1) + "\n").encode())
     if config.ship:
         ship(config.run_dir, chosen.epoch)

@@ -14,7 +14,8 @@ from envs import constants as C
 from envs.physics import PhysicsProfile
 from league.cli import main
 from league.conditions import CONDITIONS, JUDGED, condition
-from league.robustness import RobustnessConfig, goal_difference_interval, summarise, write_report
+from league.match_totals import goal_difference_interval
+from league.robustness import RobustnessConfig, summarise, write_report
 
 
 def test_each_condition_sets_its_fields_and_the_observation_only_on_the_judged_side():

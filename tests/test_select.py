@@ -16,7 +16,7 @@ from tests.test_league import _write_weights, tiny_league
 
 
 def _candidate(epoch: int, goals: int, concedes: int) -> Candidate:
-    return Candidate(epoch, 1, goals, concedes, 0, 0, float(goals - concedes), (0.0, 0.0))
+    return Candidate(matches=1, goals=goals, concedes=concedes, faults=0, violations=0, epoch=epoch)
 
 
 def test_the_pick_is_the_highest_goal_difference_then_fewer_concedes_then_the_earlier_epoch():
