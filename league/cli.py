@@ -254,7 +254,7 @@ def _select_after_training(config) -> int:
     from league.select import SELECTED, SelectConfig, check_selection
 
     select = SelectConfig(run_dir=config.run_dir, steps=config.select_steps, workers=config.workers,
-                          executor="local" if config.local else "ray")
+                          executor="local" if config.local else "ray", condition=config.condition)
     try:
         candidates = check_selection(select)
     except ValueError as error:  # a run from before policies were kept
@@ -272,6 +272,14 @@ def _select_after_training(config) -> int:
     return 0
 
 
+def _trained_condition(run_dir: Path) -> str:
+    """The table condition a league run trained on (its league.json's; nominal if it names none)."""
+    try:
+        return json.loads((Path(run_dir) / "league.json").read_text()).get("condition", "nominal")
+    except (OSError, ValueError, AttributeError):  # no league.json: check_selection names what is missing
+        return "nominal"
+
+
 def _select(args: argparse.Namespace) -> int:
     from league.select import SELECTED, SelectConfig, check_selection
 
@@ -279,6 +287,7 @@ def _select(args: argparse.Namespace) -> int:
         config = SelectConfig(run_dir=args.run_dir, opponent=args.opponent, steps=args.steps, seeds=args.seeds,
                               epochs=args.epochs, workers=args.workers, out=args.out, ship=args.ship,
                               executor="local" if args.local else "ray",
+                              condition=args.condition or _trained_condition(args.run_dir),
                               **({"acting": args.acting} if args.acting else {}))
         candidates = check_selection(config)
     except ValueError as error:  # no kept policies, an unknown opponent, a folder of other settings

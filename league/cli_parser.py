@@ -413,6 +413,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="match seeds, each candidate plays one match a seed (default 100)")
     picked.add_argument("--acting", choices=acting_choices, default=None,
                         help="how the candidates act (default mean; see league play --help)")
+    picked.add_argument("--condition", choices=condition_choices, default=None,
+                        help="the table condition of the matches, its noise and delay on the candidate's view "
+                             "(default: the one the run trained on, its league.json's; see league robustness --help)")
     picked.add_argument("--no-ship", dest="ship", action="store_false",
                         help="report the pick only; leave RUN_DIR/selected as it is")
     _add_games_run_group(select, "matches", None)

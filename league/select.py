@@ -25,6 +25,7 @@ from pathlib import Path
 from agents.tsac.policy import EVAL_MODE, POLICY_JSON, ActingMode
 from checkpoints.files import atomic_write_bytes
 from envs import EnvConfig
+from league.conditions import condition
 from league.csv_log import CsvLog
 from league.match_totals import MatchTotals
 from league.tournament import COLUMNS as GAME_COLUMNS
@@ -84,6 +85,9 @@ class SelectConfig:
     """Where games.csv and the table go (default RUN_DIR/select)."""
     executor: str = "ray"
     acting: str = EVAL_MODE.value
+    condition: str = "nominal"
+    """The table the matches are played on (`league.conditions`); its noise and delay on the
+    candidate's view only, as under `league robustness`."""
     ship: bool = True
     """Copy the pick to RUN_DIR/selected."""
 
@@ -95,6 +99,7 @@ class SelectConfig:
             raise ValueError(f"seeds must be >= 0, differ and be at least one, got {list(self.seeds)}")
         if self.executor not in ("ray", "local"):
             raise ValueError(f"executor must be 'ray' or 'local', got {self.executor!r}")
+        condition(self.condition)  # an unknown one is a ValueError
 
     @property
     def out_dir(self) -> Path:
@@ -102,7 +107,9 @@ class SelectConfig:
 
     def settings(self) -> dict:
         """What a resumed selection must share with the matches already played."""
-        return {"opponent": self.opponent, "steps": self.steps, "acting": self.acting}
+        settings = {"opponent": self.opponent, "steps": self.steps, "acting": self.acting}
+        # A nominal selection records no condition, as before conditions existed: its folders resume.
+        return settings if self.condition == "nominal" else settings | {"condition": self.condition}
 
     def candidates(self) -> dict[int, Path]:
         kept = kept_policies(self.run_dir)
@@ -145,7 +152,8 @@ def run_selection(config: SelectConfig, progress=None, candidates: dict[int, Pat
         if progress is not None:
             progress(1, None)
 
-    play_games([(spec, config.steps, EnvConfig(), config.acting) for _, spec in todo], config.executor,
+    env = condition(config.condition).env_config(EnvConfig(), ("home",))
+    play_games([(spec, config.steps, env, config.acting) for _, spec in todo], config.executor,
                config.workers, finished)
     wanted = set(candidates)
     return [row for row in games.rows() if int(row["epoch"]) in wanted and int(row["seed"]) in config.seeds]

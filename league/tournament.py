@@ -160,7 +160,7 @@ def record_settings(path: Path, settings: dict) -> None:
     if path.exists():
         recorded = json.loads(path.read_text())
         if recorded != settings:
-            differ = sorted(k for k in recorded if recorded.get(k) != settings.get(k))
+            differ = sorted(k for k in recorded.keys() | settings.keys() if recorded.get(k) != settings.get(k))
             raise ValueError(f"{path.parent} holds matches with other settings ({', '.join(differ)}); "
                              "use another --out or the same settings")
     else:

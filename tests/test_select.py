@@ -4,6 +4,7 @@ ships as RUN_DIR/selected (`league.select`)."""
 from __future__ import annotations
 
 import json
+import shutil
 
 import pytest
 from safetensors.torch import load_file
@@ -125,3 +126,19 @@ def test_league_start_with_select_steps_ends_by_shipping_its_pick(tmp_path, caps
     assert selection["steps"] == 150 and selection["seeds"] == [100] and len(selection["candidates"]) == 2
     assert json.loads((run / SELECTED / "selected.json").read_text())["epoch"] == selection["selected_epoch"]
     assert json.loads((run / "league.json").read_text())["select_steps"] == 150
+
+
+def test_select_plays_the_table_the_run_trained_on_unless_told(league_run, tmp_path, capsys):
+    run = tmp_path / "run"
+    shutil.copytree(league_run, run, ignore=shutil.ignore_patterns("select", SELECTED))
+    record = json.loads((run / "league.json").read_text())
+    (run / "league.json").write_text(json.dumps(record | {"condition": "delay-20ms"}))  # as `--condition` writes it
+    flags = ["--steps", "100", "--seeds", "0", "--local", "--opponent", "hold", "--no-ship"]
+    assert main(["select", str(run), *flags]) == 0
+    assert json.loads((run / "select" / "select.json").read_text())["condition"] == "delay-20ms"
+    assert main(["select", str(run), *flags, "--out", str(tmp_path / "nominal"), "--condition", "nominal"]) == 0
+    assert "condition" not in json.loads((tmp_path / "nominal" / "select.json").read_text())
+    capsys.readouterr()
+    # The same folder on another table: refused, naming the setting that differs.
+    assert main(["select", str(run), *flags, "--condition", "noise"]) == 2
+    assert "other settings (condition)" in capsys.readouterr().err
