@@ -7,7 +7,7 @@ Every `--kill-every` minutes (drawn 0.5-1.5 x, seeded) one match worker is kille
 SIGKILL (Ray restarts it and the epoch goes on); once, at `--whole-kill-at` of the time, the
 whole run is (the driver and every process under it), and it is resumed with `league start
 --resume`. Every `--sample-every` seconds the driver's (the learner's) and the workers' memory
-(RSS; a worker's mean) and open file descriptors are sampled. At the end the run is stopped with SIGINT (a
+(RSS; a worker's mean) and open file descriptors are sampled. At the end the run is stopped with SIGTERM (a
 checkpoint) and checked: every finished epoch in epochs.csv exactly once and in order, the
 pool's snapshots up to the checkpointed epoch with their sha256, and the last checkpoint's
 learner and replay loading. The report gives the faults, the rate in the epochs before and
@@ -142,7 +142,10 @@ def soak(args: argparse.Namespace, league_flags: list[str]) -> dict:
     next_sample, whole_done = 0.0, False
     faults, samples = [], []
     stopped_early = False
-    signal.signal(signal.SIGTERM, signal.default_int_handler)  # kill: stop like Ctrl-C
+    # Ctrl-C and kill stop the soak early. Set by hand: a process started in the background
+    # (`nohup ... &`) inherits SIGINT ignored, and Python then installs no handler of its own.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     try:
         try:
             while (now := time.monotonic() - t0) < end_s:
@@ -175,7 +178,9 @@ def soak(args: argparse.Namespace, league_flags: list[str]) -> dict:
         except KeyboardInterrupt:  # stopped by hand: the run is still checked and reported
             stopped_early = True
         if driver.is_running():
-            driver.send_signal(signal.SIGINT)  # Ctrl-C: a checkpoint, then exit 130
+            # `league start` stops on SIGTERM as on Ctrl-C (a checkpoint, then exit 130); SIGINT it
+            # would ignore where it inherited SIGINT ignored (a soak started in the background).
+            driver.send_signal(signal.SIGTERM)
             try:
                 driver.wait(timeout=300)
             except psutil.TimeoutExpired:

@@ -453,6 +453,7 @@ def _start(args: argparse.Namespace) -> int:
     from checkpoints.files import CheckpointError
     from league.pool import PoolError
     from league.service import League, LeagueError, resume_league_config, start_ray
+    from league.workers import WorkerError
 
     try:
         if args.resume:
@@ -516,7 +517,7 @@ def _start(args: argparse.Namespace) -> int:
             print(f"\nstopped: checkpoint saved at epoch {league.epoch} + {league.epoch_steps} steps; "
                   f"continue with league start --resume --run-dir {config.run_dir}", file=sys.stderr)
             return 130
-        except (OSError, CheckpointError, PoolError) as error:  # a full disk at an epoch's end
+        except (OSError, CheckpointError, PoolError, WorkerError) as error:  # a full disk, a worker that cannot play
             bar.close()
             print(f"\nleague start: error: {_io_error_text(error)}; continue from the last checkpoint with "
                   f"league start --resume --run-dir {config.run_dir}", file=sys.stderr)

@@ -2,8 +2,8 @@
 against opponents from the pool, returning the learner's transitions and per-episode stats.
 
 `MatchWorker` is plain Python; `RayExecutor` runs copies of it as named Ray actors
-(`league-<run>-worker-<i>`, visible on the Ray dashboard, restarted up to `max_restarts`
-times when they die; the call in flight is lost and counted), `LocalExecutor` in-process
+(`league-<run>-worker-<i>`, visible on the Ray dashboard, restarted by Ray whenever their
+process dies; the call in flight is lost and counted), `LocalExecutor` in-process
 (`--local`, for debugging and fast tests). Weights travel as a dict of tensors with a
 version number; a worker loads them only when the version changes.
 """
@@ -171,12 +171,24 @@ class LocalExecutor:
         self._pending.clear()
 
 
+class WorkerError(RuntimeError):
+    """A match worker that cannot play: its calls fail one after another."""
+
+
+MAX_FAILURES_IN_ROW = 5
+"""Calls of one worker lost in a row before the league gives up on it: a process killed now and
+then is restarted and plays on; one that dies at every call (or cannot start) is an error."""
+
+
 class RayExecutor:
-    """Named Ray actors; a call whose actor died returns None (the restarted actor, with
-    max_restarts, takes the next call) and is counted in `failures`."""
+    """Named Ray actors; a call whose actor died returns None (the restarted actor takes the
+    next call) and is counted in `failures`. The restarts are unbounded by default: a league
+    runs for hours, and a bound of 3 left a worker dead for good after its fourth kill in a
+    2-hour soak, the driver resubmitting to it in a busy loop (5 env steps/s where 145 were
+    due). A worker whose calls fail `MAX_FAILURES_IN_ROW` times in a row is a `WorkerError`."""
 
     def __init__(self, n_workers: int, learner_config: dict, horizon: int, run_name: str, cpus: float,
-                 max_restarts: int = 3, kind: str = "tsac", condition: str = "nominal") -> None:
+                 max_restarts: int = -1, kind: str = "tsac", condition: str = "nominal") -> None:
         import ray
 
         remote = ray.remote(MatchWorker)
@@ -188,6 +200,7 @@ class RayExecutor:
         ray.get([a.ping.remote() for a in self.actors])
         self._refs: dict = {}
         self.failures = 0
+        self._failures_in_row = [0] * n_workers
 
     def submit(self, worker: int, **kwargs) -> None:
         self._refs[self.actors[worker].play.remote(**kwargs)] = worker
@@ -202,10 +215,17 @@ class RayExecutor:
         (ready,), _ = ray.wait(list(self._refs), num_returns=1)
         worker = self._refs.pop(ready)
         try:
-            return worker, ray.get(ready)
-        except RayActorError:
+            result = ray.get(ready)
+        except RayActorError as error:
             self.failures += 1
+            self._failures_in_row[worker] += 1
+            if self._failures_in_row[worker] >= MAX_FAILURES_IN_ROW:
+                cause = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+                raise WorkerError(f"match worker {worker} lost {MAX_FAILURES_IN_ROW} calls in a row "
+                                  f"({cause}); its log is in the Ray session's logs folder") from None
             return worker, None
+        self._failures_in_row[worker] = 0
+        return worker, result
 
     def put(self, tensors):
         import ray

@@ -246,6 +246,41 @@ def test_a_killed_worker_is_restarted_and_the_epoch_completes(ray_cluster, tmp_p
     OpponentPool.load(tmp_path / "run" / "pool")
 
 
+@pytest.mark.slow  # four restarts of a worker: ~2.5 minutes
+def test_a_worker_killed_more_often_than_any_restart_bound_plays_on(ray_cluster, tmp_path):
+    import ray
+
+    # Four kills of one worker: with Ray's restarts bounded at 3 (the old default) the fourth left
+    # it dead for good and the driver resubmitting to it in a busy loop (found by the 2-hour soak).
+    config = tiny_league(tmp_path / "run", epochs=1, steps_per_epoch=1500, workers=1)
+    league = League(config)
+    kills = []
+
+    def progress(lg) -> None:
+        if len(kills) < 4 and lg.executor.in_flight():
+            kills.append(int(lg.totals.s["lost_calls"]))
+            ray.kill(lg.executor.actors[0], no_restart=False)
+
+    rows = league.run(progress)
+    assert len(kills) == 4 and len(rows) == 1 and int(rows[0]["env_steps"]) >= 1500
+
+
+def test_a_worker_that_cannot_play_is_a_clear_error_not_a_busy_loop(ray_cluster, tmp_path):
+    import ray
+
+    from league.workers import MAX_FAILURES_IN_ROW, WorkerError
+
+    league = League(tiny_league(tmp_path / "run", epochs=1, steps_per_epoch=900, workers=1))
+
+    def progress(lg) -> None:
+        if lg.executor.in_flight():
+            ray.kill(lg.executor.actors[0], no_restart=True)  # dead for good: every call fails
+
+    with pytest.raises(WorkerError, match=f"match worker 0 lost {MAX_FAILURES_IN_ROW} calls in a row"):
+        league.run(progress)
+    assert league.executor.failures == MAX_FAILURES_IN_ROW
+
+
 # ---------------------------------------------------------------------- crash safety (driver SIGKILL)
 def _start_cmd(run: Path, *extra: str) -> list[str]:
     return [sys.executable, "-m", "league.cli", "start", "--preset", "sl-origin", "--local", "--run-dir", str(run), "--epochs", "2",
