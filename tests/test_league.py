@@ -265,20 +265,25 @@ def test_a_worker_killed_more_often_than_any_restart_bound_plays_on(ray_cluster,
     assert len(kills) == 4 and len(rows) == 1 and int(rows[0]["env_steps"]) >= 1500
 
 
-def test_a_worker_that_cannot_play_is_a_clear_error_not_a_busy_loop(ray_cluster, tmp_path):
+def test_a_worker_that_cannot_play_is_a_clear_error_not_a_busy_loop(ray_cluster):
     import ray
 
-    from league.workers import MAX_FAILURES_IN_ROW, WorkerError
+    from agents.tsac.learner import config_to_json
+    from league.workers import MAX_FAILURES_IN_ROW, RayExecutor, WorkerError
 
-    league = League(tiny_league(tmp_path / "run", epochs=1, steps_per_epoch=900, workers=1))
-
-    def progress(lg) -> None:
-        if lg.executor.in_flight():
-            ray.kill(lg.executor.actors[0], no_restart=True)  # dead for good: every call fails
-
-    with pytest.raises(WorkerError, match=f"match worker 0 lost {MAX_FAILURES_IN_ROW} calls in a row"):
-        league.run(progress)
-    assert league.executor.failures == MAX_FAILURES_IN_ROW
+    executor = RayExecutor(1, config_to_json(TINY), 300, run_name="dead", cpus=1)
+    try:
+        ray.kill(executor.actors[0], no_restart=True)  # dead for good: every call fails at once
+        call = dict(plan=[], reward=RewardConfig(), version=0)  # never played: the actor is gone
+        for _ in range(MAX_FAILURES_IN_ROW - 1):
+            executor.submit(0, **call)
+            assert executor.wait_one() == (0, None)  # a lost call, counted; the league resubmits
+        executor.submit(0, **call)
+        with pytest.raises(WorkerError, match=f"match worker 0 lost {MAX_FAILURES_IN_ROW} calls in a row"):
+            executor.wait_one()
+        assert executor.failures == MAX_FAILURES_IN_ROW
+    finally:
+        executor.shutdown()
 
 
 # ---------------------------------------------------------------------- crash safety (driver SIGKILL)
