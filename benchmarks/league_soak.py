@@ -16,7 +16,7 @@ least-squares slope over the mean).
 
 Everything after `--` goes to `league start`, with `--preset sl-origin` (the thesis settings,
 which the soak was measured with) unless the flags name a preset. Processes: the
-soak starts the league in its own session and ends every process it started. Ctrl-C (or
+soak starts the league in its own process group and ends every process it started. Ctrl-C (or
 SIGTERM) ends the soak early: the run is stopped, checked and reported all the same.
 """
 
@@ -133,7 +133,10 @@ def soak(args: argparse.Namespace, league_flags: list[str]) -> dict:
     env = dict(os.environ, PYTHONUNBUFFERED="1")
 
     def launch(cmd):
-        return psutil.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True, cwd=ROOT)
+        # Its own process group, not its own session: with the kernel's autogroup scheduling a
+        # session is a CPU group of its own, and a league alone in one ran at 4-7 env steps/s
+        # beside a busy process in another (its workers starved), at ~108 in the same session.
+        return psutil.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, process_group=0, cwd=ROOT)
 
     t0 = time.monotonic()
     end_s, whole_at_s = args.minutes * 60.0, args.whole_kill_at * args.minutes * 60.0
