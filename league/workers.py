@@ -177,15 +177,20 @@ class WorkerError(RuntimeError):
 
 MAX_FAILURES_IN_ROW = 5
 """Calls of one worker lost in a row before the league gives up on it: a process killed now and
-then is restarted and plays on; one that dies at every call (or cannot start) is an error."""
+then is restarted and plays on; one that dies at every call is an error."""
+RESTART_TIMEOUT_S = 300.0
+"""How long a lost call waits for Ray to bring its worker back (a fresh process imports torch,
+MuJoCo and pinocchio and builds its env: seconds, minutes on a starved machine)."""
 
 
 class RayExecutor:
-    """Named Ray actors; a call whose actor died returns None (the restarted actor takes the
-    next call) and is counted in `failures`. The restarts are unbounded by default: a league
-    runs for hours, and a bound of 3 left a worker dead for good after its fourth kill in a
-    2-hour soak, the driver resubmitting to it in a busy loop (5 env steps/s where 145 were
-    due). A worker whose calls fail `MAX_FAILURES_IN_ROW` times in a row is a `WorkerError`."""
+    """Named Ray actors; a call whose actor died returns None, once Ray has restarted the actor
+    to take the next call, and is counted in `failures`. The restarts are unbounded by default:
+    a league runs for hours, and a bound of 3 left a worker dead for good after its fourth kill
+    in a soak, the driver resubmitting to it in a busy loop (5 env steps/s where ~100 were due).
+    Nor is a call sent while the actor restarts (Ray fails it at once): the lost call waits for
+    the actor to answer first. A worker gone for good, one not back within `RESTART_TIMEOUT_S`,
+    or one whose calls fail `MAX_FAILURES_IN_ROW` times in a row is a `WorkerError`."""
 
     def __init__(self, n_workers: int, learner_config: dict, horizon: int, run_name: str, cpus: float,
                  max_restarts: int = -1, kind: str = "tsac", condition: str = "nominal") -> None:
@@ -216,16 +221,38 @@ class RayExecutor:
         worker = self._refs.pop(ready)
         try:
             result = ray.get(ready)
-        except RayActorError as error:
+        except RayActorError:
             self.failures += 1
             self._failures_in_row[worker] += 1
             if self._failures_in_row[worker] >= MAX_FAILURES_IN_ROW:
-                cause = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
-                raise WorkerError(f"match worker {worker} lost {MAX_FAILURES_IN_ROW} calls in a row "
-                                  f"({cause}); its log is in the Ray session's logs folder") from None
+                raise WorkerError(f"match worker {worker} lost {MAX_FAILURES_IN_ROW} calls in a row; "
+                                  "its log is in the Ray session's logs folder") from None
+            self._wait_until_back(worker)
             return worker, None
         self._failures_in_row[worker] = 0
         return worker, result
+
+    def _wait_until_back(self, worker: int, timeout_s: float = RESTART_TIMEOUT_S) -> None:
+        """Block until Ray has restarted `worker` (it answers a ping); a `WorkerError` if it is
+        gone for good or not back in time."""
+        import ray
+        from ray.exceptions import ActorUnavailableError, GetTimeoutError, RayActorError
+
+        deadline = time.monotonic() + timeout_s
+        while (left := deadline - time.monotonic()) > 0:
+            try:
+                ray.get(self.actors[worker].ping.remote(), timeout=left)
+                return
+            except ActorUnavailableError:  # restarting: Ray fails calls at once until it is up
+                time.sleep(min(0.5, max(left, 0.0)))
+            except GetTimeoutError:
+                break
+            except RayActorError as error:  # dead for good: killed without restart, or it cannot start
+                cause = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+                raise WorkerError(f"match worker {worker} is gone ({cause}); its log is in the Ray session's "
+                                  "logs folder") from None
+        raise WorkerError(f"match worker {worker} was not restarted within {timeout_s:.0f} s; its log is in "
+                          "the Ray session's logs folder")
 
     def put(self, tensors):
         import ray

@@ -265,23 +265,26 @@ def test_a_worker_killed_more_often_than_any_restart_bound_plays_on(ray_cluster,
     assert len(kills) == 4 and len(rows) == 1 and int(rows[0]["env_steps"]) >= 1500
 
 
-def test_a_worker_that_cannot_play_is_a_clear_error_not_a_busy_loop(ray_cluster):
+def test_a_lost_call_waits_for_its_worker_and_one_gone_for_good_is_a_clear_error(ray_cluster):
     import ray
 
     from agents.tsac.learner import config_to_json
-    from league.workers import MAX_FAILURES_IN_ROW, RayExecutor, WorkerError
+    from league.workers import OpponentSpec, RayExecutor, WorkerError
 
     executor = RayExecutor(1, config_to_json(TINY), 300, run_name="dead", cpus=1)
+    call = dict(plan=[(OpponentSpec("hold"), 0)] * 3, reward=RewardConfig(), version=0)  # ~1 s of play
     try:
-        ray.kill(executor.actors[0], no_restart=True)  # dead for good: every call fails at once
-        call = dict(plan=[], reward=RewardConfig(), version=0)  # never played: the actor is gone
-        for _ in range(MAX_FAILURES_IN_ROW - 1):
-            executor.submit(0, **call)
-            assert executor.wait_one() == (0, None)  # a lost call, counted; the league resubmits
         executor.submit(0, **call)
-        with pytest.raises(WorkerError, match=f"match worker 0 lost {MAX_FAILURES_IN_ROW} calls in a row"):
+        time.sleep(0.3)
+        ray.kill(executor.actors[0], no_restart=False)  # mid-call; Ray restarts it
+        assert executor.wait_one() == (0, None)  # lost, and returned once the worker answers again
+        executor.submit(0, **call)
+        assert executor.wait_one()[1] is not None  # the restarted worker plays the next call
+        ray.kill(executor.actors[0], no_restart=True)  # gone for good: one clear error, no busy loop
+        executor.submit(0, **call)
+        with pytest.raises(WorkerError, match="match worker 0 is gone"):
             executor.wait_one()
-        assert executor.failures == MAX_FAILURES_IN_ROW
+        assert executor.failures == 2
     finally:
         executor.shutdown()
 
