@@ -172,7 +172,7 @@ class LocalExecutor:
 
 
 class WorkerError(RuntimeError):
-    """A match worker that cannot play: its calls fail one after another."""
+    """A match worker that cannot play: gone for good, not restarted in time, or losing call after call."""
 
 
 MAX_FAILURES_IN_ROW = 5
