@@ -273,15 +273,18 @@ def _select_after_training(config) -> int:
 
 
 def _trained_condition(run_dir: Path) -> str:
-    """The table condition a league run trained on (its league.json's; nominal if it names none)."""
-    try:
-        return json.loads((Path(run_dir) / "league.json").read_text()).get("condition", "nominal")
-    except (OSError, ValueError, AttributeError):  # no league.json: check_selection names what is missing
+    """The table condition a league run trained on (its league.json's, read as a resume reads
+    it); nominal where there is no league.json (check_selection then names what is missing)."""
+    from league.service import resume_league_config
+
+    if not (Path(run_dir) / "league.json").is_file():
         return "nominal"
+    return resume_league_config(run_dir).condition
 
 
 def _select(args: argparse.Namespace) -> int:
     from league.select import SELECTED, SelectConfig, check_selection
+    from league.service import LeagueError
 
     try:
         config = SelectConfig(run_dir=args.run_dir, opponent=args.opponent, steps=args.steps, seeds=args.seeds,
@@ -290,7 +293,7 @@ def _select(args: argparse.Namespace) -> int:
                               condition=args.condition or _trained_condition(args.run_dir),
                               **({"acting": args.acting} if args.acting else {}))
         candidates = check_selection(config)
-    except ValueError as error:  # no kept policies, an unknown opponent, a folder of other settings
+    except (ValueError, LeagueError) as error:  # no kept policies, unknown opponent, other settings, bad league.json
         print(f"league select: error: {error}", file=sys.stderr)
         return 2
     rows, chosen = _play_selection(config, candidates)

@@ -244,11 +244,11 @@ class RayExecutor:
                 ray.get(self.actors[worker].ping.remote(), timeout=left)
                 return
             except ActorUnavailableError:  # restarting: Ray fails calls at once until it is up
-                time.sleep(min(0.5, max(left, 0.0)))
+                time.sleep(min(0.5, left))
             except GetTimeoutError:
                 break
             except RayActorError as error:  # dead for good: killed without restart, or it cannot start
-                cause = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+                cause = (str(error).strip().splitlines() or [type(error).__name__])[0]
                 raise WorkerError(f"match worker {worker} is gone ({cause}); its log is in the Ray session's "
                                   "logs folder") from None
         raise WorkerError(f"match worker {worker} was not restarted within {timeout_s:.0f} s; its log is in "

@@ -142,3 +142,12 @@ def test_select_plays_the_table_the_run_trained_on_unless_told(league_run, tmp_p
     # The same folder on another table: refused, naming the setting that differs.
     assert main(["select", str(run), *flags, "--condition", "noise"]) == 2
     assert "other settings (condition)" in capsys.readouterr().err
+
+
+def test_select_of_a_run_whose_league_json_is_damaged_is_a_one_line_error(league_run, tmp_path, capsys):
+    run = tmp_path / "run"
+    shutil.copytree(league_run, run, ignore=shutil.ignore_patterns("select", SELECTED))
+    (run / "league.json").write_text('{"pool_sise": 4')  # cut short: not the table it trained on, silently
+    assert main(["select", str(run), "--steps", "10", "--local"]) == 2
+    err = capsys.readouterr().err
+    assert "league.json" in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
