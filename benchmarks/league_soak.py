@@ -247,10 +247,13 @@ def main() -> None:
               f"{fault['steps_per_s_before']} -> {fault['steps_per_s_after']} env steps/s")
     print(f"epochs logged {check['epochs_logged']}, once and in order: {check['epochs_once_in_order']}; "
           f"lost {check['lost']}, doubled {check['doubled']}; last checkpoint epoch {check['checkpointed_epoch']}, "
-          f"pool snapshots {check['pool_snapshots']}, replay rows {check['replay_rows']}")
+          f"pool snapshots {check['pool_snapshots']}, replay rows {check['replay_rows']} "
+          f"(the learner's env steps {check['learner_steps']})")
+    first, last = report["first_sample_after_settle"], report["last_sample"]
     for key, growth in report["memory_growth_per_hour"].items():
+        values = f" ({first[key]:.1f} -> {last[key]:.1f})" if first and last else ""
         print(f"  {key:16s} growth per hour after {args.settle:g} min: "
-              + ("n/a (too short)" if growth is None else f"{growth:+.1%}"))
+              + ("n/a (too short)" if growth is None else f"{growth:+.1%}") + values)
 
 
 if __name__ == "__main__":
