@@ -488,8 +488,9 @@ def build_parser() -> argparse.ArgumentParser:
     opponents.add_argument("--pool-size", type=_positive_int, default=4, metavar="N",
                            help="learner snapshots kept in the pool (the thesis's opponent buffer)")
     opponents.add_argument("--fixed", default=None, metavar="A,B,...",
-                           help="permanent opponents, comma-separated agent names with the baseline among them "
-                                f"(default: --preset skills and fast {','.join(skills['fixed'])}, a ladder for "
+                           help="permanent opponents, comma-separated agent names with the baseline among them; a "
+                                "path (another run's policy, e.g. an exploiter's RUN_DIR/selected) is copied into the "
+                                f"pool (default: --preset skills and fast {','.join(skills['fixed'])}, a ladder for "
                                 "--sampling pfsp-hard; the thesis's: baseline)")
     opponents.add_argument("--sampling", choices=tuple(s.value for s in Sampling), default=None,
                            help=f"opponent sampling (default: --preset skills and fast {skills['sampling']}, the "

@@ -8,8 +8,12 @@ On disk, in `RUN_DIR/pool/`:
 Entries (`PoolEntry`): {id, kind: baseline | fixed | snapshot | external, epoch, created,
 sha256 of the weights, path (relative to the pool folder; none for a built-in agent), parent}.
 The baseline is permanent, and so are the `fixed` opponents a run names beside it (built-in
-or zoo agents by name: an opponent ladder such as baseline-weak and hold); a snapshot of the
-learner joins at the end of each epoch and at most `pool_size` snapshots are kept (the
+or zoo agents by name: an opponent ladder such as baseline-weak and hold); a fixed opponent
+named by a path (another run's policy, e.g. an exploiter's `RUN_DIR/selected`) is an
+`external` entry: its policy is copied into the pool (`external-NN/`, sha256 recorded), so
+the run plays the weights it started with while the source's run goes on (its `best` and
+`selected` change) and a resume checks them like a snapshot's. A snapshot
+of the learner joins at the end of each epoch and at most `pool_size` snapshots are kept (the
 oldest evicted, never a permanent entry).
 
 Opponent sampling per episode: uniform over the entries (thesis), or prioritised fictitious
@@ -30,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from checkpoints.files import CheckpointError, atomic_write_json, read_json, sha256_file
+from checkpoints.files import CheckpointError, atomic_write_bytes, atomic_write_json, read_json, sha256_file
 
 MANIFEST = "manifest.json"
 BASELINE_ID = "baseline"
@@ -145,6 +149,42 @@ class PoolState:
         return state
 
 
+def _is_named_agent(name: str) -> bool:
+    """A built-in or zoo agent (played by name), as opposed to a policy folder's path."""
+    from agents.registry import agent_names
+
+    return name in agent_names() or name.startswith("zoo:")
+
+
+def copy_policy(source: Path, target: Path) -> str:
+    """Copy the acting policy of `source` (a policy folder, checkpoint or run directory,
+    `agents.learned.resolve_checkpoint`) into `target` as a pool snapshot folder
+    (`policy.safetensors` + `policy.json`), its weights checked against their recorded sha256
+    first; returns the sha256. A missing or broken source is a `PoolError` naming it."""
+    from agents.algorithms import checkpoint_kind
+    from agents.learned import resolve_checkpoint
+    from agents.tsac.policy import POLICY_JSON, policy_meta
+
+    try:
+        meta, state = policy_meta(resolve_checkpoint(source))
+        weights = meta.parent / state["policy"]["file"]
+        sha = state["policy"]["sha256"]
+        if sha256_file(weights) != sha:
+            raise CheckpointError(f"{weights} does not match the sha256 its {meta.name} records")
+        policy = {"kind": checkpoint_kind(state), "config": state["config"],
+                  "policy": {"file": "policy.safetensors", "sha256": sha}}
+    except (CheckpointError, KeyError, TypeError, OSError) as exc:
+        raise PoolError(f"fixed opponent {str(source)!r} is not a policy this pool can copy ({exc})") from None
+    staged = target.with_name(target.name + ".new")
+    shutil.rmtree(staged, ignore_errors=True)
+    staged.mkdir(parents=True)
+    atomic_write_bytes(staged / "policy.safetensors", weights.read_bytes())
+    atomic_write_json(staged / POLICY_JSON, policy)
+    shutil.rmtree(target, ignore_errors=True)  # left by a create killed before its manifest
+    staged.rename(target)
+    return sha
+
+
 class OpponentPool:
     def __init__(self, folder: Path, state: PoolState) -> None:
         self.folder = Path(folder)
@@ -162,8 +202,18 @@ class OpponentPool:
             raise FileExistsError(f"{folder / MANIFEST} exists already")
         names = (BASELINE_ID, *(n for n in dict.fromkeys(fixed) if n != BASELINE_ID))
         now = time.time()
-        entries = tuple(PoolEntry(n, "baseline" if n == BASELINE_ID else "fixed", created=now) for n in names)
-        pool = cls(folder, PoolState(pool_size, entries))
+        entries, n_external = [], 0
+        for name in names:
+            if name == BASELINE_ID:
+                entries.append(PoolEntry(name, "baseline", created=now))
+            elif _is_named_agent(name):
+                entries.append(PoolEntry(name, "fixed", created=now))
+            else:
+                n_external += 1
+                rel = f"external-{n_external:02d}"
+                sha = copy_policy(Path(name), folder / rel)
+                entries.append(PoolEntry(name, "external", created=now, sha256=sha, path=rel))
+        pool = cls(folder, PoolState(pool_size, tuple(entries)))
         pool.write()
         return pool
 

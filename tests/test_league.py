@@ -498,6 +498,42 @@ def test_a_ladder_of_fixed_opponents_stays_in_the_pool_and_each_is_played(tmp_pa
     assert {"baseline", "baseline-weak", "hold"} <= played
 
 
+def test_a_fixed_opponent_given_by_path_is_copied_into_the_pool_and_played(tmp_path):
+    """An exploiter's policy joins another run's pool as an `external` entry: a copy whose
+    weights the pool checks, played like the ladder, unchanged when the source moves on."""
+    from checkpoints.files import sha256_file
+
+    from agents.tsac.policy import save_policy
+
+    source = tmp_path / "exploiter" / "selected"
+    sha = _write_weights(source)
+    config = tiny_league(tmp_path / "run", epochs=1, steps_per_epoch=1500, local=True, workers=1, horizon=150,
+                         pool_size=1, fixed=("baseline", str(source)), eval_episodes=0)
+    league = League(config)  # the pool is made, and the policy copied, here
+    tensors = {k: v + 1.0 for k, v in TsacLearner(TINY).policy_tensors().items()}
+    moved_on = save_policy(source, TINY, tensors)  # the source's run goes on: other weights under its path
+    assert moved_on != sha
+    rows = league.run()
+    pool = OpponentPool.load(tmp_path / "run" / "pool")  # verifies the copy's sha256
+    external = pool.entry(str(source))
+    assert (external.kind, external.path, external.sha256) == ("external", "external-01", sha)
+    assert sha256_file(tmp_path / "run" / "pool" / "external-01" / "policy.safetensors") == sha
+    assert [e.id for e in pool.entries] == ["baseline", str(source), "snapshot-e0001"]
+    played = {part.split()[0] for r in rows for part in r["per_opponent"].split(";")}
+    assert str(source) in played
+
+
+def test_a_fixed_path_that_holds_no_policy_is_a_pool_error(tmp_path):
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(PoolError, match="is not a policy this pool can copy"):
+        OpponentPool.create(tmp_path / "pool", pool_size=1, fixed=("baseline", str(tmp_path / "empty")))
+    broken = tmp_path / "broken"
+    _write_weights(broken)
+    (broken / "policy.safetensors").write_bytes(b"not the recorded weights")
+    with pytest.raises(PoolError, match="does not match the sha256"):
+        OpponentPool.create(tmp_path / "pool2", pool_size=1, fixed=("baseline", str(broken)))
+
+
 @pytest.mark.parametrize("fixed, message", [(("hold",), "must include 'baseline'"),
                                             (("baseline", "nobody"), "unknown agent 'nobody'")])
 def test_fixed_opponents_must_name_known_agents_with_the_baseline(fixed, message, tmp_path):
