@@ -156,14 +156,14 @@ def _is_named_agent(name: str) -> bool:
     return name in agent_names() or name.startswith("zoo:")
 
 
-def copy_policy(source: Path, target: Path) -> str:
-    """Copy the acting policy of `source` (a policy folder, checkpoint or run directory,
-    `agents.learned.resolve_checkpoint`) into `target` as a pool snapshot folder
-    (`policy.safetensors` + `policy.json`), its weights checked against their recorded sha256
-    first; returns the sha256. A missing or broken source is a `PoolError` naming it."""
+def _policy_to_copy(source: Path) -> tuple[Path, dict]:
+    """The weights file of the acting policy at `source` (a policy folder, checkpoint or run
+    directory, `agents.learned.resolve_checkpoint`), checked against the sha256 its JSON
+    records, and the pool snapshot's `policy.json` for it. A missing or broken source is a
+    `PoolError` naming it."""
     from agents.algorithms import checkpoint_kind
     from agents.learned import resolve_checkpoint
-    from agents.tsac.policy import POLICY_JSON, policy_meta
+    from agents.tsac.policy import policy_meta
 
     try:
         meta, state = policy_meta(resolve_checkpoint(source))
@@ -175,6 +175,28 @@ def copy_policy(source: Path, target: Path) -> str:
                   "policy": {"file": "policy.safetensors", "sha256": sha}}
     except (CheckpointError, KeyError, TypeError, OSError) as exc:
         raise PoolError(f"fixed opponent {str(source)!r} is not a policy this pool can copy ({exc})") from None
+    return weights, policy
+
+
+def check_fixed(name: str) -> None:
+    """A `ValueError` unless `name` is a known agent or a policy the pool can copy (checked
+    before a run writes anything)."""
+    from agents.registry import check_agent_name
+
+    check_agent_name(name)  # an unknown name lists the known ones
+    if not _is_named_agent(name):
+        try:
+            _policy_to_copy(Path(name))
+        except PoolError as exc:
+            raise ValueError(str(exc)) from None
+
+
+def copy_policy(source: Path, target: Path) -> str:
+    """Copy the acting policy of `source` into `target` as a pool snapshot folder
+    (`policy.safetensors` + `policy.json`), staged beside it and renamed; returns its sha256."""
+    from agents.tsac.policy import POLICY_JSON
+
+    weights, policy = _policy_to_copy(source)
     staged = target.with_name(target.name + ".new")
     shutil.rmtree(staged, ignore_errors=True)
     staged.mkdir(parents=True)
@@ -182,7 +204,7 @@ def copy_policy(source: Path, target: Path) -> str:
     atomic_write_json(staged / POLICY_JSON, policy)
     shutil.rmtree(target, ignore_errors=True)  # left by a create killed before its manifest
     staged.rename(target)
-    return sha
+    return policy["policy"]["sha256"]
 
 
 class OpponentPool:

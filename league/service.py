@@ -252,10 +252,10 @@ class LeagueConfig:
         check_demos(self.demos, self.algo, self.learner)
         if BASELINE_ID not in self.fixed:
             raise ValueError(f"fixed opponents must include {BASELINE_ID!r}, got {list(self.fixed)}")
-        from agents.registry import check_agent_name
+        from league.pool import check_fixed
 
         for name in self.fixed:
-            check_agent_name(name)  # an unknown agent is a ValueError naming the known ones
+            check_fixed(name)  # an unknown agent names the known ones; a path must hold a policy
 
     @property
     def self_learning(self) -> bool:

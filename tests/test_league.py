@@ -501,9 +501,8 @@ def test_a_ladder_of_fixed_opponents_stays_in_the_pool_and_each_is_played(tmp_pa
 def test_a_fixed_opponent_given_by_path_is_copied_into_the_pool_and_played(tmp_path):
     """An exploiter's policy joins another run's pool as an `external` entry: a copy whose
     weights the pool checks, played like the ladder, unchanged when the source moves on."""
-    from checkpoints.files import sha256_file
-
     from agents.tsac.policy import save_policy
+    from checkpoints.files import sha256_file
 
     source = tmp_path / "exploiter" / "selected"
     sha = _write_weights(source)
@@ -523,15 +522,17 @@ def test_a_fixed_opponent_given_by_path_is_copied_into_the_pool_and_played(tmp_p
     assert str(source) in played
 
 
-def test_a_fixed_path_that_holds_no_policy_is_a_pool_error(tmp_path):
+def test_a_fixed_path_that_holds_no_policy_is_an_error_before_anything_is_written(tmp_path, capsys):
     (tmp_path / "empty").mkdir()
     with pytest.raises(PoolError, match="is not a policy this pool can copy"):
         OpponentPool.create(tmp_path / "pool", pool_size=1, fixed=("baseline", str(tmp_path / "empty")))
     broken = tmp_path / "broken"
     _write_weights(broken)
     (broken / "policy.safetensors").write_bytes(b"not the recorded weights")
-    with pytest.raises(PoolError, match="does not match the sha256"):
-        OpponentPool.create(tmp_path / "pool2", pool_size=1, fixed=("baseline", str(broken)))
+    assert main(["start", "--local", "--run-dir", str(tmp_path / "x"), "--fixed", f"baseline,{broken}"]) == 2
+    err = capsys.readouterr().err
+    assert "does not match the sha256" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "x").exists()
 
 
 @pytest.mark.parametrize("fixed, message", [(("hold",), "must include 'baseline'"),
