@@ -58,6 +58,11 @@ def _learned_folder(name: str) -> Path | None:
     return Path(name) if Path(name).exists() else None
 
 
+def is_named_agent(name: str) -> bool:
+    """A built-in or zoo agent (played by name), as opposed to a policy folder's path."""
+    return name in _FACTORIES or name.startswith("zoo:")
+
+
 def check_agent_name(name: str) -> None:
     """A `ValueError` unless `make_agent(name)` would find it (without building the agent)."""
     if name not in _FACTORIES and _learned_folder(name) is None:

@@ -73,8 +73,9 @@ def save_tensors(path: Path, tensors: dict[str, torch.Tensor]) -> str:
     return sha256_bytes(data)
 
 
-def load_tensors(path: Path, sha256: str | None = None) -> dict[str, torch.Tensor]:
-    """Tensors of a safetensors file, checked against `sha256` when given."""
+def read_checked_bytes(path: Path, sha256: str | None = None) -> bytes:
+    """A checkpoint file's bytes, checked against `sha256` when given (a `CheckpointError`
+    when unreadable or corrupted)."""
     path = Path(path)
     try:
         data = path.read_bytes()
@@ -82,6 +83,13 @@ def load_tensors(path: Path, sha256: str | None = None) -> dict[str, torch.Tenso
         raise CheckpointError(f"cannot read checkpoint file {path}: {exc.strerror or exc}") from None
     if sha256 is not None and sha256_bytes(data) != sha256:
         raise CheckpointError(f"checkpoint file {path} is corrupted: its sha256 does not match the one recorded")
+    return data
+
+
+def load_tensors(path: Path, sha256: str | None = None) -> dict[str, torch.Tensor]:
+    """Tensors of a safetensors file, checked against `sha256` when given."""
+    path = Path(path)
+    data = read_checked_bytes(path, sha256)
     try:
         return load_tensors_bytes(data)
     except (SafetensorError, ValueError, RuntimeError) as exc:

@@ -34,7 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
-from checkpoints.files import CheckpointError, atomic_write_bytes, atomic_write_json, read_json, sha256_file
+from checkpoints.files import (CheckpointError, atomic_write_bytes, atomic_write_json, read_checked_bytes, read_json,
+                              sha256_file)
 
 MANIFEST = "manifest.json"
 BASELINE_ID = "baseline"
@@ -149,17 +150,10 @@ class PoolState:
         return state
 
 
-def _is_named_agent(name: str) -> bool:
-    """A built-in or zoo agent (played by name), as opposed to a policy folder's path."""
-    from agents.registry import agent_names
-
-    return name in agent_names() or name.startswith("zoo:")
-
-
-def _policy_to_copy(source: Path) -> tuple[Path, dict]:
-    """The weights file of the acting policy at `source` (a policy folder, checkpoint or run
+def _policy_to_copy(source: Path) -> tuple[bytes, dict]:
+    """The weights of the acting policy at `source` (a policy folder, checkpoint or run
     directory, `agents.learned.resolve_checkpoint`), checked against the sha256 its JSON
-    records, and the pool snapshot's `policy.json` for it. A missing or broken source is a
+    records, and the pool snapshot's `policy.json` for them. A missing or broken source is a
     `PoolError` naming it."""
     from agents.algorithms import checkpoint_kind
     from agents.learned import resolve_checkpoint
@@ -167,10 +161,8 @@ def _policy_to_copy(source: Path) -> tuple[Path, dict]:
 
     try:
         meta, state = policy_meta(resolve_checkpoint(source))
-        weights = meta.parent / state["policy"]["file"]
         sha = state["policy"]["sha256"]
-        if sha256_file(weights) != sha:
-            raise CheckpointError(f"{weights} does not match the sha256 its {meta.name} records")
+        weights = read_checked_bytes(meta.parent / state["policy"]["file"], sha)
         policy = {"kind": checkpoint_kind(state), "config": state["config"],
                   "policy": {"file": "policy.safetensors", "sha256": sha}}
     except (CheckpointError, KeyError, TypeError, OSError) as exc:
@@ -181,10 +173,10 @@ def _policy_to_copy(source: Path) -> tuple[Path, dict]:
 def check_fixed(name: str) -> None:
     """A `ValueError` unless `name` is a known agent or a policy the pool can copy (checked
     before a run writes anything)."""
-    from agents.registry import check_agent_name
+    from agents.registry import check_agent_name, is_named_agent
 
     check_agent_name(name)  # an unknown name lists the known ones
-    if not _is_named_agent(name):
+    if not is_named_agent(name):
         try:
             _policy_to_copy(Path(name))
         except PoolError as exc:
@@ -200,7 +192,7 @@ def copy_policy(source: Path, target: Path) -> str:
     staged = target.with_name(target.name + ".new")
     shutil.rmtree(staged, ignore_errors=True)
     staged.mkdir(parents=True)
-    atomic_write_bytes(staged / "policy.safetensors", weights.read_bytes())
+    atomic_write_bytes(staged / "policy.safetensors", weights)
     atomic_write_json(staged / POLICY_JSON, policy)
     shutil.rmtree(target, ignore_errors=True)  # left by a create killed before its manifest
     staged.rename(target)
@@ -222,13 +214,15 @@ class OpponentPool:
         folder = Path(folder)
         if (folder / MANIFEST).exists():
             raise FileExistsError(f"{folder / MANIFEST} exists already")
+        from agents.registry import is_named_agent
+
         names = (BASELINE_ID, *(n for n in dict.fromkeys(fixed) if n != BASELINE_ID))
         now = time.time()
         entries, n_external = [], 0
         for name in names:
             if name == BASELINE_ID:
                 entries.append(PoolEntry(name, "baseline", created=now))
-            elif _is_named_agent(name):
+            elif is_named_agent(name):
                 entries.append(PoolEntry(name, "fixed", created=now))
             else:
                 n_external += 1

@@ -531,7 +531,7 @@ def test_a_fixed_path_that_holds_no_policy_is_an_error_before_anything_is_writte
     (broken / "policy.safetensors").write_bytes(b"not the recorded weights")
     assert main(["start", "--local", "--run-dir", str(tmp_path / "x"), "--fixed", f"baseline,{broken}"]) == 2
     err = capsys.readouterr().err
-    assert "does not match the sha256" in err and len(err.strip().splitlines()) == 1
+    assert "is corrupted: its sha256 does not match" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "x").exists()
 
 
