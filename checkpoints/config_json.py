@@ -4,7 +4,7 @@
     from_json(LeagueConfig, obj)          -> LeagueConfig (ValueError naming the field)
 
 Enums travel as their values, tuples as lists, paths as strings, nested configs as objects;
-`X | None` takes None or an X. A key the class does not have is an error; a missing key takes
+`X | None` takes None or an X, `X | Y` the first that reads the value. A key the class does not have is an error; a missing key takes
 the field's default, or the value given in `missing` (how a file written before a field
 existed is read back as what it meant; for a nested config, `missing` holds a dict of its
 own missing values under the field's name).
@@ -69,8 +69,15 @@ def _value_from_json(hint, value):
     if origin in (typing.Union, types.UnionType):
         if value is None and type(None) in args:
             return None
-        (inner,) = [a for a in args if a is not type(None)]
-        return _value_from_json(inner, value)
+        inner = [a for a in args if a is not type(None)]
+        if len(inner) == 1:
+            return _value_from_json(inner[0], value)
+        for kind in inner:  # e.g. float | tuple[float, ...]: the first that reads the value
+            try:
+                return _value_from_json(kind, value)
+            except (TypeError, ValueError):
+                continue
+        raise TypeError(f"expected one of {' | '.join(map(str, inner))}, got {value!r}")
     if dataclasses.is_dataclass(hint):
         return from_json(hint, value)
     if isinstance(hint, type) and issubclass(hint, enum.Enum):

@@ -342,7 +342,7 @@ def _demo_config(args: argparse.Namespace, base: dict | None = None):
 def _print_bc_loss(demos, loss: tuple[float, float] | None) -> None:
     """The behaviour-cloning line of a new run that cloned its actor (`start_from_demos`)."""
     if loss is not None:
-        print(f"behaviour cloning: {demos.bc_updates} updates, option error {loss[0]:.3f} -> {loss[1]:.3f}")
+        print(f"behaviour cloning: {demos.bc_updates} updates, loss {loss[0]:.3f} -> {loss[1]:.3f}")
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -427,6 +427,8 @@ def _league_config(args: argparse.Namespace):
                           address=args.address, sampling=Sampling(args.sampling or recipe.get("sampling", "uniform")),
                           win_by=WinBy(args.win_by or recipe.get("win_by", "result")),
                           win_rate_prior_games=args.win_rate_prior,
+                          permanent_share=(args.permanent_share if args.permanent_share is not None
+                                           else recipe.get("permanent_share", 0.0)),
                           learner=learner, fixed=tuple(n.strip() for n in fixed if n.strip()),
                           eval_episodes=(args.eval_episodes if args.eval_episodes is not None
                                          else recipe.get("eval_episodes", 4)),

@@ -123,6 +123,13 @@ _penalty = _float_in(lambda v: -1e4 <= v <= 0.0, "a penalty in [-10000, 0]")
 _pseudo_games = _float_in(lambda v: 0.0 <= v <= 1e6, "a number of pseudo-games in [0, 1e6]")
 
 
+def _prior_std(text: str) -> float | tuple[float, ...]:
+    """One standard deviation for every option entry, or a comma list of one per entry."""
+    parse = _float_in(lambda v: v > 0, "standard deviations > 0 like 0.2 or 0.01,0.01,0.04,0.2")
+    values = tuple(parse(v) for v in text.split(","))
+    return values[0] if len(values) == 1 else values
+
+
 def _widths(text: str) -> tuple[int, ...]:
     try:
         widths = tuple(int(w) for w in text.split(","))
@@ -210,8 +217,9 @@ def _add_learner_flags(group) -> None:
     group.add_argument("--prior", choices=tuple(p.value for p in PolicyPrior), default=None,
                        help="the actor's regulariser: none (default, thesis: SAC's entropy bonus) or zero-offset (a KL "
                             "to a Gaussian prior on the baseline's own call, option frame baseline; --preset skills')")
-    group.add_argument("--prior-std", type=_float_in(lambda v: v > 0, "> 0"), default=None, metavar="S",
-                       help="the zero-offset prior's standard deviation before squashing (default 0.2)")
+    group.add_argument("--prior-std", type=_prior_std, default=None, metavar="S[,S,...]",
+                       help="the zero-offset prior's standard deviation before squashing, one for every option entry "
+                            "or one per entry (x, y, rho, eta) (default 0.2)")
     group.add_argument("--prior-kl-target", type=_float_in(lambda v: v > 0, "> 0"), default=None, metavar="NATS",
                        help="KL to the prior per state that the temperature holds (default 0.5)")
     group.add_argument("--option-frame", choices=tuple(f.value for f in OptionFrame), default=None,
@@ -495,6 +503,11 @@ def build_parser() -> argparse.ArgumentParser:
     opponents.add_argument("--sampling", choices=tuple(s.value for s in Sampling), default=None,
                            help=f"opponent sampling (default: --preset skills and fast {skills['sampling']}, the "
                                 "thesis's uniform)")
+    opponents.add_argument("--permanent-share", type=_float_in(lambda v: 0.0 <= v <= 1.0, "a share in [0, 1]"),
+                           default=None, metavar="P",
+                           help="each permanent opponent's (baseline, --fixed) least share of the draw, the rest "
+                                "following --sampling (default 0: PFSP alone, which stops drawing the opponents "
+                                "the learner beats)")
     opponents.add_argument("--win-by", choices=tuple(w.value for w in WinBy), default=None,
                            help="what beats an opponent in the win rates PFSP samples by: result (default: a goal "
                                 "or its fault, a draw half) or goals (only more goals than conceded)")

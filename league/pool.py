@@ -115,14 +115,19 @@ def pfsp_weight(win_rate: float, sampling: Sampling) -> float:
     return SAMPLING_WEIGHTS[sampling](float(win_rate))
 
 
-def sampling_probabilities(rates: list[float], sampling: Sampling) -> np.ndarray:
+def sampling_probabilities(rates: list[float], sampling: Sampling, floors: list[float] | None = None) -> np.ndarray:
     """Normalised weights; all-zero weights (every opponent always beaten or never) fall
-    back to uniform, so sampling never stops."""
+    back to uniform, so sampling never stops. `floors` (summing to at most 1) are shares
+    each opponent gets whatever its weight; the rest of the draw follows the weights."""
     weights = np.array([pfsp_weight(r, sampling) for r in rates], dtype=float)
     total = weights.sum()
-    if total <= 0:
-        return np.full(len(rates), 1.0 / len(rates))
-    return weights / total
+    probs = np.full(len(rates), 1.0 / len(rates)) if total <= 0 else weights / total
+    if floors is None:
+        return probs
+    floors = np.asarray(floors, dtype=float)
+    if floors.shape != probs.shape or (floors < 0).any() or floors.sum() > 1.0 + 1e-9:
+        raise ValueError(f"floors must be one share >= 0 per opponent, summing to at most 1, got {floors.tolist()}")
+    return floors + (1.0 - floors.sum()) * probs
 
 
 @dataclass(frozen=True)
@@ -317,14 +322,19 @@ class OpponentPool:
         return self.state.win_rates.get(entry_id, WinRate()).rate(prior_games)
 
     def probabilities(self, sampling: Sampling, candidates: list[PoolEntry] | None = None,
-                      prior_games: float = 0.0) -> np.ndarray:
+                      prior_games: float = 0.0, permanent_share: float = 0.0) -> np.ndarray:
+        """P(draw) per entry: `sampling`'s weights, with every permanent entry (not a
+        snapshot) drawn at least `permanent_share` of the time."""
         entries = list(candidates if candidates is not None else self.state.entries)
-        return sampling_probabilities([self.win_rate(e.id, prior_games) for e in entries], sampling)
+        floors = [0.0 if e.kind == "snapshot" else permanent_share for e in entries]
+        return sampling_probabilities([self.win_rate(e.id, prior_games) for e in entries], sampling,
+                                      floors if permanent_share else None)
 
     def sample(self, rng: np.random.Generator, sampling: Sampling, candidates: list[PoolEntry] | None = None,
-               prior_games: float = 0.0) -> PoolEntry:
+               prior_games: float = 0.0, permanent_share: float = 0.0) -> PoolEntry:
         entries = list(candidates if candidates is not None else self.state.entries)
-        return entries[int(rng.choice(len(entries), p=self.probabilities(sampling, entries, prior_games)))]
+        probs = self.probabilities(sampling, entries, prior_games, permanent_share)
+        return entries[int(rng.choice(len(entries), p=probs))]
 
     def record(self, entry_id: str, score: float, decay: float) -> None:
         """A finished episode against `entry_id`: score 1 win, 0.5 draw, 0 loss. Older

@@ -185,6 +185,12 @@ class LeagueConfig:
     learner's one episode against `baseline-weak` in epoch 1, a 0:0 it won on the
     opponent's fault, gave it PFSP-hard weight 0, and it was not drawn again in 18 epochs.
     Runs from before this setting resume with 0."""
+    permanent_share: float = 0.0
+    """Each permanent opponent's (the baseline, the fixed ones, external copies) least share of
+    the learner's draw; the rest follows `sampling`. PFSP-hard stops drawing an opponent the
+    learner beats (`hold` after the first epochs), and with it the reason to keep what wins
+    there: its weights can then drift off the open goal (docs/experiments/beat-the-teacher.md,
+    "What an open goal needs"). 0 (thesis): none."""
     publish_every: int = 50
     """Updates between weight publications to the workers."""
     eval_episodes: int = 4
@@ -242,6 +248,9 @@ class LeagueConfig:
             raise ValueError(f"the guard judges epochs by a paired interval: it needs eval-episodes >= 2, got {self.eval_episodes}")
         if not 0.0 < self.win_rate_decay <= 1.0:
             raise ValueError(f"win_rate_decay must be in (0, 1], got {self.win_rate_decay}")
+        if not 0.0 <= self.permanent_share * len(dict.fromkeys((BASELINE_ID, *self.fixed))) <= 1.0:  # also NaN
+            raise ValueError(f"permanent_share x the permanent opponents must be in [0, 1], got {self.permanent_share} "
+                             f"for {len(dict.fromkeys((BASELINE_ID, *self.fixed)))}")
         if not 0.0 <= self.win_rate_prior_games < float("inf"):
             raise ValueError(f"win_rate_prior_games must be finite and >= 0, got {self.win_rate_prior_games}")
         algorithm(self.algo)  # an unknown algorithm is a ValueError here
@@ -451,7 +460,8 @@ class League:
         cfg = self.config
         if learn:
             candidates = self._candidates()
-            plan = [(self._spec(self.pool.sample(self.rng, cfg.sampling, candidates, cfg.win_rate_prior_games)),
+            plan = [(self._spec(self.pool.sample(self.rng, cfg.sampling, candidates, cfg.win_rate_prior_games,
+                                                         cfg.permanent_share)),
                      int(self.rng.integers(2**31)))
                     for _ in range(cfg.episodes_per_call)]
         else:

@@ -32,7 +32,7 @@ def prior_learner(**overrides) -> TsacLearner:
     config = TsacConfig(obs_dim=1, option_low=BOX[0], option_high=BOX[1], option_frame=OptionFrame.BASELINE,
                         low_level=LowLevel.SKILLS, hidden=(1,), gamma=0.9, initial_alpha=0.4, buffer_size=64,
                         critic_warmup=0, actor_warmup=0, termination_warmup=0, fixed_beta=0.5,
-                        prior=PolicyPrior.ZERO_OFFSET, prior_std=PRIOR_STD, precision=Precision.FLOAT32, **overrides)
+                        prior=PolicyPrior.ZERO_OFFSET, precision=Precision.FLOAT32, **{"prior_std": PRIOR_STD, **overrides})
     learner = TsacLearner(config, seed=0)
     with torch.no_grad():
         for critic in (learner.critic, learner.critic_target):
@@ -119,11 +119,58 @@ def test_the_temperature_rises_only_while_the_policy_is_farther_than_the_target(
     assert (learner.alpha > 0.4) is rises
 
 
+# ------------------------------------------------- a prior as wide as the shot allows
+NARROW = (0.01, 0.01, 0.04, 0.2)  # (x, y) 1.5 mm and rho 0.02 rad of the box, eta as before
+
+
+def test_a_per_entry_prior_kl_by_hand():
+    std = torch.tensor([0.2, 0.01])
+    # each mean one of its own prior's std away, spread as the prior's: 1/2 nat an entry
+    assert float(losses.prior_kl(std.unsqueeze(0), torch.log(std).unsqueeze(0), std)) == pytest.approx(1.0, abs=1e-5)
+    # a 0.02 offset costs 0.005 nats under the wide prior and 2 nats under the narrow one
+    kl = losses.prior_kl(torch.tensor([[0.02, 0.0], [0.0, 0.02]]), torch.log(std).expand(2, 2), std)
+    assert kl.tolist() == pytest.approx([0.5 * 0.02**2 / 0.2**2, 2.0], abs=1e-5)
+
+
+def test_a_per_entry_prior_pulls_each_entry_onto_its_own_spread():
+    learner = prior_learner(actor_lr=1e-2, critic_lr=1e-12, prior_kl_target=0.01, prior_std=NARROW)
+    assert learner.prior_std.tolist() == pytest.approx(NARROW)
+    _fill(learner)
+    for _ in range(2000):
+        learner.update()
+    with torch.no_grad():
+        mean, log_std = learner.actor.distribution(torch.zeros(8, 1))
+    for entry, std in enumerate(NARROW):
+        assert log_std[:, entry].exp().tolist() == pytest.approx([std] * 8, rel=0.15), entry
+    assert mean.abs().max() < 0.01
+
+
+def test_the_cloned_start_is_the_prior_entry_by_entry():
+    """Cloned on the baseline's calls (the zero offset), the actor's mean is the zero offset and
+    its spread the prior's in every entry: it starts with a KL of ~0 and explores the aim no
+    wider than the prior."""
+    learner = prior_learner(prior_std=NARROW, actor_lr=1e-2)
+    g = torch.Generator().manual_seed(1)
+    rows = 256
+    learner.add_demos(Batch.one_step(torch.randn(rows, 1, generator=g), torch.zeros(rows, 4), torch.zeros(rows, 4),
+                                     torch.zeros(rows), torch.randn(rows, 1, generator=g), torch.zeros(rows)), 0.5)
+    first, last = learner.behaviour_clone(800)
+    with torch.no_grad():
+        mean, log_std = learner.actor.distribution(torch.randn(16, 1, generator=g))
+    assert last < 0.01 * first
+    assert log_std.exp().mean(0).tolist() == pytest.approx(NARROW, rel=0.1)
+    assert float(losses.prior_kl(mean, log_std, learner.prior_std).mean()) < 0.05
+
+
 def test_the_prior_needs_the_baseline_frame_and_the_code_form():
     with pytest.raises(ValueError, match="option_frame 'baseline'"):
         TsacConfig(prior=PolicyPrior.ZERO_OFFSET)
     with pytest.raises(ValueError, match="prior_std"):
         replace(prior_learner().config, prior_std=0.0)
+    with pytest.raises(ValueError, match="one per option entry"):
+        replace(prior_learner().config, prior_std=(0.2, 0.2, 0.2))
+    with pytest.raises(ValueError, match="least spread"):  # the actor cannot be narrower than exp(-5)
+        replace(prior_learner().config, prior_std=(0.005, 0.01, 0.04, 0.2))
     with pytest.raises(ValueError, match="code form"):
         replace(prior_learner().config, form=TsacForm.LITERAL, termination_value=TerminationValue.MONTE_CARLO)
 
@@ -285,6 +332,10 @@ def test_the_skills_preset_takes_the_prior_and_the_guard_and_flags_win():
     tuned = _parsed_league_config("--preset", "skills", "--prior-kl-target", "1.5", "--prior-std", "0.1",
                                   "--guard-confidence", "0.8", "--no-rollback")
     assert (tuned.learner.prior_kl_target, tuned.learner.prior_std) == (1.5, 0.1)
+    narrow = _parsed_league_config("--preset", "skills", "--prior-std", "0.01,0.01,0.04,0.2")
+    assert narrow.learner.prior_std == NARROW and narrow.learner.prior_std_per_entry == NARROW
+    for config in (tuned, narrow):  # a number and a tuple both travel through league.json
+        assert LeagueConfig.from_json(config.to_json()).learner.prior_std == config.learner.prior_std
     assert tuned.guard == GuardConfig(enabled=True, confidence=0.8, rollback=False)
     thesis = _parsed_league_config("--preset", "sl-origin")
     assert thesis.guard == GuardConfig() and thesis.eval_episodes == 4 and thesis.learner.prior is PolicyPrior.NONE
@@ -293,11 +344,14 @@ def test_the_skills_preset_takes_the_prior_and_the_guard_and_flags_win():
 @pytest.mark.parametrize("args, message", [
     (["--prior-kl-target", "0"], "> 0"),
     (["--prior-std", "nan"], "> 0"),
+    (["--prior-std", "0.01,-1,0.04,0.2"], "> 0"),
+    (["--preset", "skills", "--prior-std", "0.01,0.01"], "one per option entry"),
     (["--guard-confidence", "1"], "in (0, 1)"),
     (["--initial-alpha", "-1"], "> 0"),
     (["--prior", "baseline"], "invalid choice"),
     (["--preset", "sl-origin", "--prior", "zero-offset"], "option_frame 'baseline'"),  # the thesis's table frame
     (["--preset", "skills", "--eval-episodes", "1"], "eval-episodes >= 2"),
+    (["--preset", "skills", "--permanent-share", "0.4"], "permanent_share x the permanent opponents"),  # 3 x 0.4 > 1
 ])
 def test_bad_prior_and_guard_flags_are_one_line_errors(args, message, tmp_path, capsys):
     from league.cli import main

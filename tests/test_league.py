@@ -78,6 +78,33 @@ def test_pfsp_weights_equal_hand_computed_values(tmp_path):
     assert pool.win_rate("baseline") == pytest.approx(0.75 / 1.75)
 
 
+def test_permanent_opponents_keep_their_floor_of_the_draw(tmp_path):
+    # floors (0.1, 0.1, 0): 0.8 of the draw left to PFSP-hard's (0.64, 0.25, 0.01) / 0.9
+    hard = np.array([0.64, 0.25, 0.01]) / 0.9
+    np.testing.assert_allclose(sampling_probabilities([0.2, 0.5, 0.9], Sampling.PFSP_HARD, [0.1, 0.1, 0.0]),
+                               np.array([0.1, 0.1, 0.0]) + 0.8 * hard)
+    with pytest.raises(ValueError, match="at most 1"):
+        sampling_probabilities([0.2, 0.5], Sampling.PFSP_HARD, [0.6, 0.6])
+    # In a pool: hold, always beaten, has PFSP-hard weight 0; with the floor it is still drawn
+    # 0.1 of the time, and a snapshot has no floor.
+    pool = OpponentPool.create(tmp_path / "pool", pool_size=4, fixed=("baseline", "hold"))
+    pool.commit(pool.with_snapshot(1, _write_weights)[0])
+    for _ in range(50):
+        pool.record("hold", 1.0, decay=0.99)
+    plain = pool.probabilities(Sampling.PFSP_HARD)
+    floored = pool.probabilities(Sampling.PFSP_HARD, permanent_share=0.1)
+    assert plain[1] == 0.0 and floored[1] == pytest.approx(0.1)
+    np.testing.assert_allclose(floored, [0.1, 0.1, 0.0] + 0.8 * plain)
+    rng = np.random.default_rng(0)
+    drawn = [pool.sample(rng, Sampling.PFSP_HARD, permanent_share=0.1).id for _ in range(2000)]
+    assert drawn.count("hold") / 2000 == pytest.approx(0.1, abs=0.025)
+    assert _parsed_league_config().permanent_share == 0.0
+    assert _parsed_league_config("--permanent-share", "0.1").permanent_share == 0.1
+    legacy = _parsed_league_config().to_json()
+    del legacy["permanent_share"]
+    assert LeagueConfig.from_json(legacy).permanent_share == 0.0  # a run from before the floor
+
+
 def test_episode_scores_by_result_and_by_goals():
     """(goals, concedes, faults, opponent's faults) -> score under each `WinBy`."""
     cases = {  # result, goals
@@ -341,6 +368,7 @@ def _tree(path: Path) -> list:
     (["--terminal-value", "serve"], "invalid choice"),
     (["--win-rate-prior", "-1"], "pseudo-games"),
     (["--win-rate-prior", "nan"], "pseudo-games"),
+    (["--permanent-share", "1.5"], "a share in [0, 1]"),
 ])
 def test_start_rejects_bad_flags(args, message, tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:

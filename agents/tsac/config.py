@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass, field
 
 import torch
 
 from agents.hierarchical.low_level import LowLevel
+from agents.rl.networks import LOG_STD_MIN
 from agents.tsac.option_frame import OptionFrame
 from envs import constants as C
 from envs.obs_layout import OBS_SIZE, OBS_SIZE_WITH_OPPONENT_EE
@@ -234,10 +236,14 @@ class TsacConfig:
     prior: PolicyPrior = PolicyPrior.NONE
     """The actor's regulariser (`PolicyPrior`): SAC's entropy bonus (thesis), or a KL to a prior
     on the zero offset (baseline frame)."""
-    prior_std: float = 0.2
-    """Standard deviation of the prior before squashing (`PolicyPrior.ZERO_OFFSET`): 0.2 spreads
-    offsets over ~0.2 of the box's half range, the spread that costs the baseline's skills
-    nothing when held (measured: `benchmarks/skills_low_level.py --noise`)."""
+    prior_std: float | tuple[float, ...] = 0.2
+    """Standard deviation of the prior before squashing (`PolicyPrior.ZERO_OFFSET`), one for
+    every option entry or one per entry (x, y, ρ, η): 0.2 spreads offsets over ~0.2 of the
+    box's half range, the spread that costs the baseline's skills nothing when held (measured:
+    `benchmarks/skills_low_level.py --noise`). A strike's aim is far more sensitive than its
+    line-up: per entry, the width can follow (docs/experiments/beat-the-teacher.md, "A prior
+    as wide as the shot allows"). The behaviour-cloned start takes this spread, so the learner
+    begins at the prior. No entry below the actor's least spread, exp(LOG_STD_MIN)."""
     prior_kl_target: float = 0.5
     """E[KL(pi || prior)] in nats per state that the temperature holds (`PolicyPrior.ZERO_OFFSET`):
     0.5 lets the mean of one option dimension move sqrt(2 x 0.5) = 1 prior standard deviation
@@ -293,13 +299,27 @@ class TsacConfig:
             if self.form is not TsacForm.CODE:
                 raise ValueError("the zero-offset prior replaces the code form's entropy term (TsacForm.CODE); the "
                                  "literal form's Monte Carlo V keeps SAC's entropy bonus")
-        if not self.prior_std > 0 or not self.prior_kl_target > 0:  # also NaN
-            raise ValueError(f"prior_std and prior_kl_target must be > 0, got {self.prior_std}, {self.prior_kl_target}")
+        if not self.prior_kl_target > 0:  # also NaN
+            raise ValueError(f"prior_kl_target must be > 0, got {self.prior_kl_target}")
+        stds = (self.prior_std,) if isinstance(self.prior_std, (int, float)) else tuple(self.prior_std)
+        if len(stds) not in (1, self.option_dim):
+            raise ValueError(f"prior_std takes one value or one per option entry ({self.option_dim}), got {len(stds)}")
+        least = math.exp(LOG_STD_MIN)
+        if not all(v >= least for v in stds):  # also NaN
+            raise ValueError(f"prior_std must be >= exp(LOG_STD_MIN) = {least:.4f}, the actor's least spread, "
+                             f"got {self.prior_std}")
         if self.initial_alpha <= 0:
             raise ValueError(f"initial_alpha must be > 0, got {self.initial_alpha}")
         for name in ("hidden", "value_hidden"):
             if not getattr(self, name) or any(h <= 0 for h in getattr(self, name)):
                 raise ValueError(f"TsacConfig.{name}: hidden layers must be positive, got {getattr(self, name)}")
+
+    @property
+    def prior_std_per_entry(self) -> tuple[float, ...]:
+        """`prior_std`, one value per option entry."""
+        if isinstance(self.prior_std, (int, float)):
+            return (float(self.prior_std),) * self.option_dim
+        return tuple(float(v) for v in self.prior_std)
 
     @property
     def observes_opponent_ee(self) -> bool:

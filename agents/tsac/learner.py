@@ -97,6 +97,8 @@ class TsacLearner:
         """Where networks, optimiser state and replay live (`agents.rl.runtime.resolve_device`)."""
         torch.manual_seed(seed)  # the initial weights, drawn on the CPU: the same on every device
         self.actor = SquashedGaussianActor(cfg.obs_dim, cfg.option_low, cfg.option_high, cfg.hidden).to(dev)
+        self.prior_std = torch.tensor(cfg.prior_std_per_entry, dtype=torch.float32, device=dev)
+        """The zero-offset prior's standard deviation per option entry (`TsacConfig.prior_std`)."""
         self.critic = TwinCritic(cfg.obs_dim, cfg.option_dim, cfg.hidden).to(dev)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.termination = TerminationNet(cfg.obs_dim, cfg.option_dim, cfg.hidden, cfg.termination_bias_init).to(dev)
@@ -168,8 +170,10 @@ class TsacLearner:
         the demonstrations' (`losses.bc_loss`) on minibatches of the demo buffer; returns the
         loss at the first step and at the last. Only the actor moves, with an Adam of its own
         (discarded after), so SAC's optimiser starts from its usual state. The spread is not
-        fitted: matching the demonstrator by likelihood would shrink it, and with it the
-        exploration SAC starts from."""
+        fitted to the demonstrations: matching the demonstrator by likelihood would shrink it,
+        and with it the exploration SAC starts from. Under the zero-offset prior it is fitted
+        to the prior's (`losses.spread_loss`), so the learner starts at its prior, exploring as
+        widely per entry as the prior allows."""
         if self.demos is None:
             raise RuntimeError("behaviour cloning needs demonstrations (add_demos first)")
         if updates <= 0:
@@ -178,7 +182,10 @@ class TsacLearner:
         with self._matmul_precision():
             for step in range(updates):
                 batch = self.demos.sample(self.config.batch_size, self.generator)
-                loss = losses.bc_loss(self.actor.mode(batch.obs), batch.option, self.actor.half_range)
+                mean, log_std = self.actor.distribution(batch.obs)
+                loss = losses.bc_loss(self.actor.to_box(torch.tanh(mean)), batch.option, self.actor.half_range)
+                if self.config.prior is PolicyPrior.ZERO_OFFSET:
+                    loss = loss + losses.spread_loss(log_std, self.prior_std)
                 optimiser.zero_grad(set_to_none=True)
                 loss.backward()
                 optimiser.step()
@@ -353,7 +360,7 @@ class TsacLearner:
                 actor_loss = losses.actor_loss(self.log_alpha.exp().detach(), log_prob, q_new)
                 alpha_loss = losses.alpha_loss(self.log_alpha, log_prob, cfg.target_entropy)
             else:
-                kl = losses.prior_kl(mean, log_std, cfg.prior_std)
+                kl = losses.prior_kl(mean, log_std, self.prior_std)
                 actor_loss = losses.prior_actor_loss(self.log_alpha.exp().detach(), kl, q_new)
                 alpha_loss = losses.prior_alpha_loss(self.log_alpha, kl, cfg.prior_kl_target)
                 prior_kl = kl.detach().mean()
@@ -428,7 +435,7 @@ class TsacLearner:
         if self.config.entropy_bonus is not EntropyBonus.CURRENT:
             return None
         if self.config.prior is PolicyPrior.ZERO_OFFSET:
-            return alpha * losses.prior_kl(*self.actor.distribution(batch.obs), self.config.prior_std)
+            return alpha * losses.prior_kl(*self.actor.distribution(batch.obs), self.prior_std)
         return alpha * self.actor.log_prob(batch.obs, batch.option)
 
     def _code_targets(self, batch: Batch, beta_next: torch.Tensor, with_advantage: bool,
@@ -461,7 +468,7 @@ class TsacLearner:
         if cfg.entropy_bonus is not EntropyBonus.NEXT:
             entropy_new = torch.zeros(n, device=self.device)
         elif cfg.prior is PolicyPrior.ZERO_OFFSET:  # the soft value's KL, exact at s' (no sample's noise)
-            entropy_new = alpha * losses.prior_kl(mean2, log_std2, cfg.prior_std)
+            entropy_new = alpha * losses.prior_kl(mean2, log_std2, self.prior_std)
         else:
             entropy_new = alpha * log_prob_fresh
         # (1 - beta') Q'(s', w) + beta' Q'(s', w') - alpha log pi(w'|s') (or alpha KL(s')): the

@@ -78,9 +78,10 @@ def alpha_loss(log_alpha: torch.Tensor, log_prob: torch.Tensor, target_entropy: 
     return -(log_alpha.exp() * (log_prob.detach() + target_entropy)).mean()
 
 
-def prior_kl(mean: torch.Tensor, log_std: torch.Tensor, prior_std: float) -> torch.Tensor:
+def prior_kl(mean: torch.Tensor, log_std: torch.Tensor, prior_std: float | torch.Tensor) -> torch.Tensor:
     """KL(pi(.|s) || p) of the actor's Gaussian N(mean, exp(log_std)^2) before squashing to
-    the prior p = N(0, prior_std^2) per dimension, summed over dimensions (B,):
+    the prior p = N(0, prior_std^2) per dimension (prior_std a number, or one per dimension),
+    summed over dimensions (B,):
     sum_d [log(prior_std / sigma_d) + (sigma_d^2 + mean_d^2) / (2 prior_std^2) - 1/2].
     Both distributions go through the same squash (tanh, then the box's affine map), and a
     KL is unchanged by a bijection applied to both: this is also the KL of the options."""
@@ -118,6 +119,12 @@ def bc_loss(option_mean: torch.Tensor, option_demo: torch.Tensor, half_range: to
     one, each dimension in units of the option box's half range (so x and y weigh alike),
     summed over dimensions and averaged over the batch."""
     return ((option_mean - option_demo) / half_range).pow(2).sum(-1).mean()
+
+
+def spread_loss(log_std: torch.Tensor, target_std: torch.Tensor) -> torch.Tensor:
+    """The squared error of the policy's log standard deviation to `target_std`'s (per
+    dimension), summed over dimensions and averaged over the batch."""
+    return (log_std - torch.log(target_std)).pow(2).sum(-1).mean()
 
 
 def termination_loss(beta_next: torch.Tensor, adv: torch.Tensor) -> torch.Tensor:
