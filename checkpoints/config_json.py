@@ -4,10 +4,10 @@
     from_json(LeagueConfig, obj)          -> LeagueConfig (ValueError naming the field)
 
 Enums travel as their values, tuples as lists, paths as strings, nested configs as objects;
-`X | None` takes None or an X, `X | Y` the first that reads the value. A key the class does not have is an error; a missing key takes
-the field's default, or the value given in `missing` (how a file written before a field
-existed is read back as what it meant; for a nested config, `missing` holds a dict of its
-own missing values under the field's name).
+`X | None` takes None or an X, `X | Y` the first of them that reads the value. A key the class
+does not have is an error; a missing key takes the field's default, or the value given in
+`missing` (how a file written before a field existed is read back as what it meant; for a
+nested config, `missing` holds a dict of its own missing values under the field's name).
 """
 
 from __future__ import annotations

@@ -170,6 +170,7 @@ def test_a_checkpoint_written_before_the_termination_value_reads_as_the_thesis_e
     ({"gamma": "0.9"}, "TsacConfig.gamma"),
     ({"hidden": 256}, "TsacConfig.hidden"),
     ({"form": "neither"}, "TsacConfig.form"),
+    ({"prior_std": "wide"}, "TsacConfig.prior_std: expected one of"),  # neither a number nor a list
     ({"surprise": 1}, "no field"),
 ])
 def test_bad_json_is_a_value_error_naming_the_field(change, message):
