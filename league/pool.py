@@ -327,8 +327,7 @@ class OpponentPool:
         snapshot) drawn at least `permanent_share` of the time."""
         entries = list(candidates if candidates is not None else self.state.entries)
         floors = [0.0 if e.kind == "snapshot" else permanent_share for e in entries]
-        return sampling_probabilities([self.win_rate(e.id, prior_games) for e in entries], sampling,
-                                      floors if permanent_share else None)
+        return sampling_probabilities([self.win_rate(e.id, prior_games) for e in entries], sampling, floors)
 
     def sample(self, rng: np.random.Generator, sampling: Sampling, candidates: list[PoolEntry] | None = None,
                prior_games: float = 0.0, permanent_share: float = 0.0) -> PoolEntry:

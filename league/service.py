@@ -248,9 +248,10 @@ class LeagueConfig:
             raise ValueError(f"the guard judges epochs by a paired interval: it needs eval-episodes >= 2, got {self.eval_episodes}")
         if not 0.0 < self.win_rate_decay <= 1.0:
             raise ValueError(f"win_rate_decay must be in (0, 1], got {self.win_rate_decay}")
-        if not 0.0 <= self.permanent_share * len(dict.fromkeys((BASELINE_ID, *self.fixed))) <= 1.0:  # also NaN
+        n_permanent = len(dict.fromkeys((BASELINE_ID, *self.fixed)))
+        if not 0.0 <= self.permanent_share * n_permanent <= 1.0:  # also NaN
             raise ValueError(f"permanent_share x the permanent opponents must be in [0, 1], got {self.permanent_share} "
-                             f"for {len(dict.fromkeys((BASELINE_ID, *self.fixed)))}")
+                             f"for {n_permanent}")
         if not 0.0 <= self.win_rate_prior_games < float("inf"):
             raise ValueError(f"win_rate_prior_games must be finite and >= 0, got {self.win_rate_prior_games}")
         algorithm(self.algo)  # an unknown algorithm is a ValueError here

@@ -301,8 +301,8 @@ class TsacConfig:
                                  "literal form's Monte Carlo V keeps SAC's entropy bonus")
         if not self.prior_kl_target > 0:  # also NaN
             raise ValueError(f"prior_kl_target must be > 0, got {self.prior_kl_target}")
-        stds = (self.prior_std,) if isinstance(self.prior_std, (int, float)) else tuple(self.prior_std)
-        if len(stds) not in (1, self.option_dim):
+        stds = self.prior_std_per_entry
+        if len(stds) != self.option_dim:
             raise ValueError(f"prior_std takes one value or one per option entry ({self.option_dim}), got {len(stds)}")
         least = math.exp(LOG_STD_MIN)
         if not all(v >= least for v in stds):  # also NaN
@@ -316,10 +316,10 @@ class TsacConfig:
 
     @property
     def prior_std_per_entry(self) -> tuple[float, ...]:
-        """`prior_std`, one value per option entry."""
-        if isinstance(self.prior_std, (int, float)):
-            return (float(self.prior_std),) * self.option_dim
-        return tuple(float(v) for v in self.prior_std)
+        """`prior_std`, one value per option entry (a single value, or a list of one,
+        repeated); a list of another length is returned as it is, for the check to name."""
+        stds = (self.prior_std,) if isinstance(self.prior_std, (int, float)) else tuple(self.prior_std)
+        return tuple(float(v) for v in stds) * (self.option_dim if len(stds) == 1 else 1)
 
     @property
     def observes_opponent_ee(self) -> bool:
